@@ -1,0 +1,3 @@
+from collabassess.cli.app import main
+
+main()

@@ -1,0 +1,59 @@
+"""``collabassess evaluate [SPEC]``: APR, stationary distribution, economics and ranking."""
+
+from __future__ import annotations
+
+from enum import Enum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from collabassess.cli.errors import EXIT_OK, UsageProblem, run_command
+from collabassess.cli.output import emit
+
+
+class EvaluationFormat(str, Enum):
+    table = "table"
+    json = "json"
+    csv = "csv"
+    markdown = "markdown"
+
+
+def evaluate(
+    spec: Annotated[Path | None, typer.Argument(
+        help="Spec file; the bundled peg-in-hole study when omitted.")] = None,
+    output_format: Annotated[EvaluationFormat, typer.Option(
+        "--format", "-f", help="table, json, csv or markdown.")] = EvaluationFormat.table,
+    output: Annotated[Path | None, typer.Option("--output", "-o",
+                                                help="Write to this file (atomically).")] = None,
+    force: Annotated[bool, typer.Option("--force", help="Overwrite an existing output file.")
+                     ] = False,
+    task_plan: Annotated[list[str] | None, typer.Option(
+        "--task-plan", "-t", help="Only this task plan (repeatable).")] = None,
+    variant: Annotated[str | None, typer.Option(
+        "--variant", help="Only matching variants, e.g. SA=on,SB=off.")] = None,
+) -> None:
+    """Evaluate every task plan and strategy variant of a spec."""
+    raise typer.Exit(run_command(lambda: _evaluate(spec, output_format.value, output, force,
+                                                   task_plan, variant)))
+
+
+def _evaluate(spec_path: Path | None, output_format: str, output: Path | None, force: bool,
+              task_plans: list[str] | None, variant: str | None) -> int:
+    from collabassess.engine import evaluate_spec, parse_variant_filter
+    from collabassess.report.evaluation import EVALUATION_RENDERERS
+    from collabassess.resources import bundled_spec_path
+    from collabassess.spec.load import load_spec
+
+    try:
+        selection = parse_variant_filter(variant) if variant else None
+    except ValueError as exc:
+        raise UsageProblem(f"--variant: {exc}") from None
+    spec = load_spec(spec_path if spec_path is not None else bundled_spec_path())
+    evaluation = evaluate_spec(spec, task_plans or None, selection)
+    emit(EVALUATION_RENDERERS[output_format](evaluation), output, force=force)
+    return EXIT_OK
+
+
+def register(app: typer.Typer) -> None:
+    app.command("evaluate")(evaluate)
