@@ -175,8 +175,17 @@ def _information(spec: Spec, resolved: ResolvedPlan, actions: list[str],
                                      f"this change makes the time of {target!r} negative "
                                      f"({float(t.min()):g} s)", "use a smaller time_delta")
             times[target] = t
+            s = succ[target]
             if effect.success is not None:
-                succ[target] = np.where(mask, effect.success, succ[target])
+                s = np.where(mask, effect.success, s)
+            if effect.failure_scale is not None:
+                s = np.where(mask, 1.0 - (1.0 - s) * effect.failure_scale, s)
+                if np.any(s < 0):
+                    raise StructureError(("strategies", name, "effects", index, "failure_scale"),
+                                         "success-range",
+                                         f"this failure_scale makes the failure probability of "
+                                         f"{target!r} exceed 1", "use a smaller failure_scale")
+            succ[target] = s
     return times, succ
 
 
@@ -243,7 +252,11 @@ def _evaluate_group(spec: Spec, resolved: ResolvedPlan, enabled: tuple[str, ...]
                                  f"lane {lane!r} ends with the detection action {last!r}{by}",
                                  "a plan's last action must not be a detection action: its "
                                  "outcome could not change what happens next")
-    reduction = reduce_structure(structure, lambda a: model.actions[a].detection)
+    try:
+        reduction = reduce_structure(structure, lambda a: model.actions[a].detection)
+    except StructureError as exc:
+        raise StructureError(("task_plans", resolved.plan_id, *exc.path), exc.code,
+                             exc.message, exc.hint) from None
     times, succ = _information(spec, resolved, structure.actions(), variants)
     tau, r = segment_information(reduction, times, succ)
     zero = np.argwhere(tau <= 0)

@@ -69,10 +69,10 @@ def _strategy_findings(spec: Spec) -> list[Diagnostic]:
             if isinstance(effect, ChangeEffect):
                 targets.append(("change", effect.change))
                 if all(v is None for v in (effect.time, effect.time_delta, effect.time_scale,
-                                            effect.success)):
+                                            effect.success, effect.failure_scale)):
                     out.append(spec.diagnostic(path, "effect-empty",
                                                f"this change of {effect.change!r} changes nothing",
-                                               "add time, time_delta, time_scale or success"))
+                                               "add time, time_delta, time_scale, success or failure_scale"))
                 if effect.time is not None and (effect.time_delta is not None
                                                 or effect.time_scale is not None):
                     out.append(spec.diagnostic(path, "effect-conflict",

@@ -151,8 +151,13 @@ def _convert(error: Any, doc: YamlDocument) -> Diagnostic:
                               "NaN and infinity are not allowed", at_value=True)
     if kind in _TYPE_WORDS:
         expected = _TYPE_WORDS[kind]
-        hint = "write a plain number, without quotes" if expected.startswith("a number") \
-            and isinstance(given, str) else f"write {expected}"
+        hint = f"write {expected}"
+        if isinstance(given, str) and expected in {"a number", "a whole number"}:
+            try:
+                float(given)
+                hint = "write the number without quotes"
+            except ValueError:
+                hint = f"write {expected}, e.g. 2.5" if expected == "a number" else hint
         if kind == "bool_type":
             hint = "write true or false (YAML 1.2: yes/no/on/off are text)"
         return doc.diagnostic(path, "wrong-type",

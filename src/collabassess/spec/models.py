@@ -81,6 +81,8 @@ class ChangeEffect(_Strict):
     time_delta: float | None = None
     time_scale: NonNegative | None = None
     success: Probability | None = None
+    failure_scale: NonNegative | None = Field(
+        None, description="multiply the failure probability 1 - r (applied after success)")
 
 
 class InsertEffect(_Strict):

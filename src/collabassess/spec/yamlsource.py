@@ -259,6 +259,9 @@ def _build(text: str, doc: YamlDocument) -> Any:
         mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
         line, column = (mark.line + 1, mark.column + 1) if mark is not None else (1, 1)
         problem = getattr(exc, "problem", None) or str(exc)
+        if "nesting depth" in problem:
+            raise _Unusable(line, column, "yaml-too-deep", f"the document nests too deeply "
+                            f"({problem})", "a spec needs only a few levels of nesting") from None
         raise _Unusable(line, column, "yaml-syntax", f"not valid YAML: {problem}",
                         "check the indentation and quoting around this place") from None
     if not root_set:

@@ -1,0 +1,130 @@
+"""The bad-input corpus: every file gets its located diagnostic, fast, never a traceback."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+
+from collabassess.api import validate_files
+from tests.conftest import FIXTURES, run_cli
+
+EXPECTED = {
+    "bad_economics.yaml": ("wrong-type", 13),
+    "bonded_not_human.yaml": ("bonded-not-human", 11),
+    "bool_as_yes.yaml": ("wrong-type", 11),
+    "coordination_same_lane.yaml": ("coordination-lanes", 15),
+    "coordination_single.yaml": ("coordination-size", 15),
+    "custom_tag.yaml": ("yaml-tag", 2),
+    "cycle.yaml": ("plan-cycle", 14),
+    "dangling_action.yaml": ("ref-action", 12),
+    "dangling_agent.yaml": ("ref-agent", 12),
+    "dangling_strategy.yaml": ("ref-strategy", 12),
+    "detection_last.yaml": ("detection-last", 12),
+    "duplicate_key.yaml": ("duplicate-key", 11),
+    "effect_bad_after.yaml": ("ref-action", 17),
+    "effect_negative_time.yaml": ("negative-time", 16),
+    "effect_no_kind.yaml": ("effect-kind", 16),
+    "effect_unknown_action.yaml": ("ref-action", 16),
+    "empty.yaml": ("empty-file", 1),
+    "inf_time.yaml": ("not-finite", 11),
+    "lane_not_manipulator.yaml": ("lane-executor", 15),
+    "lane_repeat.yaml": ("lane-repeat", 12),
+    "list_key.yaml": ("yaml-key", 2),
+    "malformed.yaml": ("yaml-syntax", 3),
+    "missing_version.yaml": ("missing-key", 1),
+    "multi_document.yaml": ("yaml-multidoc", 13),
+    "nan_time.yaml": ("not-finite", 11),
+    "negative_time.yaml": ("out-of-range", 11),
+    "no_troubleshooting.yaml": ("troubleshooting-unresolved", 9),
+    "non_utf8.yaml": ("not-utf8", 2),
+    "pattern_mismatch.yaml": ("pattern-mismatch", 12),
+    "python_tag.yaml": ("yaml-tag", 2),
+    "quoted_number.yaml": ("wrong-type", 11),
+    "setup_ambiguous.yaml": ("setup-unresolved", 13),
+    "setup_in_lane.yaml": ("action-kind", 12),
+    "success_above_one.yaml": ("out-of-range", 11),
+    "success_negative.yaml": ("out-of-range", 11),
+    "success_not_detection.yaml": ("success-not-detection", 11),
+    "top_list.yaml": ("not-a-mapping", 1),
+    "top_scalar.yaml": ("not-a-mapping", 1),
+    "unknown_key.yaml": ("unknown-key", 11),
+    "unknown_top_key.yaml": ("unknown-key", 13),
+    "wrong_type_time.yaml": ("wrong-type", 11),
+    "wrong_version.yaml": ("bad-value", 1),
+    "zero_setup_time.yaml": ("time-zero", 6),
+    "zero_subplan_time.yaml": ("subplan-zero-time", 11),
+}
+UNUSABLE = {"empty.yaml", "malformed.yaml", "non_utf8.yaml", "top_list.yaml", "top_scalar.yaml",
+            "duplicate_key.yaml", "custom_tag.yaml", "python_tag.yaml", "multi_document.yaml",
+            "list_key.yaml"}
+
+
+def test_corpus_is_complete() -> None:
+    on_disk = {p.name for p in (FIXTURES / "invalid").glob("*.yaml")}
+    assert on_disk == set(EXPECTED)
+    assert len(on_disk) >= 30
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_invalid_fixture_gets_located_diagnostic(name: str) -> None:
+    code, line = EXPECTED[name]
+    start = time.perf_counter()
+    outcome = validate_files([FIXTURES / "invalid" / name])
+    elapsed = time.perf_counter() - start
+    found = {(d.code, d.line) for d in outcome.diagnostics}
+    assert (code, line) in found, outcome.diagnostics
+    assert all(d.file.endswith(name) and d.message and d.hint for d in outcome.diagnostics)
+    assert outcome.unusable == (name in UNUSABLE)
+    assert elapsed < 2.0
+
+
+def _big_inputs(tmp: Path) -> dict[str, tuple[Path, str]]:
+    laughs = ["version: 1", 'a0: &a0 ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]']
+    for i in range(1, 12):
+        prev = f"*a{i - 1}"
+        laughs.append(f"a{i}: &a{i} [{', '.join([prev] * 8)}]")
+    bomb = tmp / "billion_laughs.yaml"
+    bomb.write_text("\n".join(laughs) + "\n")
+    deep = tmp / "deep.yaml"
+    deep.write_text("version: 1\nx: " + "[" * 100_000 + "]" * 100_000 + "\n")
+    deep_map = tmp / "deep_map.yaml"
+    deep_map.write_text("version: 1\nx: " + "{a: " * 100_000 + "1" + "}" * 100_000 + "\n")
+    huge = tmp / "huge.yaml"
+    with huge.open("w") as handle:
+        handle.write("version: 1\ncomment: |\n")
+        line = "  " + "x" * 98 + "\n"
+        handle.write(line * (50 * 1024 * 1024 // len(line)))
+    return {"bomb": (bomb, "yaml-too-large"), "deep": (deep, "yaml-too-deep"),
+            "deep_map": (deep_map, "yaml-too-deep"), "huge": (huge, "file-too-large")}
+
+
+def test_hostile_inputs_are_refused_quickly(tmp_path: Path) -> None:
+    for label, (path, code) in _big_inputs(tmp_path).items():
+        start = time.perf_counter()
+        outcome = validate_files([path])
+        elapsed = time.perf_counter() - start
+        assert outcome.unusable, label
+        assert [d.code for d in outcome.diagnostics] == [code], label
+        assert elapsed < 2.0, (label, elapsed)
+
+
+@pytest.mark.parametrize("name", ["cycle.yaml", "python_tag.yaml", "non_utf8.yaml",
+                                  "effect_no_kind.yaml"])
+def test_cli_reports_without_traceback(name: str) -> None:
+    path = str(FIXTURES / "invalid" / name)
+    result = run_cli("validate", path)
+    assert result.returncode == (2 if name in UNUSABLE else 1)
+    assert "Traceback" not in result.stdout + result.stderr
+    assert f"{path}:" in result.stdout
+    evaluated = run_cli("evaluate", path)
+    assert evaluated.returncode == 2
+    assert "Traceback" not in evaluated.stderr
+    assert f"{path}:" in evaluated.stderr
+
+
+def test_missing_file_is_unusable() -> None:
+    result = run_cli("validate", "no/such/spec.yaml")
+    assert result.returncode == 2
+    assert "cannot read the file" in result.stdout

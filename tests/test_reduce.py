@@ -1,0 +1,156 @@
+"""Decomposition and series/parallel reduction against brute-force path enumeration."""
+
+from __future__ import annotations
+
+import itertools
+
+import networkx as nx
+import numpy as np
+import pytest
+
+from collabassess.engine import evaluate_plan
+from collabassess.plan.reduce import END, START, build_graph, reduce_structure
+from collabassess.plan.structure import PlanStructure, StructureError
+from collabassess.spec.load import load_spec, load_spec_text
+from tests.conftest import SPECS
+
+
+def structure(lanes: dict[str, list[str]], coordination=()) -> PlanStructure:
+    return PlanStructure(tuple((k, tuple(v)) for k, v in lanes.items()),
+                         tuple(tuple(g) for g in coordination))
+
+
+def test_proper_decomposition_of_one_lane() -> None:
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        n = int(rng.integers(1, 30))
+        actions = [f"A{i}" for i in range(n)]
+        detection = {a for a in actions[:-1] if rng.random() < 0.3}
+        red = reduce_structure(structure({"arm": actions}), detection.__contains__)
+        assert len(red.segments) == len(detection) + 1
+        flat = [a for s in red.segments for a in s.actions]
+        assert flat == actions  # disjoint, covering, in order
+        for seg in red.segments[:-1]:
+            assert seg.actions[-1] in detection
+            assert not set(seg.actions[:-1]) & detection
+
+
+def test_figure_3_4_equivalent_subplan() -> None:
+    spec = load_spec(SPECS / "rrc-internal.yaml")
+    plan = evaluate_plan(spec, "R2")
+    t = {a: act.time for a, act in spec.model.actions.items()}
+    r = {a: act.success for a, act in spec.model.actions.items()}
+    group = plan.groups[0]
+    assert [set(s.actions) for s in group.reduction.segments] == [
+        {"A1", "A2", "A3", "A4", "A5"}, {"A6", "A7", "A8", "A9", "A10"}]
+    assert group.tau[0, 0] == pytest.approx(t["A1"] + t["A5"] + max(t["A2"] + t["A3"], t["A4"]))
+    assert group.r[0, 0] == pytest.approx(r["A1"] * r["A2"] * r["A3"] * r["A4"] * r["A5"])
+
+
+def test_figure_3_13_mapping_gives_four_states() -> None:
+    text = """version: 1
+task: {name: fig-3.13}
+agents: {R: {type: robot, manipulators: [arm]}}
+actions:
+  A0: {kind: setup, time: 1}
+  A5: {kind: troubleshooting, time: 5}
+  A1: {time: 1}
+  A2: {time: 1, success: 0.9, detection: true}
+  A3: {time: 1}
+  A4: {time: 1}
+task_plans: {P: {agent: R, sequence: [A1, A2, A3, A4]}}
+"""
+    from collabassess.results import variant_results
+
+    plan = evaluate_plan(load_spec_text(text), "P")
+    (result,) = variant_results(plan)
+    assert len(result.subplans) == 2
+    assert result.states == ["S0", "S1", "S2", "S3"]
+
+
+@pytest.mark.parametrize(("plan_id", "subplans"), [("RD-T1", 4), ("RD-T2", 4),
+                                                   ("RS-T1", 5), ("RS-T2", 5)])
+def test_peg_in_hole_plans_have_thesis_shape(plan_id: str, subplans: int) -> None:
+    from collabassess.results import variant_results
+
+    plan = evaluate_plan(load_spec(SPECS / "pih.yaml"), plan_id)
+    for result in variant_results(plan):
+        assert len(result.subplans) == subplans
+        assert len(result.states) == subplans + 2
+
+
+def brute_force(lanes, coordination, times, successes, detection):
+    """Oracle: cut points by path enumeration, segment time as max over all paths."""
+    s = structure(lanes, coordination)
+    graph = build_graph(s)
+    paths = list(nx.all_simple_paths(graph, START, END))
+    common = set.intersection(*(set(p) for p in paths))
+    order = list(nx.topological_sort(graph))
+    cuts = []
+    for node in order:
+        if node not in common or node in (START, END):
+            continue
+        members = graph.nodes[node].get("members", (node,))
+        if any(detection(m) for m in members):
+            cuts.append(node)
+    bounds = [START, *cuts, END]
+    out = []
+    for a, b in itertools.pairwise(bounds):
+        best = 0.0
+        nodes: set[str] = set()
+        for path in nx.all_simple_paths(graph, a, b):
+            inner = [n for n in path[1:] if n in times]
+            nodes |= set(inner)
+            best = max(best, sum(times[n] for n in inner))
+        out.append((best, float(np.prod([successes[n] for n in nodes]))))
+    return out
+
+
+def test_reduction_matches_brute_force_on_random_two_lane_plans() -> None:
+    rng = np.random.default_rng(17)
+    checked = 0
+    for _ in range(300):
+        n_joint = int(rng.integers(0, 3))
+        joints = [f"J{i}" for i in range(n_joint)]
+        left = [f"L{i}" for i in range(int(rng.integers(1, 5)))]
+        right = [f"R{i}" for i in range(int(rng.integers(1, 5)))]
+        for j in joints:
+            left.insert(int(rng.integers(0, len(left) + 1)), j)
+            right.insert(int(rng.integers(0, len(right) + 1)), j)
+        left = sorted(left, key=lambda a: (joints.index(a) if a in joints else -1, 0)) \
+            if False else left
+        coordination = []
+        lonely_l = [a for a in left if a not in joints]
+        lonely_r = [a for a in right if a not in joints]
+        if lonely_l and lonely_r and rng.random() < 0.5:
+            coordination.append([str(rng.choice(lonely_l)), str(rng.choice(lonely_r))])
+        actions = set(left) | set(right)
+        detection_set = {a for a in actions if rng.random() < 0.35}
+        times = {a: float(rng.uniform(0.1, 5)) for a in actions}
+        succ = {a: float(rng.uniform(0.5, 1)) if a in detection_set else 1.0 for a in actions}
+        s = structure({"left": left, "right": right}, coordination)
+        try:
+            red = reduce_structure(s, detection_set.__contains__)
+        except StructureError:
+            continue  # inconsistent joint order or empty last part: refused, tested elsewhere
+        expected = brute_force({"left": left, "right": right}, coordination, times, succ,
+                               detection_set.__contains__)
+        t_arr = {a: np.array([v]) for a, v in times.items()}
+        s_arr = {a: np.array([v]) for a, v in succ.items()}
+        from collabassess.plan.reduce import segment_information
+
+        tau, r = segment_information(red, t_arr, s_arr)
+        assert len(expected) == tau.shape[1]
+        for j, (t_exp, r_exp) in enumerate(expected):
+            assert tau[0, j] == pytest.approx(t_exp, rel=1e-12)
+            assert r[0, j] == pytest.approx(r_exp, rel=1e-12)
+        checked += 1
+    assert checked > 100
+
+
+def test_cycle_is_named_with_its_path() -> None:
+    s = structure({"left": ["A", "B"], "right": ["B", "A"]})
+    with pytest.raises(StructureError) as info:
+        reduce_structure(s, lambda a: False)
+    assert info.value.code == "plan-cycle"
+    assert "A" in info.value.message and "B" in info.value.message
