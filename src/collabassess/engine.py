@@ -329,7 +329,7 @@ class Evaluation:
 def evaluate_spec(spec: Spec, task_plans: list[str] | None = None,
                   variant_filter: Mapping[str, bool] | None = None) -> Evaluation:
     """Evaluate the spec's task plans (all, or those named)."""
-    names = list(spec.model.task_plans) if not task_plans else task_plans
+    names = task_plans if task_plans else list(spec.model.task_plans)
     unknown = [n for n in names if n not in spec.model.task_plans]
     if unknown:
         raise SpecInvalid([Diagnostic(spec.file, 0, 0, (), "unknown-task-plan",

@@ -167,13 +167,13 @@ def dominance(evaluation: Evaluation) -> dict[str, Any]:
     ``ratio_to_best`` is best APR of the overall best plan divided by the plan's
     best: how many times more products the leading configuration makes.
     """
-    best = {}
+    best: dict[str, dict[str, Any]] = {}
     for plan in evaluation.plans:
         i = int(np.argmax(plan.apr))
         best[plan.plan_id] = {"apr": float(plan.apr[i]), "variant": plan.variant_dict(i)}
-    top = max((b["apr"] for b in best.values()), default=0.0)
+    top = max((float(b["apr"]) for b in best.values()), default=0.0)
     ratio = {k: (top / v["apr"] if v["apr"] > 0 else math.inf) for k, v in best.items()}
-    leader = max(best, key=lambda k: best[k]["apr"]) if best else None
+    leader = max(best, key=lambda k: float(best[k]["apr"])) if best else None
     return {"best": best, "leader": leader, "ratio_to_best": ratio}
 
 

@@ -13,7 +13,7 @@ SCHEMA_ID = "https://collabassess.dev/schema/v1/collabassess.schema.json"
 def spec_json_schema() -> dict[str, Any]:
     schema = SpecModel.model_json_schema(by_alias=True)
     return {"$schema": "https://json-schema.org/draft/2020-12/schema", "$id": SCHEMA_ID,
-            "title": "collabassess spec v1", **schema}
+            **schema, "title": "collabassess spec v1"}
 
 
 def spec_json_schema_text() -> str:

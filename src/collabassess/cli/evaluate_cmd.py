@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from enum import Enum
+from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
@@ -12,7 +12,7 @@ from collabassess.cli.errors import EXIT_OK, UsageProblem, run_command
 from collabassess.cli.output import emit
 
 
-class EvaluationFormat(str, Enum):
+class EvaluationFormat(StrEnum):
     table = "table"
     json = "json"
     csv = "csv"

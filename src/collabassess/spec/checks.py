@@ -72,7 +72,8 @@ def _strategy_findings(spec: Spec) -> list[Diagnostic]:
                                             effect.success, effect.failure_scale)):
                     out.append(spec.diagnostic(path, "effect-empty",
                                                f"this change of {effect.change!r} changes nothing",
-                                               "add time, time_delta, time_scale, success or failure_scale"))
+                                               "add time, time_delta, time_scale, success "
+                                               "or failure_scale"))
                 if effect.time is not None and (effect.time_delta is not None
                                                 or effect.time_scale is not None):
                     out.append(spec.diagnostic(path, "effect-conflict",

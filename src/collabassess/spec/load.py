@@ -63,10 +63,9 @@ def _path_in_data(loc: tuple[Any, ...], data: Any) -> KeyPath:
         in_effect_list = len(path) >= 2 and path[-2] == "effects" and depth == len(path)
         if in_effect_list and part in EFFECT_KINDS and depth + 1 < len(loc):
             continue
-        if isinstance(node, dict) and part in node:
-            path.append(part)
-            node = node[part]
-        elif isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node):
+        in_dict = isinstance(node, dict) and part in node
+        in_list = isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node)
+        if in_dict or in_list:
             path.append(part)
             node = node[part]
         elif isinstance(node, dict) and part == "with_" and "with" in node:

@@ -128,7 +128,8 @@ def _scalar_value(event: Any) -> Any:
     if kind == "str":
         return event.value
     value = _resolve_plain(event.value)
-    expected = {"int": int, "float": (int, float), "bool": bool, "null": type(None)}.get(kind)
+    expected: Any = {"int": int, "float": (int, float), "bool": bool,
+                     "null": type(None)}.get(kind)
     if expected is None or not isinstance(value, expected) or (
             kind in {"int", "float"} and isinstance(value, bool)):
         raise _Unusable(line, column, "yaml-tag",

@@ -1,0 +1,94 @@
+"""Economics against hand-written sums and numpy-financial identities."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy_financial as npf
+import pytest
+
+from collabassess.economics.cashflow import (
+    EconomicInputs,
+    annuity_factor,
+    capital_recovery_factor,
+    cash_flow_per_second,
+    discounted_payback,
+    failure_flow_cost,
+    irr,
+    present_value,
+)
+from collabassess.engine import evaluate_spec
+from collabassess.spec.load import load_spec
+from tests.conftest import SPECS
+
+INPUTS = EconomicInputs(profit_per_product=3.5, system_cost_per_second=0.004,
+                        investment=120_000, interest_rate=0.005, periods=36,
+                        seconds_per_period=576_000, currency="SGD")
+
+
+def test_present_value_is_the_sum_of_n_plus_one_discounted_terms() -> None:
+    flow = 0.12
+    by_hand = sum(flow * 576_000 / 1.005 ** t for t in range(37))
+    assert float(present_value(flow, INPUTS)) == pytest.approx(by_hand, rel=1e-13)
+    assert annuity_factor(0.0, 5) == 6.0
+
+
+def test_cash_flow_uses_one_minus_product() -> None:
+    r = np.array([0.99, 0.9, 1.0])
+    costs = np.array([0.1, 0.2, 0.3])
+    flow = cash_flow_per_second(0.04, r, costs, 0.0, INPUTS)
+    assert float(flow) == pytest.approx(0.04 * 3.5 - (0.004 + 0.01 * 0.1 + 0.1 * 0.2))
+
+
+def test_failure_flow_cost_charges_each_failure() -> None:
+    pi = np.array([0.01, 0.3, 0.6, 0.09])
+    tau = np.array([2.0, 4.0])
+    r = np.array([0.9, 0.8])
+    cost = np.array([1.0, 2.0])
+    expected = 0.3 * 0.1 / 2.0 * 1.0 + 0.6 * 0.2 / 4.0 * 2.0
+    assert float(failure_flow_cost(pi, tau, r, cost)) == pytest.approx(expected)
+
+
+def test_irr_zeroes_the_npv() -> None:
+    flow = 0.05
+    rate = irr(flow, INPUTS)
+    flows = np.full(37, flow * 576_000)
+    flows[0] -= INPUTS.investment
+    assert float(npf.npv(rate, flows)) == pytest.approx(0.0, abs=1e-6 * INPUTS.investment)
+
+
+def test_capital_recovery_factor_matches_pmt() -> None:
+    crf = capital_recovery_factor(0.005, 36)
+    assert crf == pytest.approx(-npf.pmt(0.005, 36, 1.0))
+    assert capital_recovery_factor(0.0, 4) == 0.25
+
+
+def test_discounted_payback_against_a_running_sum() -> None:
+    for flow in (0.001, 0.01, 0.2):
+        per = flow * 576_000
+        cum, t = 0.0, 0
+        while t <= 36:
+            step = per / 1.005 ** t
+            if cum + step >= INPUTS.investment:
+                expected = t - 1 + (INPUTS.investment - cum) / step
+                break
+            cum += step
+            t += 1
+        else:
+            expected = math.nan
+        got = float(discounted_payback(flow, INPUTS)[0])
+        if math.isnan(expected):
+            assert math.isnan(got)
+        else:
+            assert got == pytest.approx(max(expected, 0.0))
+
+
+def test_spec_economics_end_to_end() -> None:
+    evaluation = evaluate_spec(load_spec(SPECS / "pih.yaml"), ["RD-T1"])
+    plan = evaluation.plans[0]
+    flow = plan.economics["cash_flow_per_second"]
+    assert np.allclose(plan.economics["present_value"],
+                       flow * 576_000 * sum(1.005 ** -t for t in range(37)), rtol=1e-12)
+    assert np.allclose(plan.economics["net_present_value"],
+                       plan.economics["present_value"] - 120_000)
