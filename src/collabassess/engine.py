@@ -199,6 +199,9 @@ def evaluate_plan(spec: Spec, plan_id: str,
         A located finding that only shows up on a variant (cycle, empty or
         zero-time sub-plan, a bad effect).
     """
+    if not variant_filter and plan_id in spec.checked_evaluations:
+        cached: PlanEvaluation = spec.checked_evaluations[plan_id]
+        return cached
     model = spec.model
     try:
         resolved = resolve_plan(model, plan_id)

@@ -86,18 +86,18 @@ def _reach_probabilities(r: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.concatenate([ones, np.cumprod(r[..., :-1], axis=-1)], axis=-1)
 
 
-def _one_minus_product(r: NDArray[np.float64]) -> NDArray[np.float64]:
-    """1 - prod r along the last axis, without cancellation when prod r is near 1."""
-    with np.errstate(divide="ignore"):
-        return -np.expm1(np.sum(np.log1p(r - 1.0), axis=-1))
+def _failure_probability(reach: NDArray[np.float64],
+                         r: NDArray[np.float64]) -> NDArray[np.float64]:
+    """1 - P_m = sum_{k<m} P_k (1 - r_k): a sum of non-negative terms, so no cancellation."""
+    return np.einsum("...k,...k->...", reach[..., :-1], 1.0 - r[..., :-1])
 
 
 def attempt_time(tau: NDArray[np.float64], r: NDArray[np.float64], setup_time: ArrayLike,
                  troubleshooting_time: ArrayLike) -> NDArray[np.float64]:
     """E[attempt] = sum_j P_j tau_j + (1 - P_m)(tR + t0), in s; vectorised over leading axes."""
     reach = _reach_probabilities(r)
-    failure = _one_minus_product(r[..., :-1])
-    return np.sum(reach * tau, axis=-1) + failure * (
+    failure = _failure_probability(reach, r)
+    return np.einsum("...k,...k->...", reach, tau) + failure * (
         np.asarray(troubleshooting_time) + np.asarray(setup_time))
 
 
@@ -116,8 +116,11 @@ def apr_closed_form(tau: ArrayLike, r: ArrayLike, setup_time: ArrayLike,
     """
     tau_a = np.asarray(tau, dtype=float)
     r_a = np.asarray(r, dtype=float)
-    good = np.prod(r_a, axis=-1)
-    return good / attempt_time(tau_a, r_a, setup_time, troubleshooting_time)
+    reach = _reach_probabilities(r_a)
+    good = reach[..., -1] * r_a[..., -1]
+    attempt = np.einsum("...k,...k->...", reach, tau_a) + _failure_probability(reach, r_a) * (
+        np.asarray(troubleshooting_time) + np.asarray(setup_time))
+    return good / attempt
 
 
 def stationary_closed_form(params: ChainParameters) -> NDArray[np.float64]:
@@ -131,7 +134,7 @@ def stationary_closed_form_batch(tau: NDArray[np.float64], r: NDArray[np.float64
                                  troubleshooting_time: ArrayLike) -> NDArray[np.float64]:
     """Vectorised :func:`stationary_closed_form` for arrays of shape (n, m) -> (n, m + 2)."""
     reach = _reach_probabilities(r)
-    failure = _one_minus_product(r[..., :-1])
+    failure = _failure_probability(reach, r)
     t0 = np.broadcast_to(np.asarray(setup_time, dtype=float), failure.shape)
     t_r = np.broadcast_to(np.asarray(troubleshooting_time, dtype=float), failure.shape)
     occupancy = np.concatenate(

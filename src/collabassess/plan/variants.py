@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -249,8 +248,12 @@ def variant_matrix(factor_count: int) -> NDArray[np.bool_]:
     """All 2^k on/off rows, first factor slowest and "on" first (thesis label order)."""
     if factor_count == 0:
         return np.ones((1, 0), dtype=bool)
-    rows = itertools.product((True, False), repeat=factor_count)
-    return np.array(list(rows), dtype=bool).reshape(-1, factor_count)
+    if factor_count > 24:
+        raise ValueError(f"{factor_count} factors give 2^{factor_count} variants; at most 24")
+    # Row i sets the bits of (2^k - 1 - i), most significant bit for the first factor.
+    code = (1 << factor_count) - 1 - np.arange(1 << factor_count, dtype=np.int64)
+    shifts = np.arange(factor_count - 1, -1, -1, dtype=np.int64)
+    return ((code[:, None] >> shifts[None, :]) & 1).astype(bool)
 
 
 def is_structural(effect: object) -> bool:

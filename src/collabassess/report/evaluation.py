@@ -42,6 +42,15 @@ CSV_ECONOMICS = ["cash_flow_per_second", "present_value", "net_present_value",
                  "discounted_payback_periods"]
 
 
+def _floats(values: np.ndarray) -> list[str]:
+    """Shortest round-trip text of each value; empty for NaN and infinities."""
+    text = list(map(repr, values.tolist()))
+    if not np.all(np.isfinite(values)):
+        for i in np.flatnonzero(~np.isfinite(values)):
+            text[i] = ""
+    return text
+
+
 def render_csv(evaluation: Evaluation) -> str:
     """One row per task plan and variant: task_plan, factor columns (on/off), apr, the rest.
 
@@ -71,16 +80,14 @@ def render_csv(evaluation: Evaluation) -> str:
                   for i, f in enumerate(plan.factors)}
         columns: list[Any] = [[plan.plan_id] * n]
         columns += [levels[f].tolist() if f in levels else [""] * n for f in factors]
-        columns += [[repr(float(v)) for v in plan.apr],
-                    [repr(float(v)) for v in plan.apr * 3600.0],
-                    [repr(float(v)) for v in success], [repr(float(v)) for v in total],
-                    count.tolist(), pattern.tolist()]
+        columns += [_floats(plan.apr), _floats(plan.apr * 3600.0), _floats(success),
+                    _floats(total), list(map(str, count.tolist())), pattern.tolist()]
         if has_econ:
             for key in CSV_ECONOMICS:
                 values = plan.economics.get(key)
-                columns.append([repr(float(v)) if np.isfinite(v) else "" for v in values]
-                               if values is not None else [""] * n)
-        writer.writerows(zip(*columns, strict=True))
+                columns.append(_floats(values) if values is not None else [""] * n)
+        # Ids are restricted to letters, digits, '_' and '-', so no field needs quoting.
+        out.write("".join(",".join(row) + "\n" for row in zip(*columns, strict=True)))
     return out.getvalue()
 
 

@@ -108,6 +108,7 @@ def _plan_findings(spec: Spec) -> list[Diagnostic]:
     for plan_id, plan in spec.model.task_plans.items():
         try:
             evaluation = evaluate_plan(spec, plan_id)
+            spec.checked_evaluations[plan_id] = evaluation
         except SpecInvalid as exc:
             out.extend(exc.diagnostics)
             continue

@@ -5,7 +5,7 @@ from __future__ import annotations
 import difflib
 import types
 import typing
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +22,9 @@ class Spec:
 
     model: SpecModel
     source: YamlDocument
+    #: Full evaluations made while checking, reused by evaluate (keyed by plan id).
+    checked_evaluations: dict[str, Any] = field(default_factory=dict, compare=False,
+                                                repr=False)
 
     @property
     def file(self) -> str:
