@@ -5,10 +5,14 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from collabassess.diagnostics import Diagnostic, SpecInvalid, SpecUnusable
 from collabassess.engine import Evaluation, evaluate_spec
 from collabassess.spec.load import Spec, load_spec
+
+if TYPE_CHECKING:
+    from collabassess.analysis.whatif import WhatIf
 
 
 @dataclass
@@ -42,3 +46,35 @@ def evaluate(spec: Spec | str | Path, task_plans: list[str] | None = None,
     if not isinstance(spec, Spec):
         spec = load_spec(spec)
     return evaluate_spec(spec, task_plans, variant)
+
+
+def whatif_for_spec(spec: Spec | str | Path, task_plan: str, subplan_index: int, *,
+                    variant: str | Mapping[str, bool] | None = None,
+                    success: float | None = None, max_delta: float | None = None) -> WhatIf:
+    """The new-strategy estimate on one variant of a task plan (unnamed factors are off)."""
+    from collabassess.analysis.ttest import AnalysisError
+    from collabassess.analysis.whatif import whatif
+    from collabassess.engine import parse_variant_filter
+
+    if not isinstance(spec, Spec):
+        spec = load_spec(spec)
+    if task_plan not in spec.model.task_plans:
+        raise AnalysisError(f"no task plan {task_plan!r}; task plans: "
+                            f"{', '.join(spec.model.task_plans)}")
+    try:
+        chosen = parse_variant_filter(variant) if isinstance(variant, str) else dict(
+            variant or {})
+    except ValueError as exc:
+        raise AnalysisError(f"--variant: {exc}") from None
+    factors = spec.model.task_plans[task_plan].factors
+    unknown = [f for f in chosen if f not in factors]
+    if unknown:
+        raise AnalysisError(f"{unknown[0]!r} is not a factor of {task_plan!r} "
+                            f"(factors: {', '.join(factors) or 'none'})")
+    full = {f: chosen.get(f, False) for f in factors}
+    evaluation = evaluate_spec(spec, [task_plan], full or None)
+    plan = evaluation.plans[0]
+    group, k = plan.group_of(0)
+    return whatif(group.tau[k], group.r[k], float(group.setup_time[k]),
+                  float(group.troubleshooting_time[k]), subplan_index, success, max_delta,
+                  task_plan=task_plan, variant=full)

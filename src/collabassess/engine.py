@@ -23,6 +23,7 @@ from collabassess.economics.cashflow import (
     discounted_payback,
     failure_flow_cost,
 )
+from collabassess.levels import parse_level
 from collabassess.markov.chain import apr_closed_form, stationary_closed_form_batch
 from collabassess.plan.pattern import derive_pattern, system_types
 from collabassess.plan.reduce import Reduction, reduce_structure, segment_information
@@ -127,25 +128,7 @@ def parse_variant_filter(text: str) -> dict[str, bool]:
     return out
 
 
-_ON = {"1", "+", "true", "on", "yes", "+1"}
-_OFF = {"0", "-", "\u2212", "false", "off", "no", "-1"}
-
-
-def parse_level(value: object) -> bool | None:
-    """Read a factor level written 1/0, +/-, true/false, on/off or yes/no."""
-    if isinstance(value, bool):
-        return value
-    text = str(value).strip().lower()
-    if text.endswith(".0"):
-        text = text[:-2]
-    if text in _ON:
-        return True
-    if text in _OFF:
-        return False
-    return None
-
-
-def _information(spec: Spec, resolved: ResolvedPlan, actions: list[str],
+def variant_information(spec: Spec, resolved: ResolvedPlan, actions: list[str],
                  variants: NDArray[np.bool_]) -> Information:
     """Times and success rates per action for a batch of variants (change effects applied)."""
     n = variants.shape[0]
@@ -260,7 +243,7 @@ def _evaluate_group(spec: Spec, resolved: ResolvedPlan, enabled: tuple[str, ...]
     except StructureError as exc:
         raise StructureError(("task_plans", resolved.plan_id, *exc.path), exc.code,
                              exc.message, exc.hint) from None
-    times, succ = _information(spec, resolved, structure.actions(), variants)
+    times, succ = variant_information(spec, resolved, structure.actions(), variants)
     tau, r = segment_information(reduction, times, succ)
     zero = np.argwhere(tau <= 0)
     if zero.size:

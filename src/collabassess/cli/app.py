@@ -34,11 +34,19 @@ def _root(
 
 
 def _register() -> None:
-    from collabassess.cli import evaluate_cmd, schema_cmd, validate_cmd
+    from collabassess.cli import (
+        anova_cmd,
+        compare_cmd,
+        evaluate_cmd,
+        schema_cmd,
+        ttest_cmd,
+        validate_cmd,
+        whatif_cmd,
+    )
 
-    validate_cmd.register(app)
-    evaluate_cmd.register(app)
-    schema_cmd.register(app)
+    for module in (validate_cmd, evaluate_cmd, whatif_cmd, anova_cmd, ttest_cmd, compare_cmd,
+                   schema_cmd):
+        module.register(app)
 
 
 _register()

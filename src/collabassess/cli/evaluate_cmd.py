@@ -32,10 +32,46 @@ def evaluate(
         "--task-plan", "-t", help="Only this task plan (repeatable).")] = None,
     variant: Annotated[str | None, typer.Option(
         "--variant", help="Only matching variants, e.g. SA=on,SB=off.")] = None,
+    data: Annotated[Path | None, typer.Option(
+        "--data", help="Experiment CSV (one row per executed action): evaluate each "
+                       "experiment from its measurements.")] = None,
+    subplan_times: Annotated[Path | None, typer.Option(
+        "--subplan-times", help="With --data: write one row per episode and sub-plan here.")
+    ] = None,
 ) -> None:
-    """Evaluate every task plan and strategy variant of a spec."""
+    """Evaluate every task plan and strategy variant of a spec (or measured experiments)."""
+    if data is not None:
+        raise typer.Exit(run_command(lambda: _evaluate_data(
+            spec, data, output_format.value, output, force, subplan_times)))
+    if subplan_times is not None:
+        raise typer.Exit(run_command(lambda: _usage("--subplan-times needs --data")))
     raise typer.Exit(run_command(lambda: _evaluate(spec, output_format.value, output, force,
                                                    task_plan, variant)))
+
+
+def _usage(message: str) -> int:
+    raise UsageProblem(message)
+
+
+def _evaluate_data(spec_path: Path | None, data: Path, output_format: str,
+                   output: Path | None, force: bool, subplan_times: Path | None) -> int:
+    from collabassess.data.experiments import measure_experiments
+    from collabassess.report import measured
+    from collabassess.resources import bundled_spec_path
+    from collabassess.spec.load import load_spec
+
+    spec = load_spec(spec_path if spec_path is not None else bundled_spec_path())
+    study = measure_experiments(spec, data)
+    renderers = {
+        "json": lambda: measured.measured_json(study, spec.file),
+        "csv": lambda: measured.measured_csv(study),
+        "markdown": lambda: measured.measured_markdown(study, spec.file),
+        "table": lambda: measured.measured_table(study, spec.file),
+    }
+    if subplan_times is not None:
+        emit(measured.subplan_times_csv(study), subplan_times, force=force)
+    emit(renderers[output_format](), output, force=force)
+    return EXIT_OK
 
 
 def _evaluate(spec_path: Path | None, output_format: str, output: Path | None, force: bool,

@@ -1,0 +1,46 @@
+"""``collabassess compare``: group means, percent differences and dominance of the best rows."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from collabassess.cli.errors import EXIT_OK, run_command
+from collabassess.cli.output import emit
+from collabassess.cli.ttest_cmd import TextOrJson
+
+
+def compare(
+    csv: Annotated[Path, typer.Argument(help="CSV with one row per run or experiment.")],
+    by: Annotated[str, typer.Option("--by", help="Column that names the groups.")],
+    response: Annotated[str, typer.Option("--response")] = "apr",
+    where: Annotated[list[str] | None, typer.Option("--where", help="COL=V filter.")] = None,
+    reference: Annotated[str | None, typer.Option(
+        "--reference", help="Group the others are compared with (default: the first).")
+    ] = None,
+    cost_ratio: Annotated[float | None, typer.Option(
+        "--cost-ratio", help="How many times more the other configuration costs.")] = None,
+    output_format: Annotated[TextOrJson, typer.Option("--format", "-f")] = TextOrJson.text,
+    output: Annotated[Path | None, typer.Option("--output", "-o")] = None,
+    force: Annotated[bool, typer.Option("--force")] = False,
+) -> None:
+    """Compare groups: means, % difference to the reference, best rows and their ratio."""
+
+    def body() -> int:
+        from collabassess.analysis.frontend import compare_table
+        from collabassess.report.analysis import clean_json, compare_text
+
+        result = compare_table(csv, response, by, where=where or (), reference=reference,
+                               cost_ratio=cost_ratio)
+        text = clean_json(result.to_dict()) if output_format is TextOrJson.json else \
+            compare_text(result)
+        emit(text, output, force=force)
+        return EXIT_OK
+
+    raise typer.Exit(run_command(body))
+
+
+def register(app: typer.Typer) -> None:
+    app.command("compare")(compare)

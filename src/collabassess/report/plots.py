@@ -1,0 +1,103 @@
+"""PNG plots with matplotlib (imported only here, with the non-interactive Agg backend)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from collabassess.analysis.anova import AnovaResult
+from collabassess.analysis.whatif import WhatIf
+
+
+def _pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def anova_plots(result: AnovaResult, folder: Path, prefix: str = "") -> list[Path]:
+    """Half-normal plot and Pareto chart of the effects, and main-effect plots."""
+    from scipy import stats
+
+    plt = _pyplot()
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+    effects = np.array([t.effect for t in result.terms])
+    names = [t.term for t in result.terms]
+    order = np.argsort(np.abs(effects))
+    m = len(effects)
+    quantiles = stats.halfnorm.ppf((np.arange(1, m + 1) - 0.5) / m)
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    ax.scatter(np.abs(effects[order]), quantiles)
+    for x, y, label in zip(np.abs(effects[order]), quantiles, np.array(names)[order],
+                           strict=True):
+        ax.annotate(label, (x, y), textcoords="offset points", xytext=(4, 2), fontsize=8)
+    ax.set_xlabel(f"|effect| on {result.response}")
+    ax.set_ylabel("half-normal quantile")
+    ax.set_title("Half-normal plot of effects")
+    path = folder / f"{prefix}half_normal.png"
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    written.append(path)
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    desc = order[::-1]
+    ax.barh(np.array(names)[desc][::-1], np.abs(effects[desc])[::-1])
+    if result.lenth:
+        ax.axvline(result.lenth["margin_of_error"], color="red", linestyle="--",
+                   label="Lenth margin of error")
+        ax.legend()
+    ax.set_xlabel(f"|effect| on {result.response}")
+    ax.set_title("Pareto chart of effects")
+    path = folder / f"{prefix}pareto.png"
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    written.append(path)
+    mains = [t for t in result.terms if ":" not in t.term]
+    fig, axes = plt.subplots(1, max(len(mains), 1), figsize=(3 * max(len(mains), 1), 3.5),
+                             sharey=True, squeeze=False)
+    for ax, term in zip(axes[0], mains, strict=False):
+        ax.plot(["off", "on"], [term.mean_off, term.mean_on], marker="o")
+        ax.set_title(term.term)
+    axes[0][0].set_ylabel(f"mean {result.response}")
+    fig.suptitle("Main effects")
+    path = folder / f"{prefix}main_effects.png"
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    written.append(path)
+    return written
+
+
+def whatif_plot(result: WhatIf, path: Path) -> Path:
+    """APR against extra time, and the cost-effective region in the (dt, r) plane."""
+    plt = _pyplot()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 4))
+    dt = [p["delta_t"] for p in result.curve]
+    left.plot(dt, [p["apr"] for p in result.curve], label=f"r = {result.success_new:.3g}")
+    left.axhline(result.apr_base, color="grey", linestyle="--", label="base APR")
+    if result.breakeven_delta_t > 0:
+        left.axvline(result.breakeven_delta_t, color="red", linestyle=":",
+                     label=f"break-even {result.breakeven_delta_t:.3g} s")
+    left.set_xlabel(f"extra time on {result.subplan} (s)")
+    left.set_ylabel("APR (1/s)")
+    left.legend()
+    r = [p["success"] for p in result.region]
+    bound = [max(p["breakeven_delta_t"], 0.0) for p in result.region]
+    right.fill_between(r, 0, bound, alpha=0.3, label="cost-effective")
+    right.plot(r, bound, color="C0")
+    right.set_xlabel(f"success rate of {result.subplan}")
+    right.set_ylabel("extra time (s)")
+    right.set_title("cost-effective region")
+    right.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

@@ -1,0 +1,273 @@
+"""t-tests, factorial ANOVA, comparisons and what-if against published values and oracles."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from collabassess.analysis.anova import factorial_anova, round_half_up
+from collabassess.analysis.compare import compare_groups
+from collabassess.analysis.ttest import AnalysisError, from_stats, paired, two_sample
+from collabassess.analysis.whatif import whatif
+from collabassess.markov.chain import apr_closed_form
+from tests.conftest import run_cli
+
+# --- t-tests ---------------------------------------------------------------------------
+
+
+def test_table_4_4_sp3_differs() -> None:
+    result = from_stats(8.211, 0.241, 50, 6.791, 0.202, 50)
+    assert result.p < 1e-5 and result.verdict == "differs"
+
+
+def test_table_4_4_sp4_one_sided_reproduces_published_p() -> None:
+    # The thesis reports p = 0.411407; from the rounded statistics only a one-sided
+    # test comes close (two-sided gives about 0.83).
+    result = from_stats(1.801, 0.065, 50, 1.798, 0.074, 50, alternative="greater")
+    assert result.p == pytest.approx(0.415, abs=0.002)
+    assert from_stats(1.801, 0.065, 50, 1.798, 0.074, 50).p == pytest.approx(0.83, abs=0.01)
+    assert "one population" in result.verdict
+
+
+def test_student_and_welch_against_hand_formulas() -> None:
+    rng = np.random.default_rng(1)
+    a, b = rng.normal(5, 1, 12), rng.normal(5.8, 2, 9)
+    student = two_sample(a, b)
+    sp = math.sqrt(((11) * a.var(ddof=1) + 8 * b.var(ddof=1)) / 19)
+    se = sp * math.sqrt(1 / 12 + 1 / 9)
+    t = (a.mean() - b.mean()) / se
+    assert student.t == pytest.approx(t) and student.df == 19
+    assert student.p == pytest.approx(2 * stats.t.sf(abs(t), 19))
+    half = stats.t.ppf(0.975, 19) * se
+    assert student.ci == pytest.approx((a.mean() - b.mean() - half, a.mean() - b.mean() + half))
+    assert student.cohen_d == pytest.approx((a.mean() - b.mean()) / sp)
+    welch = two_sample(a, b, welch=True)
+    va, vb = a.var(ddof=1) / 12, b.var(ddof=1) / 9
+    df = (va + vb) ** 2 / (va**2 / 11 + vb**2 / 8)
+    assert welch.df == pytest.approx(df)
+    assert welch.p == pytest.approx(stats.ttest_ind(a, b, equal_var=False).pvalue)
+
+
+def test_paired_against_hand_formula() -> None:
+    rng = np.random.default_rng(2)
+    a = rng.normal(300, 100, 20)
+    b = a * 0.3 + rng.normal(0, 20, 20)
+    result = paired(a, b, alpha=0.01)
+    d = a - b
+    t = d.mean() / (d.std(ddof=1) / math.sqrt(20))
+    assert result.t == pytest.approx(t) and result.df == 19
+    half = stats.t.ppf(0.995, 19) * d.std(ddof=1) / math.sqrt(20)
+    assert result.ci == pytest.approx((d.mean() - half, d.mean() + half))
+
+
+def test_ttest_cli_formats_and_paired_errors(tmp_path: Path) -> None:
+    csv = tmp_path / "study.csv"
+    lines = ["participant,method,time"]
+    for i in range(6):
+        lines += [f"p{i},pendant,{300 + 10 * i}", f"p{i},vive,{80 + 3 * i}"]
+    csv.write_text("\n".join(lines) + "\n")
+    out = run_cli("ttest", str(csv), "--value", "time", "--group", "method", "--a", "pendant",
+                  "--b", "vive", "--paired-by", "participant", "-f", "json")
+    assert out.returncode == 0, out.stderr
+    doc = json.loads(out.stdout)
+    assert {"test", "alternative", "t", "df", "p", "mean_a", "mean_b", "ci", "cohen_d",
+            "alpha", "verdict"} <= set(doc)
+    assert doc["test"] == "paired" and doc["df"] == 5
+    text = run_cli("ttest", str(csv), "--value", "time", "--group", "method", "--a",
+                   "pendant", "--b", "vive")
+    assert text.returncode == 0 and "verdict: differs" in text.stdout
+    csv.write_text("\n".join([*lines, "p9,pendant,310"]) + "\n")
+    bad = run_cli("ttest", str(csv), "--value", "time", "--group", "method", "--a", "pendant",
+                  "--b", "vive", "--paired-by", "participant")
+    assert bad.returncode == 2 and "only in 'pendant': p9" in bad.stderr
+    stats_out = run_cli("ttest", "--stats", "8.211,0.241,50", "--stats", "6.791,0.202,50")
+    assert stats_out.returncode == 0 and "differs" in stats_out.stdout
+    assert run_cli("ttest", "--stats", "1,2").returncode == 2
+
+
+# --- ANOVA -----------------------------------------------------------------------------
+
+RD_T1_APR = [0.0314, 0.0413, 0.0313, 0.0423, 0.0287, 0.0389, 0.0315, 0.0422]
+LEVELS_2_3 = np.array(list(itertools.product([True, False], repeat=3)))
+
+
+def test_table_4_5_t1_is_reproduced_from_rounded_aprs() -> None:
+    y = np.array([round_half_up(v, 3) for v in RD_T1_APR])
+    result = factorial_anova(y, LEVELS_2_3, ["SA", "SB", "SC"], response="apr")
+    f0 = {t.term: t.F for t in result.terms}
+    assert f0 == pytest.approx({"SA": 9, "SB": 49, "SC": 1681, "SA:SB": 25, "SA:SC": 1,
+                                "SB:SC": 1}, rel=1e-9)
+    ss = {t.term: t.sum_sq for t in result.terms}
+    assert ss["SA"] == pytest.approx(1.125e-6) and ss["SC"] == pytest.approx(2.10125e-4)
+    assert result.error["sum_sq"] == pytest.approx(1.25e-7)
+    assert result.pooled == ["SA:SB:SC"] and result.error["df"] == 1
+    assert result.f_critical == pytest.approx(161.4, abs=0.05)
+    assert [t.significant for t in result.terms] == [False, False, True, False, False, False]
+
+
+def test_montgomery_2x2_replicated_example() -> None:
+    # Montgomery, Design and Analysis of Experiments, 2^2 chemical process example:
+    # reactant concentration A, catalyst B, three replicates.
+    cells = {(False, False): [28, 25, 27], (True, False): [36, 32, 32],
+             (False, True): [18, 19, 23], (True, True): [31, 30, 29]}
+    y, levels = [], []
+    for (a, b), values in cells.items():
+        y += values
+        levels += [(a, b)] * 3
+    result = factorial_anova(np.array(y, float), np.array(levels), ["A", "B"])
+    terms = {t.term: t for t in result.terms}
+    assert terms["A"].effect == pytest.approx(8.333, abs=1e-3)
+    assert terms["B"].effect == pytest.approx(-5.0)
+    assert terms["A:B"].effect == pytest.approx(1.667, abs=1e-3)
+    assert terms["A"].sum_sq == pytest.approx(208.333, abs=1e-3)
+    assert terms["B"].sum_sq == pytest.approx(75.0)
+    assert terms["A:B"].sum_sq == pytest.approx(8.333, abs=1e-3)
+    assert result.error["sum_sq"] == pytest.approx(31.333, abs=1e-3)
+    assert result.total["sum_sq"] == pytest.approx(323.0)
+    assert pytest.approx(53.19, abs=0.01) == terms["A"].F
+    assert pytest.approx(19.15, abs=0.01) == terms["B"].F
+    assert pytest.approx(2.13, abs=0.01) == terms["A:B"].F
+
+
+def test_against_statsmodels_ols() -> None:
+    import pandas as pd
+    import statsmodels.formula.api as smf
+    from statsmodels.stats.anova import anova_lm
+
+    rng = np.random.default_rng(3)
+    levels = np.repeat(LEVELS_2_3, 3, axis=0)
+    y = 10 + 2 * levels[:, 0] - levels[:, 1] + 0.5 * levels[:, 0] * levels[:, 2] + \
+        rng.normal(0, 0.5, len(levels))
+    ours = factorial_anova(y, levels, ["A", "B", "C"])
+    frame = pd.DataFrame({"y": y, "XA": levels[:, 0].astype(int),
+                          "XB": levels[:, 1].astype(int), "XC": levels[:, 2].astype(int)})
+    fit = smf.ols("y ~ C(XA, Sum) * C(XB, Sum) * C(XC, Sum)", data=frame).fit()
+    table = anova_lm(fit, typ=2)
+    names = {"A": "C(XA, Sum)", "B": "C(XB, Sum)", "C": "C(XC, Sum)"}
+    for term in ours.terms:
+        key = ":".join(names[f] for f in term.term.split(":"))
+        assert term.sum_sq == pytest.approx(table.loc[key, "sum_sq"], rel=1e-9)
+        assert pytest.approx(table.loc[key, "F"], rel=1e-9) == term.F
+        assert term.p == pytest.approx(table.loc[key, "PR(>F)"], rel=1e-7)
+    assert ours.error["sum_sq"] == pytest.approx(table.loc["Residual", "sum_sq"], rel=1e-9)
+    # A reduced model pools the left-out terms into the residual, as statsmodels does.
+    pooled = factorial_anova(y, levels, ["A", "B", "C"], terms=[("A",), ("B",), ("A", "C")])
+    fit2 = smf.ols("y ~ C(XA, Sum) + C(XB, Sum) + C(XC, Sum) + C(XA, Sum):C(XC, Sum)",
+                   data=frame).fit()
+    assert pooled.error["df"] == 24 - 1 - 3
+    # Orthogonal design: pooling C into the error adds exactly its sum of squares.
+    assert pooled.error["sum_sq"] == pytest.approx(fit2.ssr + anova_lm(fit2, typ=2).loc[
+        "C(XC, Sum)", "sum_sq"], rel=1e-9)
+
+
+def test_lenth_pse_by_hand() -> None:
+    y = np.array([round_half_up(v, 3) for v in RD_T1_APR])
+    result = factorial_anova(y, LEVELS_2_3, ["SA", "SB", "SC"])
+    effects = []
+    x = np.where(LEVELS_2_3, 1.0, -1.0)
+    for order in (1, 2, 3):
+        for combo in itertools.combinations(range(3), order):
+            effects.append(abs((y * np.prod(x[:, combo], axis=1)).sum()) / 4)
+    s0 = 1.5 * np.median(effects)
+    pse = 1.5 * np.median([e for e in effects if e < 2.5 * s0])
+    assert result.lenth["pse"] == pytest.approx(pse)
+    assert result.lenth["margin_of_error"] == pytest.approx(stats.t.ppf(0.975, 7 / 3) * pse)
+
+
+def test_refusals_and_zero_error() -> None:
+    with pytest.raises(AnalysisError, match="unbalanced"):
+        factorial_anova(np.arange(5.0), np.array([[1, 1], [1, 0], [0, 1], [0, 0], [0, 0]],
+                                                 bool), ["A", "B"])
+    with pytest.raises(AnalysisError, match="incomplete"):
+        factorial_anova(np.arange(3.0), np.array([[1, 1], [1, 0], [0, 1]], bool), ["A", "B"])
+    with pytest.raises(AnalysisError, match="only one level"):
+        factorial_anova(np.arange(2.0), np.array([[1], [1]], bool), ["A"])
+    additive = np.array([1.0 + 2 * a + 3 * b for a, b in itertools.product([1, 0], repeat=2)])
+    result = factorial_anova(additive, np.array(list(itertools.product([True, False],
+                                                                       repeat=2))), ["A", "B"])
+    assert all(t.F is None and t.p is None for t in result.terms)
+    assert any("zero" in note for note in result.notes)
+
+
+def test_anova_cli_by_group_formats_and_plots(tmp_path: Path) -> None:
+    csv = tmp_path / "results.csv"
+    rows = ["task,SA,SB,SC,apr"]
+    t2 = [0.0305, 0.0364, 0.0302, 0.0377, 0.0287, 0.0294, 0.0250, 0.0339]
+    for task, values in (("T1", RD_T1_APR), ("T2", t2)):
+        for levels, v in zip(LEVELS_2_3, values, strict=True):
+            rows.append(",".join([task, *("+" if x else "-" for x in levels), str(v)]))
+    csv.write_text("\n".join(rows) + "\n")
+    out = run_cli("anova", str(csv), "--factors", "SA,SB,SC", "--by", "task", "--round", "3",
+                  "-f", "json", "--plot", str(tmp_path / "plots"))
+    assert out.returncode == 0, out.stderr
+    doc = json.loads(out.stdout)
+    t1 = doc["groups"]["T1"]
+    assert [round(t["F"]) for t in t1["terms"]] == [9, 49, 1681, 25, 1, 1]
+    assert {"df", "sum_sq", "mean_sq"} == set(t1["error"]) and t1["f_critical"] > 161
+    term = t1["terms"][0]
+    assert {"term", "df", "sum_sq", "mean_sq", "F", "p", "effect", "percent_contribution",
+            "mean_on", "mean_off", "percent_change", "significant"} <= set(term)
+    assert sorted(p.name for p in (tmp_path / "plots").iterdir()) == sorted(
+        f"{g}_{n}.png" for g in ("T1", "T2") for n in ("half_normal", "pareto", "main_effects"))
+    for fmt in ("text", "markdown"):
+        shown = run_cli("anova", str(csv), "--factors", "SA,SB,SC", "--where", "task=T1",
+                        "--terms", "SA,SB,SC", "-f", fmt)
+        assert shown.returncode == 0 and "SA:SB" in shown.stdout  # named as pooled
+    bad = run_cli("anova", str(csv), "--factors", "SA,SX")
+    assert bad.returncode == 2 and "'SX'" in bad.stderr and "Traceback" not in bad.stderr
+
+
+# --- compare and what-if ---------------------------------------------------------------
+
+
+def test_compare_percent_difference_and_dominance(tmp_path: Path) -> None:
+    rows = [{"configuration": c, "id": str(i)} for i, c in enumerate(["RD", "RD", "RS", "RS"])]
+    result = compare_groups(rows, [0.04, 0.03, 0.03, 0.02], "configuration", "apr",
+                            reference="RS", cost_ratio=1.5)
+    assert result.percent_difference["RD"] == pytest.approx(40.0)
+    assert result.best_ratio["RD"] == pytest.approx(0.04 / 0.03)
+    assert result.groups[0].best_row["id"] == "0"
+    assert result.verdicts["RD"].startswith("not worth it")
+    csv = tmp_path / "r.csv"
+    csv.write_text("configuration,apr\nRD,0.04\nRD,0.03\nRS,0.03\nRS,0.02\n")
+    doc = json.loads(run_cli("compare", str(csv), "--by", "configuration", "--reference",
+                             "RS", "-f", "json").stdout)
+    assert {"groups", "reference", "percent_difference", "best_ratio"} <= set(doc)
+    assert set(doc["groups"][0]) == {"group", "n", "mean", "best", "best_row"}
+
+
+def test_whatif_breakeven_is_exact() -> None:
+    tau = np.array([3.1, 10.25, 6.79, 1.8])
+    r = np.array([0.995, 1.0, 0.9, 1.0])
+    result = whatif(tau, r, 0.5, 5.0, 2, success_new=1.0)
+    dt = result.breakeven_delta_t
+    changed_tau, changed_r = tau.copy(), r.copy()
+    changed_tau[2] += dt
+    changed_r[2] = 1.0
+    assert float(apr_closed_form(changed_tau, changed_r, 0.5, 5.0)) == pytest.approx(
+        result.apr_base, rel=1e-12)
+    assert result.curve[0]["apr"] > result.apr_base > result.curve[-1]["apr"]
+    same = whatif(tau, r, 0.5, 5.0, 2)
+    assert same.breakeven_delta_t == pytest.approx(0.0, abs=1e-9)
+    worse = whatif(tau, r, 0.5, 5.0, 2, success_new=0.5)
+    assert worse.breakeven_delta_t < 0
+
+
+def test_whatif_cli(tmp_path: Path) -> None:
+    from tests.conftest import SPECS
+
+    out = run_cli("whatif", str(SPECS / "pih.yaml"), "--task-plan", "RD-T1", "--subplan",
+                  "SP3", "--success", "1", "-f", "json", "--plot", str(tmp_path / "w.png"))
+    assert out.returncode == 0, out.stderr
+    doc = json.loads(out.stdout)
+    assert {"apr_base", "breakeven_delta_t", "curve"} <= set(doc)
+    assert doc["breakeven_delta_t"] > 0 and (tmp_path / "w.png").stat().st_size > 1000
+    bad = run_cli("whatif", str(SPECS / "pih.yaml"), "--task-plan", "RD-T1", "--subplan",
+                  "SP9")
+    assert bad.returncode == 2 and "SP1..SP4" in bad.stderr
