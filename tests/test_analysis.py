@@ -271,3 +271,15 @@ def test_whatif_cli(tmp_path: Path) -> None:
     bad = run_cli("whatif", str(SPECS / "pih.yaml"), "--task-plan", "RD-T1", "--subplan",
                   "SP9")
     assert bad.returncode == 2 and "SP1..SP4" in bad.stderr
+
+
+def test_thesis_t2_f0_column_divides_by_the_t1_error() -> None:
+    """Table 4.5's T2 F0 values are T2's sums of squares over T1's error (1.25e-7)."""
+    t2 = [0.0305, 0.0364, 0.0302, 0.0377, 0.0287, 0.0294, 0.0250, 0.0339]
+    y = np.array([round_half_up(v, 3) for v in t2])
+    result = factorial_anova(y, LEVELS_2_3, ["SA", "SB", "SC"])
+    ss = {t.term: t.sum_sq for t in result.terms}
+    published = {"SA": 324, "SB": 16, "SC": 576, "SA:SB": 4, "SB:SC": 144, "SA:SC": 36}
+    assert {k: ss[k] / 1.25e-7 for k in published} == pytest.approx(published, rel=1e-9)
+    assert result.error["sum_sq"] == pytest.approx(4.5e-6)  # T2's own error term
+    assert result.terms[0].F == pytest.approx(9.0)  # SA against T2's own error

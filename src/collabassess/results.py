@@ -17,6 +17,7 @@ from collabassess.markov.chain import (
     state_meanings,
     stationary_explicit,
 )
+from collabassess.markov.summary import ChainTotals
 
 SECONDS_PER_HOUR = 3600.0
 
@@ -34,7 +35,7 @@ class SubPlanResult:
 
 
 @dataclass(frozen=True)
-class VariantResult:
+class VariantResult(ChainTotals):
     """One task plan under one strategy variant: chain, stationary distribution, APR, money."""
 
     task_plan: str
@@ -56,15 +57,6 @@ class VariantResult:
     @property
     def apr_per_hour(self) -> float:
         return self.apr * SECONDS_PER_HOUR
-
-    @property
-    def success(self) -> float:
-        return math.prod(s.success for s in self.subplans)
-
-    @property
-    def total_time(self) -> float:
-        """Sum of sub-plan times plus setup and troubleshooting (the thesis's Sigma t), s."""
-        return sum(s.time for s in self.subplans) + self.setup_time + self.troubleshooting_time
 
     @property
     def label(self) -> str:

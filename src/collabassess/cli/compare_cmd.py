@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from collabassess.cli.errors import EXIT_OK, run_command
-from collabassess.cli.output import emit
+from collabassess.cli.output import emit_result
 from collabassess.cli.ttest_cmd import TextOrJson
 
 
@@ -30,13 +30,11 @@ def compare(
 
     def body() -> int:
         from collabassess.analysis.frontend import compare_table
-        from collabassess.report.analysis import clean_json, compare_text
+        from collabassess.report.analysis import compare_text
 
         result = compare_table(csv, response, by, where=where or (), reference=reference,
                                cost_ratio=cost_ratio)
-        text = clean_json(result.to_dict()) if output_format is TextOrJson.json else \
-            compare_text(result)
-        emit(text, output, force=force)
+        emit_result(result, output_format is TextOrJson.json, compare_text, output, force=force)
         return EXIT_OK
 
     raise typer.Exit(run_command(body))

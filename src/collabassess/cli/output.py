@@ -5,7 +5,9 @@ from __future__ import annotations
 import os
 import sys
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from collabassess.diagnostics import CollabassessError
 
@@ -37,3 +39,11 @@ def emit(text: str, output: Path | None, *, force: bool) -> None:
         sys.stdout.write(text)
     else:
         write_atomic(output, text, force=force)
+
+
+def emit_result(result: Any, as_json: bool, text: Callable[[Any], str], output: Path | None,
+                *, force: bool) -> None:
+    """Write a result with a ``to_dict`` as JSON, or through its text renderer."""
+    from collabassess.report.analysis import clean_json
+
+    emit(clean_json(result.to_dict()) if as_json else text(result), output, force=force)

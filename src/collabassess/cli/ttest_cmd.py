@@ -9,7 +9,7 @@ from typing import Annotated
 import typer
 
 from collabassess.cli.errors import EXIT_OK, UsageProblem, run_command
-from collabassess.cli.output import emit
+from collabassess.cli.output import emit_result
 
 
 class AlternativeChoice(str, Enum):  # noqa: UP042 - typer needs a str Enum
@@ -61,7 +61,7 @@ def ttest(
     def body() -> int:
         from collabassess.analysis import ttest as core
         from collabassess.analysis.frontend import ttest_table
-        from collabassess.report.analysis import clean_json, ttest_text
+        from collabassess.report.analysis import ttest_text
 
         if stats:
             if len(stats) != 2 or csv is not None:
@@ -76,9 +76,7 @@ def ttest(
             result = ttest_table(csv, value, group, a, b, where=where or (),
                                  paired_by=paired_by, welch=welch,
                                  alternative=alternative.value, alpha=alpha)
-        text = clean_json(result.to_dict()) if output_format is TextOrJson.json else \
-            ttest_text(result)
-        emit(text, output, force=force)
+        emit_result(result, output_format is TextOrJson.json, ttest_text, output, force=force)
         return EXIT_OK
 
     raise typer.Exit(run_command(body))

@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from collabassess.cli.errors import EXIT_OK, UsageProblem, run_command
-from collabassess.cli.output import emit
+from collabassess.cli.output import emit_result
 from collabassess.cli.ttest_cmd import TextOrJson
 
 
@@ -31,15 +31,13 @@ def whatif(
 
     def body() -> int:
         from collabassess.api import whatif_for_spec
-        from collabassess.report.analysis import clean_json, whatif_text
+        from collabassess.report.analysis import whatif_text
 
         if not subplan.upper().startswith("SP") or not subplan[2:].isdigit():
             raise UsageProblem(f"--subplan takes SP1, SP2, ..., got {subplan!r}")
         result = whatif_for_spec(spec, task_plan, int(subplan[2:]) - 1, variant=variant,
                                  success=success, max_delta=max_delta)
-        text = clean_json(result.to_dict()) if output_format is TextOrJson.json else \
-            whatif_text(result)
-        emit(text, output, force=force)
+        emit_result(result, output_format is TextOrJson.json, whatif_text, output, force=force)
         if plot is not None:
             from collabassess.report.plots import whatif_plot
 

@@ -9,7 +9,6 @@ the same CTMC path as ``evaluate`` gives the APR.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -27,6 +26,7 @@ from collabassess.markov.chain import (
     state_meanings,
     stationary_explicit,
 )
+from collabassess.markov.summary import ChainTotals
 from collabassess.plan.reduce import Reduction, reduce_structure
 from collabassess.plan.structure import StructureError
 from collabassess.plan.variants import build_structure, resolve_plan
@@ -44,7 +44,7 @@ class MeasuredSubPlan:
 
 
 @dataclass
-class ExperimentResult:
+class ExperimentResult(ChainTotals):
     """The measured information and APR of one experiment."""
 
     experiment: str
@@ -70,14 +70,6 @@ class ExperimentResult:
     def throughput(self) -> float:
         """Good products per second of observed (wall-clock) time: the Monte Carlo APR."""
         return self.good_products / self.observed_time if self.observed_time > 0 else 0.0
-
-    @property
-    def success(self) -> float:
-        return math.prod(s.success for s in self.subplans)
-
-    @property
-    def total_time(self) -> float:
-        return sum(s.time for s in self.subplans) + self.setup_time + self.troubleshooting_time
 
     def to_dict(self) -> dict[str, Any]:
         out = {k: v for k, v in vars(self).items() if k != "subplans"}

@@ -20,6 +20,12 @@ def _pyplot() -> Any:
     return plt
 
 
+def _save(plt: Any, fig: Any, path: Path) -> None:
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def anova_plots(result: AnovaResult, folder: Path, prefix: str = "") -> list[Path]:
     """Half-normal plot and Pareto chart of the effects, and main-effect plots."""
     from scipy import stats
@@ -41,9 +47,7 @@ def anova_plots(result: AnovaResult, folder: Path, prefix: str = "") -> list[Pat
     ax.set_ylabel("half-normal quantile")
     ax.set_title("Half-normal plot of effects")
     path = folder / f"{prefix}half_normal.png"
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    _save(plt, fig, path)
     written.append(path)
     fig, ax = plt.subplots(figsize=(6, 4.5))
     desc = order[::-1]
@@ -55,9 +59,7 @@ def anova_plots(result: AnovaResult, folder: Path, prefix: str = "") -> list[Pat
     ax.set_xlabel(f"|effect| on {result.response}")
     ax.set_title("Pareto chart of effects")
     path = folder / f"{prefix}pareto.png"
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    _save(plt, fig, path)
     written.append(path)
     mains = [t for t in result.terms if ":" not in t.term]
     fig, axes = plt.subplots(1, max(len(mains), 1), figsize=(3 * max(len(mains), 1), 3.5),
@@ -68,9 +70,7 @@ def anova_plots(result: AnovaResult, folder: Path, prefix: str = "") -> list[Pat
     axes[0][0].set_ylabel(f"mean {result.response}")
     fig.suptitle("Main effects")
     path = folder / f"{prefix}main_effects.png"
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    _save(plt, fig, path)
     written.append(path)
     return written
 
@@ -97,7 +97,5 @@ def whatif_plot(result: WhatIf, path: Path) -> Path:
     right.set_ylabel("extra time (s)")
     right.set_title("cost-effective region")
     right.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    _save(plt, fig, path)
     return path
