@@ -276,9 +276,9 @@ def test_whatif_cli(tmp_path: Path) -> None:
 def test_thesis_t2_f0_column_divides_by_the_t1_error() -> None:
     """Table 4.5's T2 F0 values are T2's published sums of squares over T1's error.
 
-    The T2 sums of squares themselves do not follow from Table 4.2's T2 APRs (rounded to
-    3 decimals they give SA 3.61e-5 against the published 4.05e-5), so only the published
-    column is checked here, together with what our ANOVA gives from Table 4.2.
+    From Table 4.2's T2 APRs rounded half-up to 3 decimals, SA, SB:SC and the pooled
+    error reproduce exactly; the printed SB, SA:SB and SA:SC rows are permuted
+    (5e-7 and 2e-6 appear under other labels) and SC is printed as 7.20e-5 (6.05e-5 here).
     """
     published_ss = {"SA": 4.05e-5, "SB": 2.00e-6, "SC": 7.20e-5, "SA:SB": 5.00e-7,
                     "SB:SC": 1.80e-5, "SA:SC": 4.50e-6}
@@ -288,6 +288,10 @@ def test_thesis_t2_f0_column_divides_by_the_t1_error() -> None:
     t2 = [0.0305, 0.0364, 0.0302, 0.0377, 0.0287, 0.0294, 0.0250, 0.0339]
     y = np.array([round_half_up(v, 3) for v in t2])
     result = factorial_anova(y, LEVELS_2_3, ["SA", "SB", "SC"])
-    assert result.error["sum_sq"] == pytest.approx(6.125e-6)
-    # Against T2's own error no term reaches F(0.05; 1, 1) = 161.4.
+    ss = {t.term: t.sum_sq for t in result.terms}
+    assert ss["SA"] == pytest.approx(4.05e-5) and ss["SB:SC"] == pytest.approx(1.8e-5)
+    assert result.error["sum_sq"] == pytest.approx(4.5e-6)
+    assert sorted([ss["SB"], ss["SA:SC"]]) == pytest.approx([5e-7, 2e-6])
+    # Against T2's own error SA's F0 is 9, and no term reaches F(0.05; 1, 1) = 161.4.
+    assert result.terms[0].F == pytest.approx(9.0)
     assert not any(t.significant for t in result.terms)
