@@ -38,6 +38,7 @@ def _register() -> None:
         anova_cmd,
         compare_cmd,
         evaluate_cmd,
+        export_cmd,
         schema_cmd,
         ttest_cmd,
         validate_cmd,
@@ -45,7 +46,7 @@ def _register() -> None:
     )
 
     for module in (validate_cmd, evaluate_cmd, whatif_cmd, anova_cmd, ttest_cmd, compare_cmd,
-                   schema_cmd):
+                   export_cmd, schema_cmd):
         module.register(app)
 
 
