@@ -293,5 +293,5 @@ def test_thesis_t2_f0_column_divides_by_the_t1_error() -> None:
     assert result.error["sum_sq"] == pytest.approx(4.5e-6)
     assert sorted([ss["SB"], ss["SA:SC"]]) == pytest.approx([5e-7, 2e-6])
     # Against T2's own error SA's F0 is 9, and no term reaches F(0.05; 1, 1) = 161.4.
-    assert result.terms[0].F == pytest.approx(9.0)
+    assert pytest.approx(9.0) == result.terms[0].F
     assert not any(t.significant for t in result.terms)

@@ -54,7 +54,8 @@ def test_evaluate_markdown_and_filters() -> None:
                      "RD-T2", "--variant", "SA=on,SC=off")
     assert result.returncode == 0, result.stderr
     assert result.stdout.startswith("# Assessment of peg-in-hole")
-    assert result.stdout.count("### RD-T2") == 2  # SB on and off
+    assert result.stdout.count("### RD-T2[") == 2  # SB on and off
+    assert "```mermaid" in result.stdout
 
 
 @pytest.mark.parametrize(("args", "fragment"), [

@@ -13,6 +13,7 @@ from collabassess.spec.load import Spec, load_spec
 
 if TYPE_CHECKING:
     from collabassess.analysis.whatif import WhatIf
+    from collabassess.spec.models import SpecModel
 
 
 @dataclass
@@ -33,6 +34,37 @@ def validate_files(paths: Sequence[str | Path]) -> ValidationOutcome:
         except SpecInvalid as exc:
             outcome.diagnostics.extend(exc.diagnostics)
     return outcome
+
+
+def from_dict(data: Mapping[str, Any], name: str = "<python>") -> Spec:
+    """Build and fully check a spec from plain Python data (the YAML's structure).
+
+    >>> import collabassess
+    >>> spec = collabassess.from_dict({
+    ...     "version": 1, "task": {"name": "demo"},
+    ...     "agents": {"R": {"type": "robot", "manipulators": ["arm"]}},
+    ...     "actions": {"setup": {"kind": "setup", "time": 1.0},
+    ...                 "fix": {"kind": "troubleshooting", "time": 5.0},
+    ...                 "pick": {"time": 2.0, "success": 0.9, "detection": True},
+    ...                 "place": {"time": 1.0}},
+    ...     "task_plans": {"P": {"agent": "R", "sequence": ["pick", "place"]}}})
+    >>> round(collabassess.evaluate(spec).results()[0].apr, 6)
+    0.257143
+    """
+    from collabassess.spec.checks import check_spec
+    from collabassess.spec.load import spec_from_document
+    from collabassess.spec.yamlsource import YamlDocument
+
+    spec = spec_from_document(YamlDocument(file=name, data=dict(data)))
+    findings = check_spec(spec)
+    if findings:
+        raise SpecInvalid(findings)
+    return spec
+
+
+def from_model(model: SpecModel, name: str = "<python>") -> Spec:
+    """Build and check a spec from the typed models (``collabassess.spec.models``)."""
+    return from_dict(model.model_dump(by_alias=True, exclude_none=True), name)
 
 
 def load(path: str | Path) -> Spec:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -37,6 +38,9 @@ from collabassess.plan.variants import (
     variant_matrix,
 )
 from collabassess.spec.load import Spec
+
+if TYPE_CHECKING:
+    from collabassess.results import VariantResult
 
 Information = tuple[dict[str, NDArray[np.float64]], dict[str, NDArray[np.float64]]]
 
@@ -310,6 +314,18 @@ class Evaluation:
 
     spec: Spec
     plans: list[PlanEvaluation]
+
+    def results(self) -> list[VariantResult]:
+        """Every variant of every plan as a typed result (chain, pi, APR, economics)."""
+        from collabassess.results import variant_results
+
+        return [v for plan in self.plans for v in variant_results(plan)]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON document of ``evaluate --format json``."""
+        from collabassess.results import evaluation_to_dict
+
+        return evaluation_to_dict(self)
 
 
 def evaluate_spec(spec: Spec, task_plans: list[str] | None = None,

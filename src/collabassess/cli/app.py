@@ -39,6 +39,7 @@ def _register() -> None:
         compare_cmd,
         evaluate_cmd,
         export_cmd,
+        report_cmd,
         schema_cmd,
         ttest_cmd,
         validate_cmd,
@@ -46,7 +47,7 @@ def _register() -> None:
     )
 
     for module in (validate_cmd, evaluate_cmd, whatif_cmd, anova_cmd, ttest_cmd, compare_cmd,
-                   export_cmd, schema_cmd):
+                   report_cmd, export_cmd, schema_cmd):
         module.register(app)
 
 
@@ -55,3 +56,40 @@ _register()
 
 def main() -> None:
     app()
+
+
+def command_names() -> list[str]:
+    return [c.name or (c.callback.__name__ if c.callback else "") for c in app.registered_commands]
+
+
+def command_help(name: str | None) -> str:
+    """The --help text of a command (of the whole tool for None), at a fixed width."""
+    import contextlib
+    import io
+    import os
+
+    buffer = io.StringIO()
+    previous = os.environ.get("COLUMNS")
+    os.environ["COLUMNS"] = "100"
+    try:
+        with contextlib.redirect_stdout(buffer), contextlib.suppress(SystemExit):
+            app([*([name] if name else []), "--help"], prog_name="collabassess",
+                standalone_mode=False)
+    finally:
+        if previous is None:
+            os.environ.pop("COLUMNS", None)
+        else:
+            os.environ["COLUMNS"] = previous
+    return buffer.getvalue().rstrip() + "\n"
+
+
+def cli_reference_markdown() -> str:
+    """docs/cli.md, generated from the commands' own --help (a test keeps it in step)."""
+    lines = ["# Command-line reference (generated)", "",
+             "Exit codes: 0 success; 1 validation findings (`validate`); 2 unusable input "
+             "(unreadable file, invalid spec or CSV, bad option); 3 internal error.", "",
+             "```text", command_help(None).rstrip(), "```", ""]
+    for name in command_names():
+        lines += [f"## collabassess {name}", "", "```text", command_help(name).rstrip(), "```",
+                  ""]
+    return "\n".join(lines)

@@ -38,7 +38,8 @@ def plan_dot(model: SpecModel, reduction: Reduction, title: str) -> str:
     graph = reduction.graph
     lines = [f"digraph {_dot_id(title)} {{", "  rankdir=LR;",
              '  node [shape=box, style=rounded, fontname="Helvetica"];',
-             "  start [shape=circle, label=\"start\"];", "  end [shape=doublecircle, label=\"end\"];"]
+             '  start [shape=circle, label="start"];',
+             '  end [shape=doublecircle, label="end"];']
     for j, seg in enumerate(reduction.segments, start=1):
         lines.append(f"  subgraph cluster_SP{j} {{")
         lines.append(f'    label="SP{j}"; style=dashed;')

@@ -29,7 +29,8 @@ def prism_model(tau: Sequence[float], r: Sequence[float], setup_time: float,
     lines = [f"// collabassess export: {title}",
              "// states: s=0 setup, s=1..m executing sub-plan j, s=m+1 troubleshooting",
              f'// check: {LRA_PROPERTY}  (= APR, products per second)',
-             "// Storm reads PRISM-style CTMC commands with -pc (stormpy: prism_compatibility=True)",
+             "// Storm reads PRISM-style CTMC commands with -pc "
+             "(stormpy: prism_compatibility=True)",
              "ctmc", "",
              "module task_plan", f"  s : [0..{trouble}] init 0;",
              f"  [] s=0 -> {_num(1 / setup_time)} : (s'=1);"]

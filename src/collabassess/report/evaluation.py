@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from collabassess.engine import Evaluation
+from collabassess.export.diagrams import chain_mermaid, plan_mermaid
 from collabassess.results import dominance, evaluation_to_dict, ranking, variant_results
 
 
@@ -112,7 +113,14 @@ def render_markdown(evaluation: Evaluation) -> str:
         on = ", ".join(f for f, v in best["variant"].items() if v) or "-"
         lines.append(f"| {plan_id} | {best['apr']:.6g} | {on} | "
                      f"{_fmt(dom['ratio_to_best'][plan_id], 4)} |")
-    lines += ["", "## Variants", ""]
+    lines += ["", "## Task-plan graphs", ""]
+    for plan in evaluation.plans:
+        group = plan.groups[0]
+        label = plan.plan_id + (f" (structure with {', '.join(group.structural)})"
+                                if group.structural else "")
+        lines += [f"### {label}", "", "```mermaid",
+                  plan_mermaid(model, group.reduction).rstrip(), "```", ""]
+    lines += ["## Variants", ""]
     for plan in evaluation.plans:
         for v in variant_results(plan):
             lines += [f"### {v.label}", "",
@@ -123,6 +131,11 @@ def render_markdown(evaluation: Evaluation) -> str:
             for s in v.subplans:
                 lines.append(f"| {s.id} | {', '.join(s.actions)} | {s.time:.6g} | "
                              f"{s.success:.6g} |")
+            taus = [s.time for s in v.subplans]
+            rates = [s.success for s in v.subplans]
+            lines += ["", "```mermaid", chain_mermaid(taus, rates, v.setup_time,
+                                                      v.troubleshooting_time,
+                                                      v.state_meanings).rstrip(), "```"]
             lines += ["", "| state | meaning | stationary probability |", "|---|---|---:|"]
             for state, meaning, p in zip(v.states, v.state_meanings, v.stationary, strict=True):
                 lines.append(f"| {state} | {meaning} | {p:.6g} |")

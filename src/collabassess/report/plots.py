@@ -99,3 +99,15 @@ def whatif_plot(result: WhatIf, path: Path) -> Path:
     right.legend()
     _save(plt, fig, path)
     return path
+
+
+def apr_bar_plot(labels: list[str], values: list[float], path: Path, title: str) -> Path:
+    plt = _pyplot()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(figsize=(max(6, 0.35 * len(labels)), 4))
+    ax.bar(range(len(values)), values)
+    ax.set_xticks(range(len(values)), labels, rotation=75, ha="right", fontsize=7)
+    ax.set_ylabel("APR (1/s)")
+    ax.set_title(title)
+    _save(plt, fig, path)
+    return path

@@ -1,0 +1,7 @@
+- id: collabassess-validate
+  name: collabassess validate
+  description: Check collabassess task specs (schema and semantic checks).
+  entry: collabassess validate
+  language: python
+  files: \.ya?ml$
+  types: [yaml]
