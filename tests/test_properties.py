@@ -33,8 +33,8 @@ def random_specs(draw: st.DrawFn) -> dict:
         split = draw(st.integers(1, n - 1))
         joint = ids[-1]
         actions[joint] = {"time": draw(times)}  # a joint final action, never a detection
-        lanes = {"left": ids[:split] + [joint], "right": ids[split:-1] + [joint]} \
-            if split < n - 1 else {"left": ids[:split] + [joint], "right": [joint]}
+        lanes = {"left": [*ids[:split], joint], "right": [*ids[split:-1], joint]} \
+            if split < n - 1 else {"left": [*ids[:split], joint], "right": [joint]}
         plan = {"agent": "R", "lanes": lanes}
     else:
         plan = {"agent": "R", "sequence": ids}

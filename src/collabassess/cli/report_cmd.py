@@ -34,6 +34,7 @@ def report(
     """Evaluate, cross-analyse and write report.md, JSON/CSV results and plots to a folder."""
 
     def body() -> int:
+        from collabassess.cli.progress import progress_bar
         from collabassess.report.study import (
             TTestRequest,
             WhatIfRequest,
@@ -42,11 +43,13 @@ def report(
         )
         from collabassess.spec.load import load_spec
 
-        study = assess_study(
-            load_spec(spec), data,
-            factors=[f.strip() for f in factors.split(",")] if factors else None, by=by,
-            ttests=[TTestRequest.parse(t) for t in ttest or []],
-            whatifs=[WhatIfRequest.parse(w) for w in whatif or []], alpha=alpha)
+        with progress_bar("measuring", quiet=quiet) as update:
+            study = assess_study(
+                load_spec(spec), data,
+                factors=[f.strip() for f in factors.split(",")] if factors else None, by=by,
+                ttests=[TTestRequest.parse(t) for t in ttest or []],
+                whatifs=[WhatIfRequest.parse(w) for w in whatif or []], alpha=alpha,
+                progress=update)
         written = write_study(study, out, force=force, plots=not no_plots)
         if not quiet:
             print(f"wrote {len(written)} files to {out}/ (report.md)", file=sys.stderr)

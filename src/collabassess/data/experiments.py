@@ -9,6 +9,7 @@ the same CTMC path as ``evaluate`` gives the APR.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -127,7 +128,9 @@ def _variant_of(spec: Spec, file: str, line: int, meta: dict[str, str],
     return plan_id, variant
 
 
-def measure_experiments(spec: Spec, path: str | Path) -> MeasuredStudy:
+def measure_experiments(spec: Spec, path: str | Path,
+                        progress: Callable[[int, int, str], None] | None = None
+                        ) -> MeasuredStudy:
     """Read a long experiment CSV and compute each experiment's information and APR.
 
     Raises
@@ -167,7 +170,9 @@ def measure_experiments(spec: Spec, path: str | Path) -> MeasuredStudy:
         by_experiment.setdefault(name, []).append(i)
     experiments = []
     episode_times: list[EpisodeSubPlanTime] = []
-    for name, members in by_experiment.items():
+    for done, (name, members) in enumerate(by_experiment.items()):
+        if progress is not None:
+            progress(done, len(by_experiment), name)
         result, per_episode = _one_experiment(spec, file, name, [rows[i] for i in members],
                                               [times[i] for i in members], meta_columns,
                                               columns)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -99,11 +99,12 @@ def _factor_columns(spec: Spec, measured: MeasuredStudy, factors: Sequence[str] 
 def assess_study(spec: Spec, data: str | Path | None = None, *,
                  factors: Sequence[str] | None = None, by: str = "task_plan",
                  ttests: Sequence[TTestRequest] = (), whatifs: Sequence[WhatIfRequest] = (),
-                 alpha: float = 0.05) -> StudyAssessment:
+                 alpha: float = 0.05,
+                 progress: Callable[[int, int, str], None] | None = None) -> StudyAssessment:
     """Evaluate every plan and variant; with data, add the cross-analysis of step 5."""
     study = StudyAssessment(spec, evaluate_spec(spec))
     if data is not None:
-        study.measured = measure_experiments(spec, data)
+        study.measured = measure_experiments(spec, data, progress)
         _data_analyses(study, factors, by, ttests, alpha)
     for request in whatifs:
         study.whatifs[f"{request.source}:{request.subplan}"] = _whatif(study, request)
