@@ -41,13 +41,14 @@ def _register() -> None:
         export_cmd,
         report_cmd,
         schema_cmd,
+        simulate_cmd,
         ttest_cmd,
         validate_cmd,
         whatif_cmd,
     )
 
     for module in (validate_cmd, evaluate_cmd, whatif_cmd, anova_cmd, ttest_cmd, compare_cmd,
-                   report_cmd, export_cmd, schema_cmd):
+                   report_cmd, simulate_cmd, export_cmd, schema_cmd):
         module.register(app)
 
 

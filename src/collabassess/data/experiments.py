@@ -66,6 +66,8 @@ class ExperimentResult(ChainTotals):
     unmeasured: list[str] = field(default_factory=list)
     good_products: int = 0
     observed_time: float = 0.0
+    episode_good: list[int] = field(default_factory=list, repr=False)
+    episode_time: list[float] = field(default_factory=list, repr=False)
 
     @property
     def throughput(self) -> float:
@@ -73,7 +75,8 @@ class ExperimentResult(ChainTotals):
         return self.good_products / self.observed_time if self.observed_time > 0 else 0.0
 
     def to_dict(self) -> dict[str, Any]:
-        out = {k: v for k, v in vars(self).items() if k != "subplans"}
+        out = {k: v for k, v in vars(self).items()
+               if k not in {"subplans", "episode_good", "episode_time"}}
         out["subplans"] = [vars(s) for s in self.subplans]
         out["success"] = self.success
         out["total_time"] = self.total_time
@@ -217,8 +220,12 @@ def _one_experiment(spec: Spec, file: str, name: str, rows: list[dict[str, Any]]
     per_episode_times: list[tuple[str, dict[str, float]]] = []
     good = 0
     observed = 0.0
+    episode_good: list[int] = []
+    episode_time: list[float] = []
     for replicate, members in episodes.items():
+        before = observed
         failed_at: int | None = None
+        failed_action = ""
         episode_times: dict[str, float] = {}
         for i in members:
             row = rows[i]
@@ -226,7 +233,7 @@ def _one_experiment(spec: Spec, file: str, name: str, rows: list[dict[str, Any]]
             info = model.actions[action]
             ok = str(row["success"]).strip() in {"1", "1.0", "true", "True"}
             if info.kind == "manipulation":
-                if failed_at is not None:
+                if failed_at is not None and _follows(reduction, failed_action, action):
                     raise data_error(file, int(row[LINE]), "action", "after-failure",
                                      f"episode {replicate!r} of {name!r} goes on after the "
                                      f"failed detection action on line {failed_at}",
@@ -236,8 +243,8 @@ def _one_experiment(spec: Spec, file: str, name: str, rows: list[dict[str, Any]]
                                      f"{action!r} is not a detection action, so its failure "
                                      "cannot be observed", "write 1, or make it a detection "
                                      "action in the spec")
-                if not ok:
-                    failed_at = int(row[LINE])
+                if not ok and failed_at is None:
+                    failed_at, failed_action = int(row[LINE]), action
                 episode_times[action] = times[i]
             else:
                 observed += times[i]  # setup and troubleshooting run alone
@@ -245,8 +252,10 @@ def _one_experiment(spec: Spec, file: str, name: str, rows: list[dict[str, Any]]
             attempts[action] = attempts.get(action, 0) + 1
             successes[action] = successes.get(action, 0) + int(ok)
         observed += _elapsed(reduction, episode_times)
-        if failed_at is None and all(a in episode_times for a in structure.actions()):
-            good += 1
+        success = failed_at is None and all(a in episode_times for a in structure.actions())
+        good += int(success)
+        episode_good.append(int(success))
+        episode_time.append(observed - before)
         per_episode_times.append((replicate, episode_times))
     nominal_t, nominal_s = variant_information(spec, resolved, structure.actions(),
                                         np.array([[variant[f] for f in resolved.factors]],
@@ -282,7 +291,8 @@ def _one_experiment(spec: Spec, file: str, name: str, rows: list[dict[str, Any]]
         apr=float(apr_closed_form(tau, r, t0, t_r)),
         states=params.states, state_meanings=state_meanings(ids),
         stationary=[float(p) for p in pi], unmeasured=unmeasured,
-        good_products=good, observed_time=observed)
+        good_products=good, observed_time=observed, episode_good=episode_good,
+        episode_time=episode_time)
     return result, _episode_subplan_times(name, reduction, per_episode_times)
 
 
@@ -297,6 +307,14 @@ def _episode_subplan_times(name: str, reduction: Reduction,
             t = np.array([[measured[a] for a in seg.actions]])
             out.append(EpisodeSubPlanTime(name, replicate, f"SP{j + 1}", float(seg.time(t)[0])))
     return out
+
+
+def _follows(reduction: Reduction, failed: str, action: str) -> bool:
+    """True when ``action`` depends on the failed one (it could not have run); actions in
+    parallel with it (the other arm of a coordination product) may still finish."""
+    import networkx as nx
+
+    return action == failed or bool(nx.has_path(reduction.graph, failed, action))
 
 
 def _elapsed(reduction: Reduction, measured: dict[str, float]) -> float:

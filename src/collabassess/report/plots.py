@@ -111,3 +111,27 @@ def apr_bar_plot(labels: list[str], values: list[float], path: Path, title: str)
     ax.set_title(title)
     _save(plt, fig, path)
     return path
+
+
+def pih_comparison_plot(experiments: list[dict[str, Any]], published: dict[int, tuple],
+                        path: Path) -> Path:
+    """Simulated vs published APR per experiment, and means by configuration and task."""
+    plt = _pyplot()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig, (left, right) = plt.subplots(1, 2, figsize=(13, 4.2),
+                                      gridspec_kw={"width_ratios": [3, 1]})
+    ids = [e["id"] for e in experiments]
+    x = np.arange(len(ids))
+    left.bar(x - 0.2, [e["apr"] for e in experiments], 0.4, label="simulated")
+    left.bar(x + 0.2, [published[i][2] for i in ids], 0.4, label="thesis")
+    left.set_xticks(x, [f"#{i}" for i in ids], fontsize=7)
+    left.set_ylabel("APR (1/s)")
+    left.set_title("APR by experiment")
+    left.legend()
+    groups = [(c, t) for c in ("RD", "RS") for t in ("T1", "T2")]
+    means = [np.mean([e["apr"] for e in experiments
+                      if e["configuration"] == c and e["task"] == t]) for c, t in groups]
+    right.bar([f"{c} {t}" for c, t in groups], means, color=["C0", "C0", "C2", "C2"])
+    right.set_title("mean APR by configuration and task")
+    _save(plt, fig, path)
+    return path

@@ -189,12 +189,13 @@ def _fmt(value: float | None, digits: int = 4) -> str:
     return f"{value:.{digits}g}"
 
 
-def study_markdown(study: StudyAssessment, plots: Sequence[str] = ()) -> str:
+def study_markdown(study: StudyAssessment, plots: Sequence[str] = (), preamble: str = "") -> str:
     from collabassess.api import export_variant
     from collabassess.report.analysis import anova_markdown
 
     model = study.spec.model
-    lines = [f"# Assessment of {model.task.name}", ""]
+    lines = [preamble.rstrip(), ""] if preamble else []
+    lines += [f"{'##' if preamble else '#'} Assessment of {model.task.name}", ""]
     for label, text in (("Goal", model.task.goal), ("Initial state", model.task.initial_state),
                         ("Final state", model.task.final_state)):
         if text:
@@ -277,7 +278,8 @@ def study_markdown(study: StudyAssessment, plots: Sequence[str] = ()) -> str:
 
 
 def write_study(study: StudyAssessment, out: Path, *, force: bool = False,
-                plots: bool = True, extra_files: dict[str, str] | None = None) -> list[Path]:
+                plots: bool = True, extra_files: dict[str, str] | None = None,
+                preamble: str = "") -> list[Path]:
     """Write the folder; refuse a non-empty existing folder unless ``force``."""
     from collabassess.fileio import OutputExists, write_atomic
     from collabassess.report.evaluation import render_csv
@@ -294,7 +296,7 @@ def write_study(study: StudyAssessment, out: Path, *, force: bool = False,
         files["results.csv"] = measured_csv(study.measured)
         files["subplan_times.csv"] = subplan_times_csv(study.measured)
     files.update(extra_files or {})
-    files["report.md"] = study_markdown(study, plot_names)
+    files["report.md"] = study_markdown(study, plot_names, preamble)
     for name, text in files.items():
         path = out / name
         write_atomic(path, text, force=True)
