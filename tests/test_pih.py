@@ -86,7 +86,7 @@ def test_throughput_interval_against_a_bootstrap() -> None:
     rng = np.random.default_rng(5)
     good = (rng.random(4000) < 0.9).astype(int)
     elapsed = rng.gamma(20, 1.5, 4000)
-    rate, low, high = throughput_interval(good.tolist(), elapsed.tolist())
+    _rate, low, high = throughput_interval(good.tolist(), elapsed.tolist())
     boot = []
     for _ in range(400):
         pick = rng.integers(0, 4000, 4000)
@@ -152,7 +152,7 @@ def test_calibration_against_tables_4_2_and_4_3(tmp_path: Path) -> None:
     experiments = outcome.results["experiments"]
     errors = []
     for e in experiments:
-        total, success, apr = PUBLISHED[e["id"]]
+        _total, success, apr = PUBLISHED[e["id"]]
         low, high = wilson_interval(success / 100 * 50, 50)
         assert low <= e["success"] <= high, e["id"]
         errors.append(abs(e["apr"] - apr) / apr)

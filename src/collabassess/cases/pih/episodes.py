@@ -50,6 +50,9 @@ class PhysicalParameters:
     time_cv: float = 0.03
 
 
+DEFAULT_PARAMETERS = PhysicalParameters()
+
+
 @dataclass
 class EpisodeState:
     scene: list[pc.PlacedPart] = field(default_factory=list)
@@ -163,7 +166,7 @@ def gamma_time(rng: np.random.Generator, mean: float, cv: float) -> float:
 
 def simulate_experiment(spec: Spec, task_plan: str, variant: dict[str, bool], replicates: int,
                         rng: np.random.Generator, experiment: str,
-                        params: PhysicalParameters = PhysicalParameters()) -> list[EpisodeRow]:
+                        params: PhysicalParameters = DEFAULT_PARAMETERS) -> list[EpisodeRow]:
     """Rows of ``replicates`` episodes; parallel actions of a failed sub-plan still finish."""
     model = spec.model
     resolved = resolve_plan(model, task_plan)

@@ -78,7 +78,7 @@ def rotation_z(angle: float) -> Array:
 
 
 def look_down_pose(position: tuple[float, float, float], pitch: float) -> Array:
-    """4x4 world-from-sensor pose of a sensor at ``position`` tilted ``pitch`` from straight down."""
+    """4x4 world-from-sensor pose at ``position``, tilted ``pitch`` (rad) from straight down."""
     down = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
     c, s = np.cos(pitch), np.sin(pitch)
     tilt = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
@@ -256,7 +256,7 @@ def local_detection(image: Array, camera: HandCamera) -> tuple[float, float, flo
     xy = np.column_stack([cols - (n - 1) / 2, rows - (n - 1) / 2]) * camera.metres_per_pixel
     centroid = xy.mean(axis=0)
     cov = np.cov((xy - centroid).T)
-    values, vectors = np.linalg.eigh(cov)
+    _values, vectors = np.linalg.eigh(cov)
     minor = vectors[:, 0]
     theta = float(np.arctan2(minor[1], minor[0]) + np.pi / 2)
     theta = (theta + np.pi / 2) % np.pi - np.pi / 2

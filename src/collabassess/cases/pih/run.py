@@ -10,7 +10,11 @@ from typing import Any
 
 import numpy as np
 
-from collabassess.cases.pih.episodes import PhysicalParameters, simulate_experiment
+from collabassess.cases.pih.episodes import (
+    DEFAULT_PARAMETERS,
+    PhysicalParameters,
+    simulate_experiment,
+)
 from collabassess.cases.pih.study import (
     PUBLISHED,
     PUBLISHED_REPLICATES,
@@ -36,7 +40,7 @@ def _simulate_one(args: tuple[int, int, int, PhysicalParameters]) -> list[Episod
 
 
 def simulate_runs(seed: int, replicates: int, jobs: int = 1,
-                  params: PhysicalParameters = PhysicalParameters(),
+                  params: PhysicalParameters = DEFAULT_PARAMETERS,
                   progress: Callable[[int, int, str], None] | None = None) -> str:
     """The long runs CSV of all 24 experiments; each has its own spawned random stream,
     so the result does not depend on ``jobs``."""
@@ -98,7 +102,8 @@ def assess_pih(runs_path: Path, runs_csv: str, seed: int, replicates: int,
                          whatifs=[WhatIfRequest("#8", "SP3", 1.0)], progress=progress)
     assert study.measured is not None
     by_name = {e.experiment: e for e in study.measured.experiments}
-    experiments, monte_carlo = [], []
+    experiments: list[dict[str, Any]] = []
+    monte_carlo: list[dict[str, Any]] = []
     for exp in table_4_1():
         measured = by_name[exp.name]
         rate, low, high = throughput_interval(measured.episode_good, measured.episode_time)
@@ -112,7 +117,7 @@ def assess_pih(runs_path: Path, runs_csv: str, seed: int, replicates: int,
                             "agrees": bool(low <= measured.apr <= high)})
     dominance = {}
     for task in ("T1", "T2"):
-        best = {c: max(e["apr"] for e in experiments
+        best = {c: max(float(e["apr"]) for e in experiments
                        if e["configuration"] == c and e["task"] == task) for c in ("RD", "RS")}
         dominance[task] = best["RD"] / best["RS"]
     anova = {key.split("-")[1]: value.to_dict() for key, value in study.anova.items()
