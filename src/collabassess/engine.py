@@ -108,7 +108,10 @@ def _plan_economics(spec: Spec, resolved: ResolvedPlan) -> EconomicInputs | None
     econ = spec.model.economics
     if econ is None:
         return None
-    agents = [spec.model.agents[a] for a in resolved.agent_ids]
+    # People whose robot actions are bonded to them work (and cost) during the task too.
+    bonded = {spec.model.actions[a].bonded_to for a in resolved.base.actions()}
+    ids = list(dict.fromkeys([*resolved.agent_ids, *sorted(b for b in bonded if b)]))
+    agents = [spec.model.agents[a] for a in ids]
     return EconomicInputs(
         profit_per_product=econ.profit_per_product,
         system_cost_per_second=sum(a.cost_per_second for a in agents),

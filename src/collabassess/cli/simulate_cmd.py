@@ -70,3 +70,63 @@ def pih(
 
 def register(app: typer.Typer) -> None:
     app.add_typer(simulate_app, name="simulate")
+
+
+@simulate_app.command("masking")
+def masking(
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the random generator.")] = 2026,
+    episodes: Annotated[int, typer.Option("--episodes", help="Optimisation episodes.")] = 5,
+    participants: Annotated[int, typer.Option("--participants", help="Virtual user study "
+                                              "size.")] = 10,
+    out: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path(
+        "masking-results"),
+    no_plots: Annotated[bool, typer.Option("--no-plots", help="Skip the PNG plots.")] = False,
+    force: Annotated[bool, typer.Option("--force", help="Write into a non-empty folder.")
+                     ] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q")] = False,
+) -> None:
+    """Aerospace masking taught by telemanipulation (thesis chapter 5): FCAM, skill
+    recognition, force optimisation and a virtual user study."""
+
+    def body() -> int:
+        from collabassess.analysis.frontend import ttest_table
+        from collabassess.cases.masking.study import (
+            demonstration_csv,
+            episodes_csv,
+            masking_markdown,
+            masking_plots,
+            run_masking,
+        )
+        from collabassess.fileio import OutputExists, write_atomic
+        from collabassess.report.analysis import clean_json
+
+        if episodes < 1 or participants < 2:
+            raise UsageProblem("--episodes must be >= 1 and --participants >= 2")
+        if out.exists() and any(out.iterdir()) and not force:
+            raise OutputExists(f"{out} exists and is not empty; pass --force to write into it")
+        outcome = run_masking(seed, episodes, participants)
+        out.mkdir(parents=True, exist_ok=True)
+        study_path = out / "user_study.csv"
+        write_atomic(study_path, outcome.user_study_csv, force=True)
+        outcome.results["user_study"] = {
+            measure: ttest_table(study_path, measure, "method", "teach_pendant",
+                                 "telemanipulation", paired_by="participant",
+                                 alpha=0.01).to_dict()
+            for measure in ("teaching_time", "ease_of_use", "enjoyment")}
+        files = {"demonstration.csv": demonstration_csv(outcome),
+                 "episodes.csv": episodes_csv(outcome),
+                 "results.json": clean_json(outcome.results),
+                 "report.md": masking_markdown(outcome)}
+        for name, text in files.items():
+            write_atomic(out / name, text, force=True)
+        if not no_plots:
+            masking_plots(outcome, out / "plots")
+        if not quiet:
+            r = outcome.results
+            print(f"masking: RMS {r['rms'][0]:.2f} -> {r['rms'][-1]:.2f} N "
+                  f"({100 * r['rms_reduction']:.1f} % less); recognition "
+                  f"{100 * r['recognition']['corrected_accuracy']:.2f} %; wrote {out}/report.md",
+                  file=sys.stderr)
+        return EXIT_OK
+
+    raise typer.Exit(run_command(body))

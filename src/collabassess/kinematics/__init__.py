@@ -1,0 +1,1 @@
+"""SE(3)/SO(3) helpers and FCAM: calibration, retargeting, modes, clutch, mirroring."""

@@ -1,0 +1,157 @@
+"""SE(3) helpers and FCAM retargeting: property tests."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.spatial.transform import RigidTransform, Rotation
+
+from collabassess.kinematics.fcam import (
+    FINE_MOTION,
+    LARGE_SCALE,
+    Calibration,
+    Gains,
+    OperationFlow,
+    Phase,
+    Retargeter,
+    capture_hand,
+    heading,
+    mirror,
+    y_up_to_z_up,
+)
+from collabassess.kinematics.se3 import (
+    exp_se3,
+    exp_so3,
+    log_se3,
+    log_so3,
+    rot_z,
+    twist_from_scipy,
+    twist_to_scipy,
+)
+
+vectors = st.lists(st.floats(-1, 1), min_size=3, max_size=3).map(np.array)
+
+
+def random_rotation(seed: int) -> np.ndarray:
+    return Rotation.random(random_state=seed).as_matrix()
+
+
+@settings(max_examples=100)
+@given(vectors, st.floats(1e-9, np.pi - 1e-6))
+def test_so3_round_trip_near_zero_and_pi(direction: np.ndarray, angle: float) -> None:
+    if np.linalg.norm(direction) < 1e-3:
+        return
+    phi = direction / np.linalg.norm(direction) * angle
+    back = log_so3(exp_so3(phi))
+    assert np.allclose(exp_so3(back), exp_so3(phi), atol=1e-9)
+    if angle < np.pi - 1e-3:
+        assert np.allclose(back, phi, atol=1e-8)
+
+
+@settings(max_examples=100)
+@given(vectors, vectors, st.sampled_from([1e-8, 1e-3, 1.0, 3.1]))
+def test_se3_round_trip_and_scipy_boundary(rho: np.ndarray, axis: np.ndarray,
+                                           angle: float) -> None:
+    if np.linalg.norm(axis) < 1e-3:
+        return
+    xi = np.concatenate([rho, axis / np.linalg.norm(axis) * angle])
+    pose = exp_se3(xi)
+    assert np.allclose(log_se3(pose), xi, atol=1e-7)
+    theirs = RigidTransform.from_exp_coords(twist_to_scipy(xi)).as_matrix()
+    assert np.allclose(theirs, pose, atol=1e-9)
+    assert np.allclose(twist_from_scipy(twist_to_scipy(xi)), xi)
+
+
+def test_vectorised_over_poses() -> None:
+    xi = np.random.default_rng(0).normal(size=(10, 6)) * 0.5
+    assert np.allclose(log_se3(exp_se3(xi)), xi)
+
+
+def test_unit_gains_identity_calibration_copy_the_hand_increment() -> None:
+    hand_r, hand_p = random_rotation(1), np.array([0.1, 0.2, 0.3])
+    robot_r, robot_p = random_rotation(2), np.array([0.5, 0.0, 0.4])
+    mapping = Retargeter(robot_r, robot_p, LARGE_SCALE)
+    mapping.anchor(hand_r, hand_p)
+    step = exp_so3([0.2, -0.1, 0.3])
+    new_r, new_p = mapping.update(step @ hand_r, hand_p + np.array([0.01, 0.02, -0.03]))
+    assert np.allclose(new_p - robot_p, [0.01, 0.02, -0.03])
+    assert np.allclose(new_r @ robot_r.T, step)  # same increment, same direction
+
+
+def test_clutch_holds_and_reengages_without_jump_and_strokes_compose() -> None:
+    mapping = Retargeter(np.eye(3), np.zeros(3), LARGE_SCALE)
+    hand = np.zeros(3)
+    mapping.anchor(np.eye(3), hand)
+    total = np.zeros(3)
+    for _ in range(3):  # three strokes of 5 cm, returning the hand with the clutch held
+        _r, p = mapping.update(np.eye(3), hand + np.array([0.05, 0, 0]))
+        total += [0.05, 0, 0]
+        assert np.allclose(p, total)
+        mapping.clutch(True, np.eye(3), hand + np.array([0.05, 0, 0]))
+        held = mapping.update(np.eye(3), hand - [0.2, 0, 0])[1]
+        assert np.allclose(held, total)  # the robot stays while the hand moves
+        mapping.clutch(False, np.eye(3), hand)
+        assert np.allclose(mapping.update(np.eye(3), hand)[1], total)  # no jump
+    assert np.allclose(mapping.target_position, [0.15, 0, 0])
+
+
+def test_mode_switch_does_not_jump() -> None:
+    mapping = Retargeter(np.eye(3), np.zeros(3), LARGE_SCALE)
+    mapping.anchor(np.eye(3), np.zeros(3))
+    before = mapping.update(np.eye(3), np.array([0.1, 0.0, 0.0]))[1].copy()
+    mapping.set_gains(FINE_MOTION, np.eye(3), np.array([0.1, 0.0, 0.0]))
+    assert np.allclose(mapping.update(np.eye(3), np.array([0.1, 0.0, 0.0]))[1], before)
+    after = mapping.update(np.eye(3), np.array([0.2, 0.0, 0.0]))[1]
+    assert np.allclose(after - before, [FINE_MOTION.k_p * 0.1, 0, 0])
+
+
+@settings(max_examples=60)
+@given(st.floats(-3, 3), st.floats(-0.6, 0.6), st.floats(-0.6, 0.6))
+def test_heading_calibration_ignores_roll_and_pitch(yaw: float, pitch: float,
+                                                     roll: float) -> None:
+    rotation = Rotation.from_euler("ZYX", [yaw, pitch, roll]).as_matrix()
+    assert heading(rotation) == pytest.approx(yaw, abs=1e-9)
+    calibrated, _ = Calibration.from_pose(rotation).apply(rotation, np.zeros(3))
+    assert heading(calibrated) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_y_up_tracker_conversion() -> None:
+    r, p = y_up_to_z_up(np.eye(3), np.array([0.0, 1.0, 0.0]))  # "up" in a y-up tracker
+    assert np.allclose(p, [0, 0, 1]) and np.allclose(r, np.eye(3))
+
+
+@settings(max_examples=60)
+@given(st.integers(0, 10_000), vectors)
+def test_mirror_is_a_proper_rotation_mirroring_x(seed: int, position: np.ndarray) -> None:
+    r, p = mirror(random_rotation(seed), position)
+    assert np.linalg.det(r) == pytest.approx(1.0)
+    assert np.allclose(p, [-position[0], position[1], position[2]])
+
+
+def test_mirrored_retargeting_moves_robot_the_other_way_in_x() -> None:
+    mapping = Retargeter(np.eye(3), np.zeros(3), Gains(1, 1), mirrored=True)
+    mapping.anchor(np.eye(3), np.zeros(3))
+    _, p = mapping.update(np.eye(3), np.array([0.1, 0.2, 0.3]))
+    assert np.allclose(p, [-0.1, 0.2, 0.3])
+    r, _ = mapping.update(rot_z(0.3), np.zeros(3))
+    assert np.allclose(r, rot_z(-0.3))  # a mirrored yaw
+
+
+def test_model_based_capture() -> None:
+    _, palm = capture_hand(np.zeros(3), np.eye(3), rot_z(np.pi / 2), np.eye(3), 0.3, 0.25,
+                           0.1)
+    assert np.allclose(palm, [0.3 + 0.1, 0.25, 0])
+
+
+def test_operation_flow() -> None:
+    flow = OperationFlow()
+    with pytest.raises(ValueError, match="does nothing"):
+        flow.press("B2")
+    assert flow.press("B1") is Phase.LARGE_SCALE
+    assert flow.press("B2") is Phase.FINE_MOTION
+    flow.press("trigger")
+    assert flow.cutter
+    assert flow.press("B2") is Phase.LARGE_SCALE
+    assert flow.press("menu") is Phase.ENDED
