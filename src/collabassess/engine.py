@@ -28,7 +28,7 @@ from collabassess.levels import parse_level
 from collabassess.markov.chain import apr_closed_form, stationary_closed_form_batch
 from collabassess.plan.pattern import derive_pattern, system_types
 from collabassess.plan.reduce import Reduction, reduce_structure, segment_information
-from collabassess.plan.structure import StructureError
+from collabassess.plan.structure import PlanStructure, StructureError
 from collabassess.plan.variants import (
     ResolvedPlan,
     build_structure,
@@ -121,6 +121,41 @@ def _plan_economics(spec: Spec, resolved: ResolvedPlan) -> EconomicInputs | None
         seconds_per_period=econ.seconds_per_period,
         currency=econ.currency,
     )
+
+
+@dataclass(frozen=True)
+class VariantModel:
+    """One variant of a task plan: its structure, reduction and nominal information."""
+
+    resolved: ResolvedPlan
+    structure: PlanStructure
+    reduction: Reduction
+    times: dict[str, float]
+    successes: dict[str, float]
+
+
+def variant_model(spec: Spec, task_plan: str, variant: Mapping[str, bool]) -> VariantModel:
+    """Resolve, build and reduce one variant (factors not named are off).
+
+    Raises
+    ------
+    SpecInvalid
+        A located finding about the variant's structure.
+    """
+    model = spec.model
+    try:
+        resolved = resolve_plan(model, task_plan)
+        enabled = resolved.applied + tuple(f for f in resolved.factors if variant.get(f))
+        structure = build_structure(model, resolved, enabled)
+        reduction = reduce_structure(structure, lambda a: model.actions[a].detection)
+    except StructureError as exc:
+        raise SpecInvalid([spec.diagnostic(exc.path, exc.code, exc.message, exc.hint)]) from None
+    row = np.array([[bool(variant.get(f, False)) for f in resolved.factors]],
+                   dtype=bool).reshape(1, -1)
+    times, successes = variant_information(spec, resolved, structure.actions(), row)
+    return VariantModel(resolved, structure, reduction,
+                        {a: float(v[0]) for a, v in times.items()},
+                        {a: float(v[0]) for a, v in successes.items()})
 
 
 def parse_variant_filter(text: str) -> dict[str, bool]:

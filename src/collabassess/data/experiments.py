@@ -17,8 +17,7 @@ from typing import Any
 import numpy as np
 
 from collabassess.data.table import LINE, data_error, numeric_column, read_table
-from collabassess.diagnostics import SpecInvalid
-from collabassess.engine import variant_information
+from collabassess.engine import variant_model
 from collabassess.levels import parse_level
 from collabassess.markov.chain import (
     ChainParameters,
@@ -28,9 +27,7 @@ from collabassess.markov.chain import (
     stationary_explicit,
 )
 from collabassess.markov.summary import ChainTotals
-from collabassess.plan.reduce import Reduction, reduce_structure
-from collabassess.plan.structure import StructureError
-from collabassess.plan.variants import build_structure, resolve_plan
+from collabassess.plan.reduce import Reduction
 from collabassess.spec.load import Spec
 
 CORE_COLUMNS = ("experiment", "replicate", "action", "time", "success")
@@ -198,13 +195,8 @@ def _one_experiment(spec: Spec, file: str, name: str, rows: list[dict[str, Any]]
                                  f"line {first[LINE]} of the same experiment {name!r}",
                                  "metadata columns must be constant within an experiment")
     plan_id, variant = _variant_of(spec, file, int(first[LINE]), meta, columns)
-    try:
-        resolved = resolve_plan(model, plan_id)
-        enabled = resolved.applied + tuple(f for f, on in variant.items() if on)
-        structure = build_structure(model, resolved, enabled)
-        reduction = reduce_structure(structure, lambda a: model.actions[a].detection)
-    except StructureError as exc:
-        raise SpecInvalid([spec.diagnostic(exc.path, exc.code, exc.message, exc.hint)]) from None
+    chosen = variant_model(spec, plan_id, variant)
+    resolved, structure, reduction = chosen.resolved, chosen.structure, chosen.reduction
     allowed = set(structure.actions()) | {resolved.setup, resolved.troubleshooting}
     episodes: dict[str, list[int]] = {}
     for i, row in enumerate(rows):
@@ -257,13 +249,11 @@ def _one_experiment(spec: Spec, file: str, name: str, rows: list[dict[str, Any]]
         episode_good.append(int(success))
         episode_time.append(observed - before)
         per_episode_times.append((replicate, episode_times))
-    nominal_t, nominal_s = variant_information(spec, resolved, structure.actions(),
-                                        np.array([[variant[f] for f in resolved.factors]],
-                                                 dtype=bool).reshape(1, -1))
-    mean_t = {a: np.array([sums[a] / attempts[a]]) if a in attempts else nominal_t[a]
-              for a in nominal_t}
-    rate = {a: np.array([successes[a] / attempts[a]]) if a in attempts and
-            model.actions[a].detection else nominal_s[a] for a in nominal_s}
+    mean_t = {a: np.array([sums[a] / attempts[a] if a in attempts else nominal])
+              for a, nominal in chosen.times.items()}
+    rate = {a: np.array([successes[a] / attempts[a] if a in attempts and
+                         model.actions[a].detection else nominal])
+            for a, nominal in chosen.successes.items()}
     unmeasured = [a for a in structure.actions() if a not in attempts]
     from collabassess.plan.reduce import segment_information
 

@@ -16,9 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from collabassess.engine import variant_information
-from collabassess.plan.reduce import reduce_structure
-from collabassess.plan.variants import build_structure, resolve_plan
+from collabassess.engine import variant_model
 from collabassess.spec.load import Spec
 
 
@@ -46,27 +44,23 @@ def simulate_episodes(spec: Spec, task_plan: str, variant: dict[str, bool], epis
                       rng: np.random.Generator, experiment: str = "e1") -> list[EpisodeRow]:
     """Rows (one per executed action) of ``episodes`` episodes of one variant."""
     model = spec.model
-    resolved = resolve_plan(model, task_plan)
-    enabled = resolved.applied + tuple(f for f in resolved.factors if variant.get(f))
-    structure = build_structure(model, resolved, enabled)
-    reduction = reduce_structure(structure, lambda a: model.actions[a].detection)
-    row = np.array([[variant.get(f, False) for f in resolved.factors]], dtype=bool)
-    times, succ = variant_information(spec, resolved, structure.actions(),
-                                      row.reshape(1, -1))
+    chosen = variant_model(spec, task_plan, variant)
+    resolved, reduction = chosen.resolved, chosen.reduction
+    times, succ = chosen.times, chosen.successes
     rows: list[EpisodeRow] = []
     setup, trouble = resolved.setup, resolved.troubleshooting
     for episode in range(1, episodes + 1):
         if episode == 1:
             rows.append(EpisodeRow(experiment, episode, setup,
-                                   _draw(rng, float(times[setup][0]),
+                                   _draw(rng, times[setup],
                                          model.actions[setup].time_sd), 1))
         failed = False
         for segment in reduction.segments:
             for action in segment.actions:
                 info = model.actions[action]
-                ok = (not info.detection) or bool(rng.random() < float(succ[action][0]))
+                ok = (not info.detection) or bool(rng.random() < succ[action])
                 rows.append(EpisodeRow(experiment, episode, action,
-                                       _draw(rng, float(times[action][0]), info.time_sd),
+                                       _draw(rng, times[action], info.time_sd),
                                        int(ok)))
                 if not ok:
                     failed = True
@@ -76,7 +70,7 @@ def simulate_episodes(spec: Spec, task_plan: str, variant: dict[str, bool], epis
         if failed:
             for action in (trouble, setup):
                 rows.append(EpisodeRow(experiment, episode, action,
-                                       _draw(rng, float(times[action][0]),
+                                       _draw(rng, times[action],
                                              model.actions[action].time_sd), 1))
     return rows
 

@@ -21,9 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from collabassess.cases.pih import perception as pc
-from collabassess.engine import variant_information
-from collabassess.plan.reduce import reduce_structure
-from collabassess.plan.variants import build_structure, resolve_plan
+from collabassess.engine import variant_model
 from collabassess.simulate.episodes import EpisodeRow
 from collabassess.spec.load import Spec
 
@@ -169,18 +167,14 @@ def simulate_experiment(spec: Spec, task_plan: str, variant: dict[str, bool], re
                         params: PhysicalParameters = DEFAULT_PARAMETERS) -> list[EpisodeRow]:
     """Rows of ``replicates`` episodes; parallel actions of a failed sub-plan still finish."""
     model = spec.model
-    resolved = resolve_plan(model, task_plan)
-    enabled = resolved.applied + tuple(f for f in resolved.factors if variant.get(f))
-    structure = build_structure(model, resolved, enabled)
-    reduction = reduce_structure(structure, lambda a: model.actions[a].detection)
-    row = np.array([[variant.get(f, False) for f in resolved.factors]], dtype=bool)
-    times, _ = variant_information(spec, resolved, structure.actions(), row.reshape(1, -1))
+    chosen = variant_model(spec, task_plan, variant)
+    resolved, reduction, times = chosen.resolved, chosen.reduction, chosen.times
     configuration, task = task_plan.split("-")
     world = PegInHoleWorld(configuration, task, variant, params, rng)
     rows: list[EpisodeRow] = []
 
     def timed(action: str) -> float:
-        return gamma_time(rng, float(times[action][0]), params.time_cv)
+        return gamma_time(rng, times[action], params.time_cv)
 
     rows.append(EpisodeRow(experiment, 1, resolved.setup, timed(resolved.setup), 1))
     for episode in range(1, replicates + 1):
