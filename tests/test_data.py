@@ -100,6 +100,7 @@ GOOD = "e1,1,GD,3.0,1,RD-T1,on,off,off\n"
     ("e1,1,GD,3.0,1,RD-T9,on,off,off\n", "unknown-task-plan", 2),
     ("e1,1,GD,3.0,1,RD-T1,maybe,off,off\n", "bad-level", 2),
     ("", "no-rows", 1),
+    ("e1,1,setup,0.5,1,RD-T1,on,off,off\n", "no-episodes", 2),
 ])
 def test_bad_data_is_located(tmp_path: Path, body: str, code: str, line: int) -> None:
     path = tmp_path / "runs.csv"

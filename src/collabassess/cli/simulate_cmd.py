@@ -104,7 +104,10 @@ def masking(
             raise UsageProblem("--episodes must be >= 1 and --participants >= 2")
         if out.exists() and any(out.iterdir()) and not force:
             raise OutputExists(f"{out} exists and is not empty; pass --force to write into it")
-        outcome = run_masking(seed, episodes, participants)
+        from collabassess.cli.progress import progress_bar
+
+        with progress_bar("masking", quiet=quiet) as update:
+            outcome = run_masking(seed, episodes, participants, progress=update)
         out.mkdir(parents=True, exist_ok=True)
         study_path = out / "user_study.csv"
         write_atomic(study_path, outcome.user_study_csv, force=True)

@@ -197,6 +197,10 @@ def _one_experiment(spec: Spec, file: str, name: str, rows: list[dict[str, Any]]
     plan_id, variant = _variant_of(spec, file, int(first[LINE]), meta, columns)
     chosen = variant_model(spec, plan_id, variant)
     resolved, structure, reduction = chosen.resolved, chosen.structure, chosen.reduction
+    if all(model.actions[str(row["action"]).strip()].kind != "manipulation" for row in rows):
+        raise data_error(file, int(first[LINE]), "action", "no-episodes",
+                         f"experiment {name!r} has only setup and troubleshooting rows: no "
+                         "episode ran", "add the rows of its executed manipulation actions")
     allowed = set(structure.actions()) | {resolved.setup, resolved.troubleshooting}
     episodes: dict[str, list[int]] = {}
     for i, row in enumerate(rows):

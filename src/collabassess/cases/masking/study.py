@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -56,11 +57,17 @@ def user_study(rng: np.random.Generator, participants: int, demo_seconds: float,
     return "\n".join(rows) + "\n"
 
 
-def run_masking(seed: int, episodes: int = 5, participants: int = 10) -> MaskingOutcome:
+def run_masking(seed: int, episodes: int = 5, participants: int = 10,
+                progress: Callable[[int, int, str], None] | None = None) -> MaskingOutcome:
+    """Demonstrate, recognise, optimise and run the user study; one seeded generator."""
     rng = np.random.default_rng(np.random.SeedSequence(seed))
+    report = progress or (lambda done, total, label: None)
     layout = Layout()
+    report(0, 3, "demonstration")
     demo = demonstrate(rng, layout=layout)
+    report(1, 3, "recognition")
     recognition = recognise(demo)
+    report(2, 3, "optimisation")
     taping = np.flatnonzero(recognition.corrected == 1)
     trials = optimise(demo, taping, rng, episodes=episodes, target=layout.target_force)
     demo_rms = rms_error(demo.force[taping], layout.target_force)
