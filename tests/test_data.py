@@ -114,6 +114,16 @@ def test_bad_data_is_located(tmp_path: Path, body: str, code: str, line: int) ->
     assert "Traceback" not in result.stderr
 
 
+def test_errors_give_the_column_number(tmp_path: Path) -> None:
+    path = tmp_path / "runs.csv"
+    path.write_text(HEADER + GOOD + "e1,1,L_LD_H,fast,1,RD-T1,on,off,off\n")
+    with pytest.raises(DataError) as info:
+        measure_experiments(PIH, path)
+    (d,) = info.value.diagnostics
+    assert (d.line, d.column, d.dotted_path) == (3, 4, "time")
+    assert d.render().startswith(f"{path}:3:4: time: error[not-a-number]")
+
+
 def test_missing_column_and_factor(tmp_path: Path) -> None:
     path = tmp_path / "runs.csv"
     path.write_text("experiment,replicate,action,time\n")

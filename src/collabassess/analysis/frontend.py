@@ -11,7 +11,14 @@ import numpy as np
 from collabassess.analysis.anova import AnovaResult, factorial_anova, parse_terms, round_half_up
 from collabassess.analysis.compare import Comparison, compare_groups
 from collabassess.analysis.ttest import Alternative, AnalysisError, TTestResult, paired, two_sample
-from collabassess.data.table import LINE, apply_where, data_error, numeric_column, read_table
+from collabassess.data.table import (
+    LINE,
+    apply_where,
+    data_error,
+    numeric_column,
+    read_table,
+    source_of,
+)
 from collabassess.levels import parse_level
 
 
@@ -19,9 +26,9 @@ def ttest_table(path: str | Path, value: str, group: str, a: str, b: str, *,
                 where: Sequence[str] = (), paired_by: str | None = None, welch: bool = False,
                 alternative: Alternative = "two-sided", alpha: float = 0.05) -> TTestResult:
     """Compare ``value`` between rows whose ``group`` is ``a`` and rows whose ``group`` is ``b``."""
-    file = str(path)
-    frame = apply_where(read_table(path, [value, group, *([paired_by] if paired_by else [])]),
-                        where, file)
+    table = read_table(path, [value, group, *([paired_by] if paired_by else [])])
+    file = source_of(table)
+    frame = apply_where(table, where, file)
     sample_a = frame[frame[group].str.strip() == a]
     sample_b = frame[frame[group].str.strip() == b]
     for label, sample in ((a, sample_a), (b, sample_b)):
@@ -69,11 +76,11 @@ def anova_table(path: str | Path, response: str, factors: Sequence[str], *,
                 alpha: float = 0.05, round_digits: int | None = None
                 ) -> AnovaResult | dict[str, AnovaResult]:
     """2^k ANOVA of ``response``; with ``by``, one ANOVA per value of that column."""
-    file = str(path)
     if not factors:
         raise AnalysisError("name the factors: --factors A,B,C")
-    frame = apply_where(read_table(path, [response, *factors, *([by] if by else [])]), where,
-                        file)
+    table = read_table(path, [response, *factors, *([by] if by else [])])
+    file = source_of(table)
+    frame = apply_where(table, where, file)
     if frame.empty:
         raise data_error(file, 1, None, "no-rows", "no rows left to analyse",
                          "check the file and --where")
@@ -109,8 +116,9 @@ def anova_table(path: str | Path, response: str, factors: Sequence[str], *,
 
 def compare_table(path: str | Path, response: str, by: str, *, where: Sequence[str] = (),
                   reference: str | None = None, cost_ratio: float | None = None) -> Comparison:
-    file = str(path)
-    frame = apply_where(read_table(path, [response, by]), where, file)
+    table = read_table(path, [response, by])
+    file = source_of(table)
+    frame = apply_where(table, where, file)
     values = numeric_column(frame, response, file)
     rows = [{str(k): str(v).strip() for k, v in row.items() if k != LINE}
             for row in frame.to_dict("records")]

@@ -16,7 +16,14 @@ from typing import Any
 
 import numpy as np
 
-from collabassess.data.table import LINE, data_error, numeric_column, read_table
+from collabassess.data.table import (
+    LINE,
+    CsvSource,
+    data_error,
+    numeric_column,
+    read_table,
+    source_of,
+)
 from collabassess.engine import variant_model
 from collabassess.levels import parse_level
 from collabassess.markov.chain import (
@@ -98,7 +105,7 @@ class MeasuredStudy:
     subplan_times: list[EpisodeSubPlanTime]
 
 
-def _variant_of(spec: Spec, file: str, line: int, meta: dict[str, str],
+def _variant_of(spec: Spec, file: CsvSource, line: int, meta: dict[str, str],
                 columns: list[str]) -> tuple[str, dict[str, bool]]:
     plans = list(spec.model.task_plans)
     if "task_plan" in meta:
@@ -140,8 +147,8 @@ def measure_experiments(spec: Spec, path: str | Path,
         numbers, success not 0/1, varying metadata, actions outside the
         experiment's variant, an episode that goes on after a failed detection.
     """
-    file = str(path)
     frame = read_table(path, CORE_COLUMNS)
+    file = source_of(frame)
     if frame.empty:
         raise data_error(file, 1, None, "no-rows", "the file has a header but no rows",
                          "add one row per executed action")
@@ -178,10 +185,10 @@ def measure_experiments(spec: Spec, path: str | Path,
                                               columns)
         experiments.append(result)
         episode_times.extend(per_episode)
-    return MeasuredStudy(file, meta_columns, experiments, episode_times)
+    return MeasuredStudy(str(file), meta_columns, experiments, episode_times)
 
 
-def _one_experiment(spec: Spec, file: str, name: str, rows: list[dict[str, Any]],
+def _one_experiment(spec: Spec, file: CsvSource, name: str, rows: list[dict[str, Any]],
                     times: list[float], meta_columns: list[str], columns: list[str]
                     ) -> tuple[ExperimentResult, list[EpisodeSubPlanTime]]:
     model = spec.model

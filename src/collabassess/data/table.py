@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -19,10 +20,26 @@ class DataError(InputError):
     """A CSV that cannot be used; every diagnostic names file, row (line) and column."""
 
 
-def data_error(file: str, line: int, column: str | None, code: str, message: str,
+@dataclass(frozen=True)
+class CsvSource:
+    """A CSV file's name and header, so that findings can give the column's number."""
+
+    name: str
+    header: tuple[str, ...]
+
+    def __str__(self) -> str:
+        return self.name
+
+    def column_number(self, column: str | None) -> int:
+        return self.header.index(column) + 1 if column in self.header else 0
+
+
+def data_error(file: str | CsvSource, line: int, column: str | None, code: str, message: str,
                hint: str = "") -> DataError:
+    """A located finding: file, line (1-based, 1 = header), column (1-based) and its name."""
     path: tuple[str, ...] = (column,) if column else ()
-    return DataError([Diagnostic(file, line, 0, path, code, message, hint)])
+    number = file.column_number(column) if isinstance(file, CsvSource) else 0
+    return DataError([Diagnostic(str(file), line, number, path, code, message, hint)])
 
 
 def read_table(path: str | Path, required: Sequence[str] = ()) -> pd.DataFrame:
@@ -49,16 +66,27 @@ def read_table(path: str | Path, required: Sequence[str] = ()) -> pd.DataFrame:
         raise data_error(name, 0, None, "unreadable", f"cannot read the file: {exc}",
                          "check the path and permissions") from None
     frame.columns = [str(c).strip() for c in frame.columns]
+    source = CsvSource(name, tuple(frame.columns))
     missing = [c for c in required if c not in frame.columns]
     if missing:
-        raise data_error(name, 1, missing[0], "missing-column",
+        raise data_error(source, 1, missing[0], "missing-column",
                          f"the header has no column {', '.join(repr(m) for m in missing)}",
                          f"columns present: {', '.join(frame.columns)}")
     frame[LINE] = range(2, len(frame) + 2)
+    frame.attrs["source"] = source
     return frame
 
 
-def apply_where(frame: pd.DataFrame, conditions: Sequence[str], file: str) -> pd.DataFrame:
+def source_of(frame: pd.DataFrame) -> CsvSource:
+    """The CsvSource of a frame made by :func:`read_table`."""
+    source = frame.attrs.get("source")
+    if not isinstance(source, CsvSource):
+        raise TypeError("the frame was not read by read_table")
+    return source
+
+
+def apply_where(frame: pd.DataFrame, conditions: Sequence[str],
+                file: str | CsvSource) -> pd.DataFrame:
     """Keep the rows where every ``COL=VALUE`` holds (text equality, or equal numbers)."""
     for condition in conditions:
         column, sep, value = condition.partition("=")
@@ -83,7 +111,7 @@ def _same(cell: str, value: str) -> bool:
         return False
 
 
-def numeric_column(frame: pd.DataFrame, column: str, file: str, *,
+def numeric_column(frame: pd.DataFrame, column: str, file: str | CsvSource, *,
                    non_negative: bool = False) -> list[float]:
     """The column as floats; the first bad cell is reported with its line."""
     import math
