@@ -47,6 +47,7 @@ EXPECTED = {
     "success_above_one.yaml": ("out-of-range", 11),
     "success_negative.yaml": ("out-of-range", 11),
     "success_not_detection.yaml": ("success-not-detection", 11),
+    "tiny_time.yaml": ("out-of-range", 8),
     "top_list.yaml": ("not-a-mapping", 1),
     "top_scalar.yaml": ("not-a-mapping", 1),
     "unknown_key.yaml": ("unknown-key", 11),

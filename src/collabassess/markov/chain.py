@@ -72,6 +72,9 @@ def check_chain(tau: NDArray[np.float64], r: NDArray[np.float64], setup_time: fl
         raise ChainError(f"tau and r must have the same shape, got {tau.shape} and {r.shape}")
     if not np.all(np.isfinite(tau)) or np.any(tau <= 0):
         raise ChainError(f"every sub-plan time must be finite and > 0 s, got min {tau.min()!r}")
+    with np.errstate(divide="ignore", over="ignore"):
+        if not np.all(np.isfinite(1.0 / tau)):
+            raise ChainError("a sub-plan time is so small that its rate 1/t overflows")
     if not np.all((r >= 0) & (r <= 1)):
         raise ChainError("every success rate must lie in [0, 1]")
     for label, value in (("setup time t0", setup_time),

@@ -172,6 +172,9 @@ def _convert(error: Any, doc: YamlDocument) -> Diagnostic:
     if kind == "literal_error":
         return doc.diagnostic(path, "bad-value", f"{given!r} is not allowed: {error['msg']}",
                               "pick one of the listed values", at_value=True)
+    if kind == "value_error":
+        return doc.diagnostic(path, "out-of-range", error["msg"].removeprefix("Value error, "),
+                              "times are in seconds", at_value=True)
     if kind == "effect_kind":
         return doc.diagnostic(path, "effect-kind", error["msg"],
                               "e.g. {change: Ins, success: 0.98}", at_value=True)

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, field_validator
 
 NonNegative = Annotated[float, Field(ge=0)]
+#: Positive times below this (s) would make rates 1/t overflow.
+MIN_TIME = 1e-9
 Probability = Annotated[float, Field(ge=0, le=1)]
 Name = Annotated[str, Field(min_length=1)]
 
@@ -55,6 +57,15 @@ class Action(_Strict):
     rework_cost_per_second: NonNegative = 0.0
     rework_cost_per_failure: NonNegative = 0.0
     time_sd: NonNegative | None = Field(None, description="spread of the time, s (simulation)")
+
+    @field_validator("time")
+    @classmethod
+    def _resolvable_time(cls, value: float) -> float:
+        if 0 < value < MIN_TIME:
+            raise ValueError(f"a time of {value:g} s is below {MIN_TIME:g} s; the chain's rates "
+                             "(1/t) would overflow: use 0 for an instantaneous action, or "
+                             "express the times in a larger unit")
+        return value
 
 
 class TaskPlan(_Strict):
