@@ -20,6 +20,8 @@ from collabassess.markov.chain import (
 from collabassess.markov.summary import ChainTotals
 
 SECONDS_PER_HOUR = 3600.0
+#: Above this many variants, JSON omits Q and takes pi from the closed form.
+DETAILED_VARIANTS = 1000
 
 
 @dataclass(frozen=True)
@@ -174,12 +176,19 @@ def evaluation_to_dict(evaluation: Evaluation, *, with_generator: bool = False,
     """The JSON document of ``evaluate --format json`` (DESIGN §3.3 keys and more)."""
     task = evaluation.spec.model.task
     econ = evaluation.spec.model.economics
+    total = sum(len(plan.variants) for plan in evaluation.plans)
+    if total > DETAILED_VARIANTS:
+        # A sweep: per-variant generators would dwarf the answer; the closed form gives pi.
+        with_generator = explicit = False
     return {
         "spec": evaluation.spec.file,
         "task": task.model_dump(),
         "units": {"time": "s", "apr": "1/s", "apr_per_hour": "1/h",
                   "money": econ.currency if econ else "",
                   "cash_flow_per_second": f"{econ.currency or 'currency'}/s" if econ else ""},
+        "detail": ("full: generator Q and pi solved from it per variant" if explicit else
+                   f"sweep of {total} variants: pi from the closed form, Q omitted "
+                   "(export one variant with `export --to prism`)"),
         "results": [v.to_dict(with_generator=with_generator)
                     for plan in evaluation.plans
                     for v in variant_results(plan, explicit=explicit)],
