@@ -131,3 +131,27 @@ def test_monte_carlo_throughput_matches_apr() -> None:
     per = products - estimate * time
     se = per.std(ddof=1) * np.sqrt(attempts) / time.sum()
     assert abs(estimate - apr) < 4 * se
+
+
+def test_near_certain_success_keeps_relative_precision() -> None:
+    """With every r within 1e-13 of 1, the failure branch (1 - P_m ~ 5e-12) is still exact
+    to many digits: checked against exact rational arithmetic."""
+    from fractions import Fraction
+
+    m = 50
+    tau = np.linspace(0.5, 3.0, m)
+    r = np.full(m, 1.0 - 1e-13)
+    t0, t_r = 0.5, 5.0
+    fr = [Fraction(float(v)) for v in r]
+    ft = [Fraction(float(v)) for v in tau]
+    reach = [Fraction(1)]
+    for v in fr[:-1]:
+        reach.append(reach[-1] * v)
+    failure = 1 - reach[-1]
+    attempt = sum(p * t for p, t in zip(reach, ft, strict=True)) + failure * Fraction(t_r + t0)
+    exact_apr = reach[-1] * fr[-1] / attempt
+    exact_pi0 = failure * Fraction(t0) / attempt
+    p = ChainParameters.of(tau, r, t0, t_r)
+    assert float(apr_closed_form(tau, r, t0, t_r)) == pytest.approx(float(exact_apr), rel=1e-14)
+    assert stationary_closed_form(p)[0] == pytest.approx(float(exact_pi0), rel=1e-10)
+    assert stationary_explicit(generator(p))[0] == pytest.approx(float(exact_pi0), rel=1e-10)

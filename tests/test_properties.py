@@ -70,8 +70,11 @@ def test_apr_monotone_in_success_and_time(data: dict, pick: st.DataObject) -> No
                                       a: {**data["actions"][a],
                                           "success": min(1.0, data["actions"][a]["success"]
                                                          + 0.05)}}}
-        if better["actions"][a]["success"] > data["actions"][a]["success"]:
-            assert _apr(better)[0] > apr
+        gain = better["actions"][a]["success"] - data["actions"][a]["success"]
+        improved = _apr(better)[0]
+        assert improved >= apr
+        if gain > 1e-9:  # below that the change is under the resolution of a double
+            assert improved > apr
     manip = [a for a, v in data["actions"].items() if v.get("kind") is None]
     a = pick.draw(st.sampled_from(manip))
     slower = {**data, "actions": {**data["actions"],

@@ -85,14 +85,27 @@ def check_chain(tau: NDArray[np.float64], r: NDArray[np.float64], setup_time: fl
 
 def _reach_probabilities(r: NDArray[np.float64]) -> NDArray[np.float64]:
     """P_j = prod_{i<j} r_i along the last axis."""
-    ones = np.ones((*r.shape[:-1], 1))
-    return np.concatenate([ones, np.cumprod(r[..., :-1], axis=-1)], axis=-1)
+    reach = np.empty(r.shape)
+    reach[..., 0] = 1.0
+    np.cumprod(r[..., :-1], axis=-1, out=reach[..., 1:])
+    return reach
 
 
 def _failure_probability(reach: NDArray[np.float64],
                          r: NDArray[np.float64]) -> NDArray[np.float64]:
-    """1 - P_m = sum_{k<m} P_k (1 - r_k): a sum of non-negative terms, so no cancellation."""
-    return np.einsum("...k,...k->...", reach[..., :-1], 1.0 - r[..., :-1])
+    """1 - P_m, the chance that an attempt fails before the last sub-plan.
+
+    Computed as 1 - P_m where that is exact enough (P_m <= 1/2: relative error below
+    2 eps), and as sum_{k<m} P_k (1 - r_k) - non-negative terms, no cancellation -
+    where P_m is close to 1.
+    """
+    last = reach[..., -1]
+    failure = 1.0 - last
+    close = last > 0.5
+    if np.any(close):
+        precise = np.einsum("...k,...k->...", reach[..., :-1], 1.0 - r[..., :-1])
+        failure = np.where(close, precise, failure)
+    return np.asarray(failure)
 
 
 def attempt_time(tau: NDArray[np.float64], r: NDArray[np.float64], setup_time: ArrayLike,
