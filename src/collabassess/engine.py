@@ -84,6 +84,8 @@ class PlanEvaluation:
     apr: NDArray[np.float64]
     economics: dict[str, NDArray[np.float64]] = field(default_factory=dict)
     economic_inputs: EconomicInputs | None = None
+    _locator: tuple[NDArray[np.intp], NDArray[np.intp]] | None = field(
+        default=None, repr=False, compare=False)
 
     @property
     def plan_id(self) -> str:
@@ -94,11 +96,16 @@ class PlanEvaluation:
         return self.resolved.factors
 
     def group_of(self, row: int) -> tuple[StructureGroup, int]:
-        for group in self.groups:
-            hit = np.flatnonzero(group.rows == row)
-            if hit.size:
-                return group, int(hit[0])
-        raise IndexError(row)
+        """The structure group holding variant ``row`` and the row's index inside it."""
+        if self._locator is None:
+            group_index = np.empty(len(self.variants), dtype=np.intp)
+            position = np.empty(len(self.variants), dtype=np.intp)
+            for g, group in enumerate(self.groups):
+                group_index[group.rows] = g
+                position[group.rows] = np.arange(len(group.rows))
+            self._locator = (group_index, position)
+        group_index, position = self._locator
+        return self.groups[int(group_index[row])], int(position[row])
 
     def variant_dict(self, row: int) -> dict[str, bool]:
         return {f: bool(v) for f, v in zip(self.factors, self.variants[row], strict=True)}
