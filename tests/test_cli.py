@@ -139,3 +139,19 @@ def test_light_imports_for_help_and_validate() -> None:
                             capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip().splitlines()[-1] == "HEAVY="
+
+
+@pytest.mark.parametrize(("args", "fragment"), [
+    (["simulate", "pih", "--replicates", "1"], "--replicates must be at least 2"),
+    (["simulate", "pih", "--jobs", "0"], "--jobs must be at least 1"),
+    (["simulate", "masking", "--episodes", "0"], "--episodes must be >= 1"),
+    (["ttest", "no-such.csv", "--value", "t", "--group", "g", "--a", "x", "--b", "y"],
+     "does not exist"),
+    (["anova", "no-such.csv", "--factors", "A"], "does not exist"),
+])
+def test_bad_options_are_refused_with_the_fix(tmp_path: Path, args: list[str],
+                                              fragment: str) -> None:
+    result = run_cli(*args, "--out" if args[0] == "simulate" else "--alpha",
+                     str(tmp_path / "o") if args[0] == "simulate" else "0.05", cwd=tmp_path)
+    assert result.returncode == 2, result.stderr
+    assert fragment in result.stderr and "Traceback" not in result.stderr
