@@ -29,3 +29,12 @@ def write_atomic(path: Path, text: str, *, force: bool) -> None:
     except BaseException:
         Path(temp).unlink(missing_ok=True)
         raise
+
+
+def prepare_folder(folder: Path, *, force: bool) -> None:
+    """Create an output folder; refuse one that already holds files unless ``force``."""
+    if folder.exists() and not folder.is_dir():
+        raise OutputExists(f"{folder} is a file; name a folder")
+    if folder.exists() and any(folder.iterdir()) and not force:
+        raise OutputExists(f"{folder} exists and is not empty; pass --force to write into it")
+    folder.mkdir(parents=True, exist_ok=True)

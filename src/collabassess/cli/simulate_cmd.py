@@ -32,7 +32,7 @@ def pih(
     def body() -> int:
         from collabassess.cases.pih.run import assess_pih, simulate_runs
         from collabassess.cli.progress import progress_bar
-        from collabassess.fileio import OutputExists, write_atomic
+        from collabassess.fileio import prepare_folder, write_atomic
         from collabassess.report.analysis import clean_json
         from collabassess.report.study import write_study
 
@@ -40,11 +40,9 @@ def pih(
             raise UsageProblem(f"--replicates must be at least 2, got {replicates}")
         if jobs < 1:
             raise UsageProblem(f"--jobs must be at least 1, got {jobs}")
-        if out.exists() and any(out.iterdir()) and not force:
-            raise OutputExists(f"{out} exists and is not empty; pass --force to write into it")
+        prepare_folder(out, force=force)
         with progress_bar("simulating", quiet=quiet) as update:
             runs = simulate_runs(seed, replicates, jobs, progress=update)
-        out.mkdir(parents=True, exist_ok=True)
         runs_path = out / "runs.csv"
         write_atomic(runs_path, runs, force=True)
         with progress_bar("assessing", quiet=quiet) as update:
@@ -97,18 +95,16 @@ def masking(
             masking_plots,
             run_masking,
         )
-        from collabassess.fileio import OutputExists, write_atomic
+        from collabassess.fileio import prepare_folder, write_atomic
         from collabassess.report.analysis import clean_json
 
         if episodes < 1 or participants < 2:
             raise UsageProblem("--episodes must be >= 1 and --participants >= 2")
-        if out.exists() and any(out.iterdir()) and not force:
-            raise OutputExists(f"{out} exists and is not empty; pass --force to write into it")
+        prepare_folder(out, force=force)
         from collabassess.cli.progress import progress_bar
 
         with progress_bar("masking", quiet=quiet) as update:
             outcome = run_masking(seed, episodes, participants, progress=update)
-        out.mkdir(parents=True, exist_ok=True)
         study_path = out / "user_study.csv"
         write_atomic(study_path, outcome.user_study_csv, force=True)
         outcome.results["user_study"] = {

@@ -281,13 +281,11 @@ def write_study(study: StudyAssessment, out: Path, *, force: bool = False,
                 plots: bool = True, extra_files: dict[str, str] | None = None,
                 preamble: str = "") -> list[Path]:
     """Write the folder; refuse a non-empty existing folder unless ``force``."""
-    from collabassess.fileio import OutputExists, write_atomic
+    from collabassess.fileio import prepare_folder, write_atomic
     from collabassess.report.evaluation import render_csv
     from collabassess.report.measured import measured_csv, subplan_times_csv
 
-    if out.exists() and any(out.iterdir()) and not force:
-        raise OutputExists(f"{out} exists and is not empty; pass --force to write into it")
-    out.mkdir(parents=True, exist_ok=True)
+    prepare_folder(out, force=force)
     written = []
     plot_names = _write_plots(study, out / "plots") if plots else []
     files = {"evaluation.csv": render_csv(study.evaluation),
