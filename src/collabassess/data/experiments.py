@@ -34,7 +34,7 @@ from collabassess.markov.chain import (
     stationary_explicit,
 )
 from collabassess.markov.summary import ChainTotals
-from collabassess.plan.reduce import Reduction
+from collabassess.plan.reduce import Reduction, segment_information
 from collabassess.spec.load import Spec
 
 CORE_COLUMNS = ("experiment", "replicate", "action", "time", "success")
@@ -220,7 +220,7 @@ def _one_experiment(spec: Spec, file: CsvSource, name: str, rows: list[dict[str,
     sums: dict[str, float] = {}
     attempts: dict[str, int] = {}
     successes: dict[str, int] = {}
-    per_episode_times: list[tuple[str, dict[str, float]]] = []
+    subplan_times: list[EpisodeSubPlanTime] = []
     good = 0
     observed = 0.0
     episode_good: list[int] = []
@@ -254,20 +254,23 @@ def _one_experiment(spec: Spec, file: CsvSource, name: str, rows: list[dict[str,
             sums[action] = sums.get(action, 0.0) + times[i]
             attempts[action] = attempts.get(action, 0) + 1
             successes[action] = successes.get(action, 0) + int(ok)
-        observed += _elapsed(reduction, episode_times)
+        manipulation = 0.0
+        for j, elapsed, complete in _segment_times(reduction, episode_times):
+            manipulation += elapsed
+            if complete:
+                subplan_times.append(EpisodeSubPlanTime(name, replicate, f"SP{j + 1}",
+                                                        elapsed))
+        observed += manipulation
         success = failed_at is None and all(a in episode_times for a in structure.actions())
         good += int(success)
         episode_good.append(int(success))
         episode_time.append(observed - before)
-        per_episode_times.append((replicate, episode_times))
     mean_t = {a: np.array([sums[a] / attempts[a] if a in attempts else nominal])
               for a, nominal in chosen.times.items()}
     rate = {a: np.array([successes[a] / attempts[a] if a in attempts and
                          model.actions[a].detection else nominal])
             for a, nominal in chosen.successes.items()}
     unmeasured = [a for a in structure.actions() if a not in attempts]
-    from collabassess.plan.reduce import segment_information
-
     tau, r = segment_information(reduction, mean_t, rate)
     tau, r = tau[0], r[0]
     t0 = float(mean_t[resolved.setup][0])
@@ -294,20 +297,7 @@ def _one_experiment(spec: Spec, file: CsvSource, name: str, rows: list[dict[str,
         stationary=[float(p) for p in pi], unmeasured=unmeasured,
         good_products=good, observed_time=observed, episode_good=episode_good,
         episode_time=episode_time)
-    return result, _episode_subplan_times(name, reduction, per_episode_times)
-
-
-def _episode_subplan_times(name: str, reduction: Reduction,
-                           episodes: list[tuple[str, dict[str, float]]]
-                           ) -> list[EpisodeSubPlanTime]:
-    out = []
-    for replicate, measured in episodes:
-        for j, seg in enumerate(reduction.segments):
-            if not all(a in measured for a in seg.actions):
-                continue
-            t = np.array([[measured[a] for a in seg.actions]])
-            out.append(EpisodeSubPlanTime(name, replicate, f"SP{j + 1}", float(seg.time(t)[0])))
-    return out
+    return result, subplan_times
 
 
 def _follows(reduction: Reduction, failed: str, action: str) -> bool:
@@ -318,15 +308,16 @@ def _follows(reduction: Reduction, failed: str, action: str) -> bool:
     return action == failed or bool(nx.has_path(reduction.graph, failed, action))
 
 
-def _elapsed(reduction: Reduction, measured: dict[str, float]) -> float:
-    """Wall-clock time of one episode's manipulation: each sub-plan's critical path over
-    the actions it executed (a failed sub-plan counts up to its failure)."""
-    total = 0.0
-    for seg in reduction.segments:
+def _segment_times(reduction: Reduction, measured: dict[str, float]
+                   ) -> list[tuple[int, float, bool]]:
+    """(index, wall-clock time, complete) of each sub-plan an episode reached: its critical
+    path over the actions that ran (a failed sub-plan counts up to its failure)."""
+    out = []
+    for j, seg in enumerate(reduction.segments):
         if any(a in measured for a in seg.actions):
             t = np.array([[measured.get(a, 0.0) for a in seg.actions]])
-            total += float(seg.time(t)[0])
-    return total
+            out.append((j, float(seg.time(t)[0]), all(a in measured for a in seg.actions)))
+    return out
 
 
 def _words(variant: dict[str, bool]) -> str:

@@ -6,7 +6,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -282,6 +281,7 @@ def write_study(study: StudyAssessment, out: Path, *, force: bool = False,
                 preamble: str = "") -> list[Path]:
     """Write the folder; refuse a non-empty existing folder unless ``force``."""
     from collabassess.fileio import prepare_folder, write_atomic
+    from collabassess.report.analysis import clean_json
     from collabassess.report.evaluation import render_csv
     from collabassess.report.measured import measured_csv, subplan_times_csv
 
@@ -289,7 +289,7 @@ def write_study(study: StudyAssessment, out: Path, *, force: bool = False,
     written = []
     plot_names = _write_plots(study, out / "plots") if plots else []
     files = {"evaluation.csv": render_csv(study.evaluation),
-             "results.json": _json(study.to_dict())}
+             "results.json": clean_json(study.to_dict())}
     if study.measured is not None:
         files["results.csv"] = measured_csv(study.measured)
         files["subplan_times.csv"] = subplan_times_csv(study.measured)
@@ -300,12 +300,6 @@ def write_study(study: StudyAssessment, out: Path, *, force: bool = False,
         write_atomic(path, text, force=True)
         written.append(path)
     return written + [out / "plots" / p for p in plot_names]
-
-
-def _json(value: Any) -> str:
-    from collabassess.report.analysis import clean_json
-
-    return clean_json(value) if value is not None else json.dumps(None)
 
 
 def _write_plots(study: StudyAssessment, folder: Path) -> list[str]:

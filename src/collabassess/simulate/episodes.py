@@ -29,6 +29,13 @@ class EpisodeRow:
     success: int
 
 
+def gamma_draw(rng: np.random.Generator, mean: float, shape: float) -> float:
+    """A gamma-distributed time with the given mean (s) and shape (1 / CV^2)."""
+    if mean <= 0:
+        return 0.0
+    return float(rng.gamma(shape, mean / shape))
+
+
 def _draw(rng: np.random.Generator, mean: float, sd: float | None) -> float:
     if mean <= 0:
         return 0.0
@@ -36,8 +43,7 @@ def _draw(rng: np.random.Generator, mean: float, sd: float | None) -> float:
         return float(rng.exponential(mean))
     if sd == 0:
         return mean
-    shape = (mean / sd) ** 2
-    return float(rng.gamma(shape, mean / shape))
+    return gamma_draw(rng, mean, (mean / sd) ** 2)
 
 
 def simulate_episodes(spec: Spec, task_plan: str, variant: dict[str, bool], episodes: int,

@@ -22,7 +22,7 @@ import numpy as np
 
 from collabassess.cases.pih import perception as pc
 from collabassess.engine import variant_model
-from collabassess.simulate.episodes import EpisodeRow
+from collabassess.simulate.episodes import EpisodeRow, gamma_draw
 from collabassess.spec.load import Spec
 
 CLEARANCE = {"T1": 0.25, "T2": 0.1}
@@ -155,13 +155,6 @@ class PegInHoleWorld:
         return True
 
 
-def gamma_time(rng: np.random.Generator, mean: float, cv: float) -> float:
-    if mean <= 0:
-        return 0.0
-    shape = 1.0 / cv**2
-    return float(rng.gamma(shape, mean / shape))
-
-
 def simulate_experiment(spec: Spec, task_plan: str, variant: dict[str, bool], replicates: int,
                         rng: np.random.Generator, experiment: str,
                         params: PhysicalParameters = DEFAULT_PARAMETERS) -> list[EpisodeRow]:
@@ -174,7 +167,7 @@ def simulate_experiment(spec: Spec, task_plan: str, variant: dict[str, bool], re
     rows: list[EpisodeRow] = []
 
     def timed(action: str) -> float:
-        return gamma_time(rng, times[action], params.time_cv)
+        return gamma_draw(rng, times[action], 1.0 / params.time_cv**2)
 
     rows.append(EpisodeRow(experiment, 1, resolved.setup, timed(resolved.setup), 1))
     for episode in range(1, replicates + 1):

@@ -18,7 +18,6 @@ from collabassess.cases.pih.episodes import (
 from collabassess.cases.pih.study import (
     PUBLISHED,
     PUBLISHED_REPLICATES,
-    Experiment,
     table_4_1,
     wilson_interval,
 )
@@ -209,4 +208,4 @@ def _onoff(value: bool) -> str:
     return "on" if value else "off"
 
 
-__all__ = ["Experiment", "PihOutcome", "assess_pih", "simulate_runs", "throughput_interval"]
+__all__ = ["PihOutcome", "assess_pih", "simulate_runs", "throughput_interval"]
