@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 import json
 import math
+from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
@@ -65,6 +66,50 @@ def test_paired_against_hand_formula() -> None:
     assert result.t == pytest.approx(t) and result.df == 19
     half = stats.t.ppf(0.995, 19) * d.std(ddof=1) / math.sqrt(20)
     assert result.ci == pytest.approx((d.mean() - half, d.mean() + half))
+
+
+@pytest.mark.parametrize("alternative", ["two-sided", "less", "greater"])
+def test_paired_alternatives_effect_size_and_intervals(alternative: str) -> None:
+    """Against scipy's ttest_rel; d_z = mean(d) / sd(d); one-sided bounds by hand."""
+    a = np.array([12.0, 15.0, 11.0, 19.0, 14.0, 16.0])
+    b = np.array([10.0, 14.0, 12.0, 15.0, 11.0, 13.0])
+    d = a - b  # 2, 1, -1, 4, 3, 3: mean 2, sd sqrt(3.2)
+    result = paired(a, b, alternative=alternative, alpha=0.1)
+    reference = stats.ttest_rel(a, b, alternative=alternative)
+    assert result.t == pytest.approx(reference.statistic, rel=1e-12)
+    assert result.p == pytest.approx(reference.pvalue, rel=1e-12)
+    assert result.df == 5
+    assert result.cohen_d == pytest.approx(2 / math.sqrt(3.2), rel=1e-12)
+    se = math.sqrt(3.2 / 6)
+    assert d.mean() == 2 and d.std(ddof=1) == pytest.approx(math.sqrt(3.2))
+    if alternative == "two-sided":
+        half = stats.t.ppf(0.95, 5) * se
+        assert result.ci == pytest.approx((2 - half, 2 + half), rel=1e-12)
+    elif alternative == "less":
+        assert result.ci[0] == -math.inf
+        assert result.ci[1] == pytest.approx(2 + stats.t.ppf(0.9, 5) * se, rel=1e-12)
+    else:
+        assert result.ci[1] == math.inf
+        assert result.ci[0] == pytest.approx(2 - stats.t.ppf(0.9, 5) * se, rel=1e-12)
+    assert result.significant is bool(reference.pvalue <= 0.1)
+
+
+@pytest.mark.parametrize("alternative", ["less", "greater"])
+def test_two_sample_one_sided_against_scipy(alternative: str) -> None:
+    a = np.array([5.1, 4.9, 5.6, 5.8, 6.0, 5.4])
+    b = np.array([4.2, 4.8, 5.0, 4.4, 4.9])
+    for welch in (False, True):
+        result = two_sample(a, b, welch=welch, alternative=alternative)
+        reference = stats.ttest_ind(a, b, equal_var=not welch, alternative=alternative)
+        assert result.p == pytest.approx(reference.pvalue, rel=1e-12)
+        diff = a.mean() - b.mean()
+        se = diff / reference.statistic
+        crit = stats.t.ppf(0.95, result.df) * se
+        expected = (-math.inf, diff + crit) if alternative == "less" else (diff - crit, math.inf)
+        assert result.ci == pytest.approx(expected, rel=1e-12)
+        assert result.significant is bool(reference.pvalue <= 0.05)
+    # a is clearly larger: "greater" is significant, "less" is not.
+    assert two_sample(a, b, alternative=alternative).significant is (alternative == "greater")
 
 
 def test_ttest_cli_formats_and_paired_errors(tmp_path: Path) -> None:
@@ -186,6 +231,33 @@ def test_montgomery_2x2_replicated_example() -> None:
     assert pytest.approx(53.19, abs=0.01) == terms["A"].F
     assert pytest.approx(19.15, abs=0.01) == terms["B"].F
     assert pytest.approx(2.13, abs=0.01) == terms["A:B"].F
+
+
+def test_montgomery_2x2_means_shares_and_changes_by_hand() -> None:
+    """mean_on / mean_off are the averages at the + and - signs of the contrast;
+    percent_contribution is SS_term / SS_total (323), percent_change is against off."""
+    y = np.array([28, 25, 27, 36, 32, 32, 18, 19, 23, 31, 30, 29], float)
+    levels = np.array(
+        [(a, b) for a, b in itertools.product((False, True), repeat=2) for _ in range(3)]
+    )[[0, 1, 2, 6, 7, 8, 3, 4, 5, 9, 10, 11]]
+    terms = {t.term: t for t in factorial_anova(y, levels, ["A", "B"]).terms}
+    expected = {  # term: (mean at +, mean at -, SS)
+        "A": (Fraction(190, 6), Fraction(140, 6), Fraction(625, 3)),
+        "B": (Fraction(150, 6), Fraction(180, 6), Fraction(75)),
+        "A:B": (Fraction(170, 6), Fraction(160, 6), Fraction(25, 3)),
+    }
+    for name, (on, off, ss) in expected.items():
+        term = terms[name]
+        assert term.mean_on == pytest.approx(float(on), rel=1e-14)
+        assert term.mean_off == pytest.approx(float(off), rel=1e-14)
+        assert term.effect == pytest.approx(float(on - off), rel=1e-13)
+        assert term.percent_contribution == pytest.approx(float(100 * ss / 323), rel=1e-13)
+        assert term.percent_change == pytest.approx(float(100 * (on - off) / off), rel=1e-13)
+        f0 = float(ss / (Fraction(94, 3) / 8))  # MS_E = 31.333 / 8
+        assert pytest.approx(f0, rel=1e-12) == term.F
+        assert term.p == pytest.approx(stats.f.sf(f0, 1, 8), rel=1e-10)
+        assert term.significant is (term.p <= 0.05)
+    assert [terms[n].significant for n in ("A", "B", "A:B")] == [True, True, False]
 
 
 def test_against_statsmodels_ols() -> None:
@@ -375,6 +447,68 @@ def test_whatif_breakeven_is_exact() -> None:
     assert same.breakeven_delta_t == pytest.approx(0.0, abs=1e-9)
     worse = whatif(tau, r, 0.5, 5.0, 2, success_new=0.5)
     assert worse.breakeven_delta_t < 0
+
+
+def test_whatif_by_hand_with_exact_fractions() -> None:
+    """tau = (1, 2, 1), r = (1/2, 1/2, 1), t0 = 1, tR = 3; SP2 made certain.
+
+    Base: (1/4) / (1 + 1 + 1/4 + (3/4) 4) = 1/21.  With r2 = s:
+    R = s/2, E0 = 6 - 3s/2, so dt*(s) = (21 s / 2 - E0) / (1/2) = 24 s - 12.
+    """
+    tau, r = np.array([1.0, 2.0, 1.0]), np.array([0.5, 0.5, 1.0])
+    result = whatif(tau, r, 1.0, 3.0, 1, success_new=1.0)
+    assert result.apr_base == pytest.approx(1 / 21, rel=1e-15)
+    assert result.apr_new_at_zero == pytest.approx(1 / 9, rel=1e-15)
+    assert result.breakeven_delta_t == pytest.approx(12.0, rel=1e-14)
+    assert (result.subplan, result.tau, result.success_base, result.success_new) == (
+        "SP2",
+        2.0,
+        0.5,
+        1.0,
+    )
+    # Curve: 0 .. max(2 dt*, tau_2) = 24 s; APR(dt) = (1/2) / (9/2 + dt/2).
+    assert [p["delta_t"] for p in result.curve] == pytest.approx(np.linspace(0, 24, 101))
+    for point in result.curve:
+        assert point["apr"] == pytest.approx(0.5 / (4.5 + point["delta_t"] / 2), rel=1e-14)
+    # Region: r from the lower of the two (1/2) up to 1, dt*(s) = 24 s - 12.
+    assert [p["success"] for p in result.region] == pytest.approx(np.linspace(0.5, 1.0, 21))
+    for point in result.region:
+        assert point["breakeven_delta_t"] == pytest.approx(24 * point["success"] - 12, abs=1e-12)
+    # Lowering r: the region starts at the new r.
+    lower = whatif(tau, r, 1.0, 3.0, 1, success_new=0.25)
+    assert lower.region[0]["success"] == 0.25 and lower.region[-1]["success"] == 1.0
+    assert lower.breakeven_delta_t == pytest.approx(-6.0, rel=1e-14)
+    # No new r: the base itself, break-even at 0; the default span is tau_j.
+    same = whatif(tau, r, 1.0, 3.0, 1)
+    assert same.success_new == 0.5 and same.breakeven_delta_t == pytest.approx(0, abs=1e-13)
+    assert same.curve[-1]["delta_t"] == 2.0
+    assert same.apr_base == pytest.approx(1 / 21, rel=1e-15)
+
+
+@pytest.mark.parametrize(
+    ("j", "success", "max_delta", "message"),
+    [
+        (-1, None, None, "SP0 does not exist"),
+        (3, None, None, "SP4 does not exist"),
+        (1, 1.5, None, "must lie in"),
+        (1, -0.1, None, "must lie in"),
+        (1, 1.0, 0.0, "max-delta"),
+        (1, 1.0, -1.0, "max-delta"),
+    ],
+)
+def test_whatif_refuses_what_it_cannot_compute(
+    j: int, success: float | None, max_delta: float | None, message: str
+) -> None:
+    tau, r = np.array([1.0, 2.0, 1.0]), np.array([0.5, 0.5, 1.0])
+    with pytest.raises(AnalysisError, match=message):
+        whatif(tau, r, 1.0, 3.0, j, success_new=success, max_delta=max_delta)
+
+
+def test_whatif_accepts_the_ends_of_its_ranges() -> None:
+    tau, r = np.array([1.0, 2.0, 1.0]), np.array([0.5, 0.5, 1.0])
+    assert whatif(tau, r, 1.0, 3.0, 0, success_new=0.0).success_new == 0.0
+    last = whatif(tau, r, 1.0, 3.0, 2, success_new=1.0)
+    assert last.subplan == "SP3" and last.breakeven_delta_t == pytest.approx(0, abs=1e-13)
 
 
 def test_whatif_cli(tmp_path: Path) -> None:

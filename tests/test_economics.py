@@ -150,3 +150,51 @@ def test_irr_by_brent_matches_numpy_financial_and_is_fast_for_long_horizons() ->
 
     assert 20.0 * annuity_factor(rate, 100_000) == pytest.approx(1e6, rel=1e-9)
     assert np.isnan(irr(-0.1, inputs)) and np.isnan(irr(float("inf"), inputs))
+
+
+def test_per_failure_rework_is_subtracted_from_the_cash_flow() -> None:
+    """F = APR M - (C_r + sum (1 - r_j) C_j) - phi c, every term by hand."""
+    r = np.array([0.5, 0.75])
+    costs = np.array([0.25, 1.0])
+    flow = float(cash_flow_per_second(0.5, r, costs, 0.125, INPUTS))
+    # 0.5 * 3.5 - (0.004 + 0.5 * 0.25 + 0.25 * 1.0) - 0.125
+    assert flow == pytest.approx(1.75 - 0.004 - 0.125 - 0.25 - 0.125, rel=1e-15)
+    by_cost = cash_flow_per_second(0.5, r, costs, np.array([0.0, 0.125, 1.0]), INPUTS)
+    assert np.diff(by_cost) == pytest.approx([-0.125, -0.875], rel=1e-12)
+
+
+def test_failure_flow_cost_ignores_setup_and_troubleshooting_states() -> None:
+    """Only S1..Sm carry failure flow: pi of S0 and S_{m+1} changes nothing."""
+    tau, r, cost = np.array([2.0, 4.0]), np.array([0.5, 0.75]), np.array([1.0, 8.0])
+    base = float(failure_flow_cost([0.0, 0.5, 0.5, 0.0], tau, r, cost))
+    assert base == pytest.approx(0.5 * 0.5 / 2.0 * 1.0 + 0.5 * 0.25 / 4.0 * 8.0, rel=1e-15)
+    assert float(failure_flow_cost([0.3, 0.5, 0.5, 0.7], tau, r, cost)) == base
+
+
+def _interest_free(investment: float, periods: int = 4) -> EconomicInputs:
+    return EconomicInputs(1.0, 0.0, investment, 0.0, periods, 1.0)
+
+
+def test_payback_when_the_last_period_repays_exactly() -> None:
+    """i = 0, F = 1 per period over t = 0..4: I = 5 is repaid exactly by the last flow."""
+    assert float(discounted_payback(1.0, _interest_free(5.0))[0]) == 4.0
+    assert math.isnan(float(discounted_payback(1.0, _interest_free(5.0 + 1e-9))[0]))
+    # Exact hits inside the horizon: I = 3 is repaid by the flow of t = 2.
+    assert float(discounted_payback(1.0, _interest_free(3.0))[0]) == 2.0
+    assert float(discounted_payback(1.0, _interest_free(2.5))[0]) == 1.5
+
+
+def test_payback_is_never_negative() -> None:
+    """A first flow larger than the investment pays back at once: 0, not -0.5."""
+    assert float(discounted_payback(2.0, _interest_free(1.0))[0]) == 0.0
+    assert float(discounted_payback(4.0, _interest_free(1.0))[0]) == 0.0
+    assert float(discounted_payback(1.0, _interest_free(1.0))[0]) == 0.0
+    assert float(discounted_payback(0.5, _interest_free(1.0))[0]) == 1.0
+
+
+def test_payback_without_investment_or_without_income() -> None:
+    free = _interest_free(0.0)
+    assert float(discounted_payback(0.0, free)[0]) == 0.0
+    assert math.isnan(float(discounted_payback(-1.0, free)[0]))
+    assert math.isnan(float(discounted_payback(0.0, _interest_free(1.0))[0]))
+    assert math.isnan(float(discounted_payback(-1.0, _interest_free(1.0))[0]))

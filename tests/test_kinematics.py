@@ -201,3 +201,96 @@ def test_left_jacobian_coefficients_against_exact_series() -> None:
         got = [float(v) for v in _coefficients(np.array(t))]
         for value, reference in zip(got, exact(float(t)), strict=True):
             assert value == pytest.approx(reference, rel=1e-13), t
+
+
+def test_rotation_gain_scales_the_rotation_vector() -> None:
+    """k_r = 0.5: a hand turn of 0.4 rad about x moves the tool 0.2 rad about x."""
+    robot_r = Rotation.from_rotvec([0.0, 0.3, 0.0]).as_matrix()
+    mapping = Retargeter(robot_r, np.zeros(3), FINE_MOTION)
+    mapping.anchor(np.eye(3), np.zeros(3))
+    hand = Rotation.from_rotvec([0.4, 0.0, 0.0]).as_matrix()
+    r, p = mapping.update(hand, np.array([0.1, 0.0, -0.05]))
+    expected = Rotation.from_rotvec([0.2, 0.0, 0.0]).as_matrix() @ robot_r
+    assert np.allclose(r, expected, atol=1e-14)
+    assert np.allclose(p, [0.02, 0.0, -0.01], atol=1e-15)  # k_p = 0.2
+    assert (FINE_MOTION.k_p, FINE_MOTION.k_r) == (0.2, 0.5)
+    assert (LARGE_SCALE.k_p, LARGE_SCALE.k_r) == (1.0, 1.0)
+
+
+def test_releasing_a_clutch_that_was_not_held_changes_nothing() -> None:
+    mapping = Retargeter(np.eye(3), np.zeros(3), LARGE_SCALE)
+    mapping.anchor(np.eye(3), np.zeros(3))
+    mapping.update(np.eye(3), np.array([0.1, 0.0, 0.0]))
+    mapping.clutch(False, np.eye(3), np.array([0.3, 0.0, 0.0]))  # not held: no re-anchor
+    assert not mapping.clutched
+    _, p = mapping.update(np.eye(3), np.array([0.3, 0.0, 0.0]))
+    assert np.allclose(p, [0.3, 0.0, 0.0])
+    # Holding twice keeps it held; the first update anchors a fresh retargeter.
+    mapping.clutch(True, np.eye(3), np.zeros(3))
+    mapping.clutch(True, np.eye(3), np.zeros(3))
+    assert mapping.clutched
+    fresh = Retargeter(np.eye(3), np.array([1.0, 0.0, 0.0]))
+    assert np.allclose(fresh.update(np.eye(3), np.array([5.0, 5.0, 5.0]))[1], [1.0, 0.0, 0.0])
+
+
+def test_large_turns_re_anchor_before_the_logarithm_wraps() -> None:
+    """k_r = 1/2.  Past 150 deg from the anchor the retargeter re-anchors: after a hand turn
+    of 160 deg (tool 80 deg) another 40 deg gives 100 deg, not 0.5 * (-160) = -80 deg."""
+    mapping = Retargeter(np.eye(3), np.zeros(3), FINE_MOTION)
+    mapping.anchor(np.eye(3), np.zeros(3))
+    r, _ = mapping.update(rot_z(np.radians(160)), np.zeros(3))
+    assert np.allclose(r, rot_z(np.radians(80)), atol=1e-12)
+    r, _ = mapping.update(rot_z(np.radians(200)), np.zeros(3))
+    assert np.allclose(r, rot_z(np.radians(100)), atol=1e-12)
+    below = Retargeter(np.eye(3), np.zeros(3), FINE_MOTION)
+    below.anchor(np.eye(3), np.zeros(3))
+    below.update(rot_z(np.radians(140)), np.zeros(3))
+    r, _ = below.update(rot_z(np.radians(100)), np.zeros(3))
+    assert np.allclose(r, rot_z(np.radians(50)), atol=1e-12)  # same anchor: 0.5 * 100 deg
+
+
+@pytest.mark.parametrize("button", ["B2", "trigger", "menu", "reset"])
+def test_buttons_that_do_nothing_while_idle_are_refused(button: str) -> None:
+    flow = OperationFlow()
+    with pytest.raises(ValueError, match="does nothing in phase 'idle'"):
+        flow.press(button)
+    assert flow.phase is Phase.IDLE and not flow.cutter and flow.log == []
+
+
+def test_operation_flow_log_clutch_and_end() -> None:
+    flow = OperationFlow()
+    assert flow.press("clutch") is Phase.IDLE and flow.clutch  # the clutch works at any time
+    flow.press("clutch")
+    assert not flow.clutch
+    flow.press("B1")
+    with pytest.raises(ValueError, match="does nothing"):
+        flow.press("B1")
+    flow.press("B2")
+    flow.press("trigger")
+    flow.press("trigger")
+    assert not flow.cutter
+    assert flow.press("menu") is Phase.ENDED
+    with pytest.raises(ValueError, match="has ended"):
+        flow.press("B1")
+    assert flow.log == [
+        ("clutch", "idle -> idle"),
+        ("clutch", "idle -> idle"),
+        ("B1", "idle -> large-scale guidance"),
+        ("B2", "large-scale guidance -> fine-motion tuning"),
+        ("trigger", "fine-motion tuning -> fine-motion tuning"),
+        ("trigger", "fine-motion tuning -> fine-motion tuning"),
+        ("menu", "fine-motion tuning -> ended"),
+    ]
+
+
+def test_heading_calibration_rotates_positions_too() -> None:
+    calibration = Calibration.from_pose(rot_z(np.pi / 2))
+    assert calibration.psi == pytest.approx(np.pi / 2)
+    r, p = calibration.apply(rot_z(np.pi / 2), np.array([0.0, 1.0, 0.5]))
+    assert np.allclose(r, np.eye(3)) and np.allclose(p, [1.0, 0.0, 0.5])
+
+
+def test_y_up_conversion_of_a_rotation() -> None:
+    """A turn about the y-up tracker's vertical (y) is a turn about z after conversion."""
+    r, p = y_up_to_z_up(Rotation.from_rotvec([0.0, 0.7, 0.0]).as_matrix(), np.array([1.0, 0, 2]))
+    assert np.allclose(r, rot_z(0.7)) and np.allclose(p, [1.0, -2.0, 0.0])

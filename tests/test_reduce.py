@@ -163,3 +163,50 @@ def test_cycle_is_named_with_its_path() -> None:
         reduce_structure(s, lambda a: False)
     assert info.value.code == "plan-cycle"
     assert "A" in info.value.message and "B" in info.value.message
+
+
+def test_a_coordination_product_inside_a_sub_plan_makes_both_arms_wait() -> None:
+    """Left L1 X L2 J, right R1 Y R2 J, coordination [X, Y], J a joint check.
+
+    After the product both arms wait for its slower member, so
+    SP1 = max(L1 + X, R1 + Y) + max(L2, R2) + J = max(2, 5) + max(5, 1) + 1 = 11
+    (without the wait it would be max(1 + 1 + 5, 4 + 1 + 1) + 1 = 8).
+    """
+    from collabassess.plan.reduce import segment_information
+
+    s = structure(
+        {"left": ["L1", "X", "L2", "J", "E"], "right": ["R1", "Y", "R2", "J"]}, [["X", "Y"]]
+    )
+    red = reduce_structure(s, {"J"}.__contains__)
+    assert [set(seg.actions) for seg in red.segments] == [
+        {"L1", "X", "L2", "R1", "Y", "R2", "J"},
+        {"E"},
+    ]
+    times = {"L1": 1.0, "X": 1.0, "L2": 5.0, "R1": 4.0, "Y": 1.0, "R2": 1.0, "J": 1.0, "E": 2.0}
+    tau, r = segment_information(
+        red,
+        {a: np.array([t]) for a, t in times.items()},
+        {a: np.array([0.5 if a == "J" else 1.0]) for a in times},
+    )
+    assert tau.tolist() == [[11.0, 2.0]]
+    assert r.tolist() == [[0.5, 1.0]]
+    assert not red.segments[0].is_chain and red.segments[1].is_chain
+    assert red.segments[0].closing == ("J",)
+
+
+def test_a_coordination_product_with_a_check_closes_a_sub_plan() -> None:
+    """[C, Y] with C a detection action: the product is the checkpoint; both close SP1."""
+    s = structure({"left": ["A", "C", "B"], "right": ["D", "Y", "F"]}, [["C", "Y"]])
+    red = reduce_structure(s, {"C"}.__contains__)
+    assert [set(seg.actions) for seg in red.segments] == [{"A", "C", "D", "Y"}, {"B", "F"}]
+    assert set(red.segments[0].closing) == {"C", "Y"}
+    times = {"A": 1.0, "C": 2.0, "D": 0.5, "Y": 4.0, "B": 3.0, "F": 1.0}
+    from collabassess.plan.reduce import segment_information
+
+    tau, _ = segment_information(
+        red, {a: np.array([t]) for a, t in times.items()}, {a: np.ones(1) for a in times}
+    )
+    assert tau.tolist() == [[4.5, 3.0]]  # max(1 + 2, 0.5 + 4), then max(3, 1)
+    # Without a detection member the product is not a checkpoint: one sub-plan.
+    one = reduce_structure(s, lambda a: False)
+    assert len(one.segments) == 1

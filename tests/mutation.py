@@ -1,0 +1,174 @@
+"""Mutation testing: run mutmut on the core modules and write ``mutation/REPORT.md``.
+
+mutmut (configured in ``pyproject.toml`` under ``[tool.mutmut]``) copies the
+package into ``mutants/``, changes one thing at a time (an operator, a number, a
+comparison, an argument, a name) and runs only the quick tests that reach the
+changed function.  A mutant the tests do not notice *survives*.  This script
+runs it and turns its results into a report: the score of each module and every
+survivor with its diff, and, where a survivor has been argued to be equivalent
+(it cannot change any result), the argument, read from
+``mutation/equivalent.toml``.
+
+    .venv/bin/python -m tests.mutation            # run mutmut (about 40 min on 2 cores), report
+    .venv/bin/python -m tests.mutation --report   # only rewrite the report from mutants/
+
+The score of a module is killed / (mutants - argued equivalents).  Timeouts
+count as killed (the mutant made the tests hang, which they notice).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tomllib
+from collections import Counter, defaultdict
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+REPORT = ROOT / "mutation" / "REPORT.md"
+EQUIVALENT = ROOT / "mutation" / "equivalent.toml"
+MUTANTS = ROOT / "mutants"
+TARGET = 0.90
+KILLED = {"killed", "timeout", "caught by type check", "segfault"}
+
+
+@dataclass(frozen=True)
+class Mutant:
+    """One mutant: its mutmut name, the module, the function and the changed lines."""
+
+    name: str
+    module: str
+    function: str
+    status: str
+    removed: str
+    added: str
+    diff: str
+
+
+def _modules() -> list[str]:
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["mutmut"]
+    return list(config["only_mutate"])
+
+
+def _function_of(name: str) -> str:
+    """``pkg.mod.x_name__mutmut_3`` -> ``name`` (``xǁClassǁmethod`` -> ``Class.method``)."""
+    local = name.rsplit(".", 1)[-1].split("__mutmut_")[0]
+    local = local.removeprefix("x_").removeprefix("xǁ")
+    return local.replace("ǁ", ".")
+
+
+def _changed(diff: str) -> tuple[str, str]:
+    lines = diff.splitlines()
+    removed = [x[1:].strip() for x in lines if x.startswith("-") and not x.startswith("---")]
+    added = [x[1:].strip() for x in lines if x.startswith("+") and not x.startswith("+++")]
+    return "\n".join(removed), "\n".join(added)
+
+
+def collect() -> list[Mutant]:
+    """Every mutant of the configured modules with its status (needs a finished run)."""
+    from mutmut.mutation.diff_apply import get_diff_for_mutant
+    from mutmut.stats import status_by_exit_code
+
+    out = []
+    for module in _modules():
+        meta = MUTANTS / f"{module}.meta"
+        if not meta.exists():
+            raise SystemExit(f"{meta} is missing: run `python -m tests.mutation` first")
+        codes = json.loads(meta.read_text())["exit_code_by_key"]
+        for name, code in codes.items():
+            status = status_by_exit_code[code]
+            diff = get_diff_for_mutant(name, path=module) if status not in KILLED else ""
+            removed, added = _changed(diff)
+            out.append(Mutant(name, module, _function_of(name), status, removed, added, diff))
+    return out
+
+
+def _arguments() -> list[dict[str, str]]:
+    if not EQUIVALENT.exists():
+        return []
+    return list(tomllib.loads(EQUIVALENT.read_text()).get("mutant", []))
+
+
+def _argument_for(mutant: Mutant, arguments: list[dict[str, str]]) -> str | None:
+    for entry in arguments:
+        if (
+            entry["module"] == mutant.module
+            and entry["function"] == mutant.function
+            and entry["removed"].strip() == mutant.removed
+            and entry["added"].strip() == mutant.added
+        ):
+            return entry["why"]
+    return None
+
+
+def render(mutants: list[Mutant]) -> str:
+    """The Markdown report: a score table, then each survivor with its diff."""
+    arguments = _arguments()
+    by_module: dict[str, list[Mutant]] = defaultdict(list)
+    for m in mutants:
+        by_module[m.module].append(m)
+    lines = [
+        "# Mutation testing report",
+        "",
+        "Written by `python -m tests.mutation` (mutmut, quick unit tests only; see",
+        "docs/verification.md).  Score = killed / (mutants - argued equivalents).",
+        "",
+        "| module | mutants | killed | survived | argued equivalent | score |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    total: Counter[str] = Counter()
+    for module, group in by_module.items():
+        killed = sum(m.status in KILLED for m in group)
+        survivors = [m for m in group if m.status not in KILLED]
+        argued = sum(_argument_for(m, arguments) is not None for m in survivors)
+        denominator = len(group) - argued
+        score = killed / denominator if denominator else 1.0
+        total.update(mutants=len(group), killed=killed, argued=argued)
+        mark = "" if score >= TARGET else " (below 90 %)"
+        lines.append(
+            f"| `{module}` | {len(group)} | {killed} | {len(survivors)} | {argued} "
+            f"| {100 * score:.1f} %{mark} |"
+        )
+    denominator = total["mutants"] - total["argued"]
+    overall = total["killed"] / denominator if denominator else 1.0
+    lines += [
+        f"| **all** | {total['mutants']} | {total['killed']} | "
+        f"{total['mutants'] - total['killed']} | {total['argued']} | {100 * overall:.1f} % |",
+        "",
+    ]
+    for module, group in by_module.items():
+        survivors = [m for m in group if m.status not in KILLED]
+        if not survivors:
+            continue
+        lines += [f"## Survivors in `{module}`", ""]
+        for m in survivors:
+            why = _argument_for(m, arguments)
+            verdict = f"equivalent: {why}" if why else f"{m.status}, not argued"
+            lines += [f"### `{m.function}` ({m.name.rsplit('__mutmut_', 1)[-1]}): {verdict}", ""]
+            lines += ["```diff", m.diff.strip(), "```", ""]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--report", action="store_true", help="only rewrite the report")
+    parser.add_argument("--jobs", type=int, default=2, help="mutants checked at once")
+    args = parser.parse_args(argv)
+    if not args.report:
+        mutmut = Path(sys.executable).with_name("mutmut")
+        done = subprocess.run(
+            [str(mutmut), "run", "--max-children", str(args.jobs)], cwd=ROOT, check=False
+        )
+        if done.returncode != 0:
+            return done.returncode
+    REPORT.parent.mkdir(exist_ok=True)
+    REPORT.write_text(render(collect()))
+    print(f"wrote {REPORT.relative_to(ROOT)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

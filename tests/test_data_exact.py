@@ -1,0 +1,298 @@
+"""evaluate --data on CSVs small enough to check by hand.
+
+Every expected value below is worked out in the test from the rows it writes,
+with exact fractions and the thesis chain's renewal argument, never read back
+from the code under test:
+
+One cycle starts when sub-plan 1 starts.  It takes ``tau_1``; with probability
+``r_1`` sub-plan 2 follows (``tau_2``), and so on.  A failed check before the
+last sub-plan sends the cell through troubleshooting and setup (``t_R + t_0``);
+the last sub-plan's outcome returns straight to sub-plan 1.  So, with
+``P = r_1 ... r_m`` and ``P_(<j) = r_1 ... r_(j-1)``,
+
+    APR = P / (sum_j P_(<j) tau_j + (1 - P_(<m)) (t_R + t_0)).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from fractions import Fraction as F
+from pathlib import Path
+
+import pytest
+
+from collabassess.data.experiments import measure_experiments
+from collabassess.engine.check import load_spec, load_spec_text
+from collabassess.exception import DataError
+from collabassess.results import MeasuredStudy
+from collabassess.taskspec.spec import Spec
+from tests.conftest import SPECS, run_cli
+
+#: Setup S, troubleshooting T, then A, check C (r 0.9), B, check D (r 0.8), E:
+#: three sub-plans, SP1 = A C, SP2 = B D and SP3 = E (a plan may not end on a check).
+SERIES_SPEC = """
+version: 1
+task: {name: two-checks, goal: Check twice.}
+agents:
+  R1: {type: robot, manipulators: [arm], cost_per_second: 0.002, investment: 40000}
+actions:
+  S: {kind: setup, time: 2.0}
+  T: {kind: troubleshooting, time: 8.0}
+  A: {time: 1.0}
+  C: {time: 0.5, success: 0.9, detection: true}
+  B: {time: 3.0}
+  D: {time: 0.25, success: 0.8, detection: true}
+  E: {time: 0.5}
+  U: {time: 4.0}
+task_plans:
+  P:
+    agent: R1
+    pattern: non-collaboration
+    sequence: [A, C, B, D, E]
+  Q:
+    agent: R1
+    pattern: non-collaboration
+    sequence: [A, C, U, B, D, E]
+"""
+
+HEADER = "experiment,replicate,action,time,success,task_plan\n"
+
+#: Three episodes: a good one, one failing at C (troubleshooting 8, setup 3),
+#: one failing at D (troubleshooting 6).  Setup runs first, as in a real session.
+THREE_EPISODES = [
+    ("1", "S", "2.0", "1"),
+    ("1", "A", "1.0", "1"),
+    ("1", "C", "0.5", "1"),
+    ("1", "B", "3.0", "1"),
+    ("1", "D", "0.25", "1"),
+    ("1", "E", "0.5", "1"),
+    ("2", "A", "1.5", "1"),
+    ("2", "C", "0.75", "0"),
+    ("2", "T", "8.0", "1"),
+    ("2", "S", "3.0", "1"),
+    ("3", "A", "0.5", "1"),
+    ("3", "C", "0.25", "1"),
+    ("3", "B", "2.0", "1"),
+    ("3", "D", "0.5", "0"),
+    ("3", "T", "6.0", "1"),
+]
+
+
+def _csv(rows: list[tuple[str, str, str, str]], plan: str = "P", name: str = "e1") -> str:
+    return HEADER + "".join(f"{name},{rep},{a},{t},{ok},{plan}\n" for rep, a, t, ok in rows)
+
+
+def _thesis_apr(tau: list[F], r: list[F], t0: F, t_r: F) -> F:
+    reached, cycle = F(1), F(0)
+    for tau_j, r_j in zip(tau, r, strict=True):
+        cycle += reached * tau_j
+        last_reached, reached = reached, reached * r_j
+    return reached / (cycle + (1 - last_reached) * (t_r + t0))
+
+
+def _exact(value: float, expected: F) -> None:
+    assert value == pytest.approx(float(expected), rel=1e-14, abs=0)
+
+
+@pytest.fixture(scope="module")
+def series_spec() -> Spec:
+    return load_spec_text(SERIES_SPEC, "two-checks.yaml")
+
+
+def _measure(spec: Spec, tmp_path: Path, text: str) -> MeasuredStudy:
+    path = tmp_path / "runs.csv"
+    path.write_text(text)
+    return measure_experiments(spec, path)
+
+
+def test_three_episodes_by_hand(series_spec: Spec, tmp_path: Path) -> None:
+    study = _measure(series_spec, tmp_path, _csv(THREE_EPISODES))
+    (result,) = study.experiments
+    # Means over attempts: A (1 + 1.5 + 0.5)/3, C (0.5 + 0.75 + 0.25)/3, B (3 + 2)/2,
+    # D (0.25 + 0.5)/2, E 0.5; setup (2 + 3)/2, troubleshooting (8 + 6)/2.
+    a, c, b, d, e = F(1), F(1, 2), F(5, 2), F(3, 8), F(1, 2)
+    t0, t_r = F(5, 2), F(7)
+    # C: 2 successes of 3 attempts; D: 1 of 2 attempts (3 episodes would give 1/3).
+    r1, r2 = F(2, 3), F(1, 2)
+    assert result.attempts == {"S": 2, "A": 3, "C": 3, "B": 2, "D": 2, "E": 1, "T": 2}
+    assert result.episodes == 3
+    for action, mean in {"A": a, "C": c, "B": b, "D": d, "E": e}.items():
+        _exact(result.action_times[action], mean)
+    _exact(result.action_success["C"], r1)
+    _exact(result.action_success["D"], r2)
+    _exact(result.action_success["E"], F(1))
+    _exact(result.setup_time, t0)
+    _exact(result.troubleshooting_time, t_r)
+    assert [s.actions for s in result.subplans] == [["A", "C"], ["B", "D"], ["E"]]
+    for sub, time, success in zip(result.subplans, [a + c, b + d, e], [r1, r2, F(1)], strict=True):
+        _exact(sub.time, time)
+        _exact(sub.success, success)
+    apr = _thesis_apr([a + c, b + d, e], [r1, r2, F(1)], t0, t_r)
+    # 1/3 over 3/2 + (2/3)(23/8) + (1/3)(1/2) + (2/3)(19/2)
+    assert apr == F(4, 119)
+    _exact(result.apr, apr)
+    _exact(result.apr_per_hour, apr * 3600)
+    _exact(result.success, r1 * r2)
+    _exact(result.total_time, a + c + b + d + e + t0 + t_r)
+    # One good product in 7.25 + 13.25 + 9.25 s of observed time.
+    assert result.good_products == 1
+    assert result.episode_good == [1, 0, 0]
+    assert result.episode_time == [7.25, 13.25, 9.25]
+    _exact(result.observed_time, F(119, 4))
+    _exact(result.throughput, F(4, 119))
+    assert result.unmeasured == []
+    times = [(e.replicate, e.subplan, e.time) for e in study.subplan_times]
+    assert times == [
+        ("1", "SP1", 1.5),
+        ("1", "SP2", 3.25),
+        ("1", "SP3", 0.5),
+        ("2", "SP1", 2.25),
+        ("3", "SP1", 0.75),
+        ("3", "SP2", 2.5),
+    ]
+
+
+def test_stationary_distribution_by_hand(series_spec: Spec, tmp_path: Path) -> None:
+    """pi of (S0 setup, S1..S3 sub-plans, S4 troubleshooting): time shares of a cycle."""
+    (result,) = _measure(series_spec, tmp_path, _csv(THREE_EPISODES)).experiments
+    tau1, tau2, tau3, t0, t_r, r1, r2 = F(3, 2), F(23, 8), F(1, 2), F(5, 2), F(7), F(2, 3), F(1, 2)
+    failed = 1 - r1 * r2
+    cycle = tau1 + r1 * tau2 + r1 * r2 * tau3 + failed * (t_r + t0)
+    shares = {
+        "S0": failed * t0 / cycle,
+        "S1": tau1 / cycle,
+        "S2": r1 * tau2 / cycle,
+        "S3": r1 * r2 * tau3 / cycle,
+        "S4": failed * t_r / cycle,
+    }
+    by_state = dict(zip(result.states, result.stationary, strict=True))
+    assert set(by_state) == set(shares)
+    for state, share in shares.items():
+        assert by_state[state] == pytest.approx(float(share), rel=1e-12)
+
+
+def test_truncated_episode_is_not_a_product(series_spec: Spec, tmp_path: Path) -> None:
+    """An episode cut off before D (no failure seen) yields nothing and no SP2 time."""
+    rows = [*THREE_EPISODES[:6], ("2", "A", "1.0", "1"), ("2", "C", "0.5", "1")]
+    rows.append(("2", "B", "2.0", "1"))
+    study = _measure(series_spec, tmp_path, _csv(rows))
+    (result,) = study.experiments
+    assert result.episode_good == [1, 0]
+    assert result.good_products == 1
+    assert [(e.replicate, e.subplan) for e in study.subplan_times] == [
+        ("1", "SP1"),
+        ("1", "SP2"),
+        ("1", "SP3"),
+        ("2", "SP1"),
+    ]
+    # Observed: 7.25 + (1 + 0.5 + 2); B's mean is (3 + 2)/2 over its two attempts.
+    _exact(result.observed_time, F(43, 4))
+    _exact(result.throughput, F(4, 43))
+    _exact(result.action_times["B"], F(5, 2))
+    # D was attempted once, and succeeded.
+    _exact(result.action_success["D"], F(1))
+
+
+def test_unmeasured_action_keeps_its_nominal_values(series_spec: Spec, tmp_path: Path) -> None:
+    """Plan Q has U, which the data never shows: U keeps its spec time of 4 s."""
+    rows = [(rep, act, t, ok) for rep, act, t, ok in THREE_EPISODES]
+    (result,) = _measure(series_spec, tmp_path, _csv(rows, plan="Q")).experiments
+    assert result.unmeasured == ["U"]
+    assert "U" not in result.attempts
+    _exact(result.action_times["U"], F(4))
+    # SP2 = U B D (U is between the checks).
+    _exact(result.subplans[1].time, F(4) + F(5, 2) + F(3, 8))
+    tau = [F(3, 2), F(4) + F(23, 8), F(1, 2)]
+    apr = _thesis_apr(tau, [F(2, 3), F(1, 2), F(1)], F(5, 2), F(7))
+    _exact(result.apr, apr)
+    # No episode ran U, so none of them is a good product (the plan needs U).
+    assert result.episode_good == [0, 0, 0]
+
+
+def test_detection_rate_of_a_nominal_detection(series_spec: Spec, tmp_path: Path) -> None:
+    """A check that never appears keeps its spec success rate."""
+    rows = [r for r in THREE_EPISODES if r[1] not in {"B", "D", "E"}]
+    (result,) = _measure(series_spec, tmp_path, _csv(rows)).experiments
+    _exact(result.action_success["D"], F(4, 5))
+    _exact(result.action_times["D"], F(1, 4))
+    _exact(result.action_times["B"], F(3))
+    assert result.unmeasured == ["B", "D", "E"]
+
+
+def test_an_action_after_the_failure_is_refused(series_spec: Spec, tmp_path: Path) -> None:
+    rows = [*THREE_EPISODES[:8], ("2", "B", "3.0", "1")]
+    with pytest.raises(DataError) as info:
+        _measure(series_spec, tmp_path, _csv(rows))
+    (d,) = info.value.diagnostics
+    assert (d.code, d.line) == ("after-failure", 10)
+    assert "line 9" in d.message
+
+
+def test_setup_and_troubleshooting_rows_alone_are_refused(
+    series_spec: Spec,
+    tmp_path: Path,
+) -> None:
+    with pytest.raises(DataError) as info:
+        _measure(series_spec, tmp_path, _csv([("1", "S", "2.0", "1"), ("1", "T", "5", "1")]))
+    assert info.value.diagnostics[0].code == "no-episodes"
+
+
+def test_dual_arm_critical_path_by_hand(tmp_path: Path) -> None:
+    """Figure 3.4: SP1 = A1 + A5 + max(A2 + A3, A4), SP2 = max(A6 + A7, A8 + A9) + A10."""
+    spec = load_spec(SPECS / "rrc-internal.yaml")
+    good = [("A1", "1.0"), ("A2", "2.0"), ("A3", "1.0"), ("A4", "2.5"), ("A5", "0.5")]
+    good += [("A6", "1.0"), ("A7", "1.5"), ("A8", "0.5"), ("A9", "1.0"), ("A10", "1.0")]
+    # Episode 2: A3 fails; the other arm's A4 still finishes (it does not depend on A3).
+    bad = [("A1", "2.0"), ("A2", "1.0"), ("A3", "2.0"), ("A4", "3.5")]
+    rows = [("1", a, t, "1") for a, t in good]
+    rows += [("2", a, t, "0" if a == "A3" else "1") for a, t in bad]
+    rows += [("2", "A11", "6.0", "1"), ("2", "A0", "1.0", "1")]
+    study = _measure(spec, tmp_path, _csv(rows, plan="R2"))
+    (result,) = study.experiments
+    t = {
+        a: F(sum(F(v) for x, v in good + bad if x == a), sum(x == a for x, _ in good + bad))
+        for a in ["A1", "A2", "A3", "A4", "A5", "A6", "A7", "A8", "A9", "A10"]
+    }
+    sp1 = t["A1"] + t["A5"] + max(t["A2"] + t["A3"], t["A4"])
+    sp2 = max(t["A6"] + t["A7"], t["A8"] + t["A9"]) + t["A10"]
+    _exact(result.subplans[0].time, sp1)
+    _exact(result.subplans[1].time, sp2)
+    # SP1's success is r3 * r5: A3 1 of 2, A5 1 of 1.
+    _exact(result.subplans[0].success, F(1, 2))
+    _exact(result.subplans[1].success, F(1))
+    _exact(result.apr, _thesis_apr([sp1, sp2], [F(1, 2), F(1)], F(1), F(6)))
+    # Episode 1 in wall-clock time: 1 + max(2 + 1, 2.5) + 0.5 = 4.5, then
+    # max(1 + 1.5, 0.5 + 1) + 1 = 3.5.  Episode 2: A1 then max(1 + 2, 3.5) (the
+    # failed sub-plan counts up to its failure), then 6 + 1 alone.
+    assert result.episode_time == [8.0, 2.0 + 3.5 + 7.0]
+    assert [(e.replicate, e.subplan, e.time) for e in study.subplan_times] == [
+        ("1", "SP1", 4.5),
+        ("1", "SP2", 3.5),
+    ]
+    _exact(result.throughput, F(2, 41))  # one product in 8 + 12.5 s
+
+
+def test_cli_fields_by_hand(tmp_path: Path) -> None:
+    """The CSV and JSON of evaluate --data carry the same hand-checked numbers."""
+    spec_path = tmp_path / "two-checks.yaml"
+    spec_path.write_text(SERIES_SPEC)
+    data = tmp_path / "runs.csv"
+    data.write_text(_csv(THREE_EPISODES))
+    out = run_cli("evaluate", str(spec_path), "--data", str(data), "-f", "csv", "--draws", "100")
+    assert out.returncode == 0, out.stderr
+    (row,) = list(csv.DictReader(io.StringIO(out.stdout)))
+    assert float(row["apr"]) == pytest.approx(4 / 119, rel=1e-14)
+    assert float(row["SP2_success"]) == 0.5
+    assert float(row["SP1_time"]) == 1.5
+    assert float(row["total_time"]) == 14.375
+    assert float(row["apr_low"]) <= 4 / 119 <= float(row["apr_high"])
+    out = run_cli("evaluate", str(spec_path), "--data", str(data), "-f", "json", "--draws", "100")
+    (doc,) = json.loads(out.stdout)["results"]
+    assert doc["setup_time"] == 2.5 and doc["troubleshooting_time"] == 7.0
+    assert doc["good_products"] == 1 and doc["episodes"] == 3
+    assert doc["apr_per_hour"] == pytest.approx(3600 * 4 / 119, rel=1e-14)
+    assert doc["throughput"] == pytest.approx(4 / 119, rel=1e-14)
+    assert doc["observed_time"] == 29.75
+    assert [s["success"] for s in doc["subplans"]] == pytest.approx([2 / 3, 0.5, 1.0], rel=1e-15)
