@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import json
 import math
@@ -12,9 +13,18 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from collabassess.analysis.anova import factorial_anova, round_half_up
+from collabassess.analysis.anova import all_terms, factorial_anova, round_half_up
 from collabassess.analysis.compare import compare_groups
-from collabassess.analysis.ttest import from_stats, paired, two_sample
+from collabassess.analysis.ttest import (
+    CONSTANT_DIFFERENT,
+    CONSTANT_EQUAL,
+    PAIRS_EQUAL,
+    PAIRS_SHIFTED,
+    SAME,
+    from_stats,
+    paired,
+    two_sample,
+)
 from collabassess.analysis.whatif import whatif
 from collabassess.exception import AnalysisError
 from collabassess.markov.chain import apr_closed_form
@@ -110,6 +120,159 @@ def test_two_sample_one_sided_against_scipy(alternative: str) -> None:
         assert result.significant is bool(reference.pvalue <= 0.05)
     # a is clearly larger: "greater" is significant, "less" is not.
     assert two_sample(a, b, alternative=alternative).significant is (alternative == "greater")
+
+
+def _by_hand(
+    test: str, a: list[float], b: list[float], alternative: str, alpha: float
+) -> dict[str, object]:
+    """Every field of a t-test result from the textbook formulas (scipy only for t's cdf)."""
+    x, y = np.array(a, float), np.array(b, float)
+    na, nb = len(x), len(y)
+    sa, sb = x.std(ddof=1), y.std(ddof=1)
+    pooled_sd = math.sqrt(((na - 1) * sa**2 + (nb - 1) * sb**2) / (na + nb - 2))
+    diff = x.mean() - y.mean()
+    if test == "paired":
+        d = x - y
+        se, df, effect = d.std(ddof=1) / math.sqrt(na), na - 1.0, diff / d.std(ddof=1)
+    elif test == "welch":
+        va, vb = sa**2 / na, sb**2 / nb
+        se = math.sqrt(va + vb)
+        df = (va + vb) ** 2 / (va**2 / (na - 1) + vb**2 / (nb - 1))
+        effect = diff / pooled_sd
+    else:
+        se, df, effect = pooled_sd * math.sqrt(1 / na + 1 / nb), na + nb - 2.0, diff / pooled_sd
+    t = diff / se
+    p = {
+        "two-sided": 2 * stats.t.sf(abs(t), df),
+        "less": stats.t.cdf(t, df),
+        "greater": stats.t.sf(t, df),
+    }[alternative]
+    if alternative == "two-sided":
+        half = stats.t.ppf(1 - alpha / 2, df) * se
+        ci = (diff - half, diff + half)
+    elif alternative == "less":
+        ci = (-math.inf, diff + stats.t.ppf(1 - alpha, df) * se)
+    else:
+        ci = (diff - stats.t.ppf(1 - alpha, df) * se, math.inf)
+    return {
+        "test": test,
+        "alternative": alternative,
+        "alpha": alpha,
+        "n_a": na,
+        "n_b": nb,
+        "mean_a": x.mean(),
+        "mean_b": y.mean(),
+        "sd_a": sa,
+        "sd_b": sb,
+        "t": t,
+        "df": df,
+        "p": p,
+        "ci": ci,
+        "cohen_d": effect,
+        "verdict": "differs" if p <= alpha else SAME,
+        "significant": bool(p <= alpha),
+        "label_a": "first",
+        "label_b": "second",
+    }
+
+
+@pytest.mark.parametrize("test", ["student", "welch", "paired"])
+@pytest.mark.parametrize("alternative", ["two-sided", "less", "greater"])
+@pytest.mark.parametrize(
+    ("a", "b"),
+    [
+        ([1.0, 2.0, 4.0], [2.0, 7.0, 9.5]),
+        ([3.0, 5.0], [0.5, 1.0]),
+        ([10, 12, 9, 14], [8, 9, 9, 11]),
+    ],
+)
+def test_every_field_of_a_t_test_by_hand(
+    test: str, alternative: str, a: list[float], b: list[float]
+) -> None:
+    """Smallest samples (n = 2) included; every field, labels and verdict too."""
+    labels = {"label_a": "first", "label_b": "second"}
+    if test == "paired":
+        result = paired(np.array(a), np.array(b), alternative=alternative, alpha=0.1, **labels)
+    else:
+        result = two_sample(
+            np.array(a),
+            np.array(b),
+            welch=test == "welch",
+            alternative=alternative,
+            alpha=0.1,
+            **labels,
+        )
+    got = dataclasses.asdict(result)
+    expected = _by_hand(test, a, b, alternative, 0.1)
+    assert set(got) == set(expected)
+    for key, value in expected.items():
+        if isinstance(value, float) or key == "ci":
+            assert got[key] == pytest.approx(value, rel=1e-10), key
+        else:
+            assert got[key] == value, key
+    assert result.significant is expected["significant"]
+
+
+def test_t_tests_refuse_samples_they_cannot_test() -> None:
+    with pytest.raises(AnalysisError, match="at least 2 values, got 1 \\(a\\) and 2 \\(b\\)"):
+        two_sample(np.array([1.0]), np.array([1.0, 2.0]))
+    with pytest.raises(AnalysisError, match="got 2 \\(a\\) and 1 \\(b\\)"):
+        two_sample(np.array([1.0, 2.0]), np.array([1.0]))
+    with pytest.raises(AnalysisError, match="needs n >= 2, got n = 1 and 5"):
+        from_stats(1.0, 0.5, 1, 2.0, 0.5, 5)
+    with pytest.raises(AnalysisError, match="needs n >= 2, got n = 5 and 1"):
+        from_stats(1.0, 0.5, 5, 2.0, 0.5, 1)
+    for sd_a, sd_b in ((-0.1, 0.5), (0.5, -0.1)):
+        with pytest.raises(AnalysisError, match="standard deviations must be >= 0"):
+            from_stats(1.0, sd_a, 5, 2.0, sd_b, 5)
+    with pytest.raises(AnalysisError, match="at least 2 matched pairs, got 1"):
+        paired(np.array([1.0]), np.array([2.0]))
+    with pytest.raises(AnalysisError, match="at least 2 matched pairs, got 3"):
+        paired(np.array([1.0, 2.0, 3.0]), np.array([2.0, 3.0]))
+    for alpha in (0.0, 1.0):
+        with pytest.raises(AnalysisError, match="alpha must lie in"):
+            paired(np.array([1.0, 2.0]), np.array([2.0, 3.0]), alpha=alpha)
+        with pytest.raises(AnalysisError, match="alpha must lie in"):
+            from_stats(1.0, 0.5, 5, 2.0, 0.5, 5, alpha=alpha)
+
+
+def test_defaults_are_a_two_sided_student_test_at_5_percent() -> None:
+    a, b = np.array([1.0, 2.0, 4.0]), np.array([2.0, 7.0, 9.5])
+    for result in (two_sample(a, b), paired(a, b), from_stats(1, 2, 3, 4, 5, 6)):
+        assert (result.alternative, result.alpha) == ("two-sided", 0.05)
+        assert (result.label_a, result.label_b) == ("a", "b")
+    assert two_sample(a, b).test == "student" and from_stats(1, 2, 3, 4, 5, 6).test == "student"
+
+
+@pytest.mark.parametrize(
+    ("a", "b", "verdict", "significant"),
+    [
+        ([2.0, 2.0, 2.0], [2.0, 2.0], CONSTANT_EQUAL, False),
+        ([2.0, 2.0, 2.0], [3.0, 3.0], CONSTANT_DIFFERENT, True),
+    ],
+)
+def test_constant_samples_have_no_t(
+    a: list[float], b: list[float], verdict: str, significant: bool
+) -> None:
+    for welch in (False, True):
+        result = two_sample(np.array(a), np.array(b), welch=welch)
+        assert math.isnan(result.t) and math.isnan(result.p)
+        assert (result.verdict, result.significant) == (verdict, significant)
+        assert math.isnan(result.df) if welch else result.df == 3
+        assert result.ci == (a[0] - b[0], a[0] - b[0])
+
+
+@pytest.mark.parametrize(
+    ("b", "verdict", "significant", "shift"),
+    [([1.0, 2.0, 4.0], PAIRS_EQUAL, False, 0.0), ([0.5, 1.5, 3.5], PAIRS_SHIFTED, True, 0.5)],
+)
+def test_constant_differences_have_no_t(
+    b: list[float], verdict: str, significant: bool, shift: float
+) -> None:
+    result = paired(np.array([1.0, 2.0, 4.0]), np.array(b))
+    assert math.isnan(result.t) and math.isnan(result.p) and math.isnan(result.cohen_d)
+    assert (result.verdict, result.significant) == (verdict, significant)
+    assert result.ci == (shift, shift) and result.df == 2
 
 
 def test_ttest_cli_formats_and_paired_errors(tmp_path: Path) -> None:
@@ -564,3 +727,265 @@ def test_thesis_t2_f0_column_divides_by_the_t1_error() -> None:
     # Against T2's own error SA's F0 is 9, and no term reaches F(0.05; 1, 1) = 161.4.
     assert pytest.approx(9.0) == result.terms[0].F
     assert not any(t.significant for t in result.terms)
+
+
+#: The what-if example above as a spec: SP1 = A (check, r 1/2), SP2 = B (check, r 1/2),
+#: SP3 = E; setup 1 s, troubleshooting 3 s.
+WHATIF_SPEC = """
+version: 1
+task: {name: whatif-by-hand, goal: Three sub-plans.}
+agents:
+  R1: {type: robot, manipulators: [arm], cost_per_second: 0.002, investment: 40000}
+actions:
+  S: {kind: setup, time: 1.0}
+  T: {kind: troubleshooting, time: 3.0}
+  A: {time: 1.0, success: 0.5, detection: true}
+  B: {time: 2.0, success: 0.5, detection: true}
+  E: {time: 1.0}
+task_plans:
+  P: {agent: R1, pattern: non-collaboration, sequence: [A, B, E]}
+"""
+
+
+def _whatif_concurrent(j: int, **kwargs: object):
+    from collabassess.analysis.whatif import whatif_concurrent
+    from collabassess.engine.check import load_spec_text
+    from collabassess.engine.concurrent import EvaluationOptions
+    from collabassess.engine.select import select_variant
+
+    chosen = select_variant(load_spec_text(WHATIF_SPEC, "whatif.yaml"), "P", None)
+    return whatif_concurrent(chosen, j, options=EvaluationOptions(semantics="concurrent"), **kwargs)
+
+
+def test_whatif_concurrent_by_hand_on_one_lane() -> None:
+    """One lane: the concurrent chain has the thesis numbers, dt*(s) = 24 s - 12."""
+    result = _whatif_concurrent(1, success_new=1.0)
+    assert result.apr_base == pytest.approx(1 / 21, rel=1e-12)
+    assert result.apr_new_at_zero == pytest.approx(1 / 9, rel=1e-12)
+    assert result.breakeven_delta_t == pytest.approx(12.0, rel=1e-9)
+    assert (result.subplan, result.tau, result.success_base, result.success_new) == (
+        "SP2",
+        2.0,
+        0.5,
+        1.0,
+    )
+    assert result.curve[-1]["delta_t"] == pytest.approx(24.0, rel=1e-9)
+    for point in result.curve:
+        assert point["apr"] == pytest.approx(0.5 / (4.5 + point["delta_t"] / 2), rel=1e-12)
+    assert [p["success"] for p in result.region] == pytest.approx(np.linspace(0.5, 1, 21))
+    for point in result.region:
+        assert point["breakeven_delta_t"] == pytest.approx(24 * point["success"] - 12, abs=1e-9)
+
+
+def test_whatif_concurrent_when_the_new_strategy_must_save_time() -> None:
+    """r = 0.45: dt* = 24 (0.45) - 12 = -1.2 s, found on [-2 s, 0]; the span is tau_2."""
+    result = _whatif_concurrent(1, success_new=0.45)
+    assert result.breakeven_delta_t == pytest.approx(-1.2, rel=1e-9)
+    assert result.curve[-1]["delta_t"] == 2.0 and len(result.curve) == 101
+    assert result.region[0]["success"] == 0.45
+    # r = 0.25 would need dt* = -6 s, more than the 2 s the action takes: nan.
+    assert math.isnan(_whatif_concurrent(1, success_new=0.25).breakeven_delta_t)
+    # No change at all: break-even at 0.
+    same = _whatif_concurrent(0)
+    assert same.success_new == 0.5 and same.breakeven_delta_t == 0.0
+    assert same.apr_base == pytest.approx(1 / 21, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("j", "kwargs", "message"),
+    [
+        (-1, {}, "SP0 does not exist; the plan has SP1..SP3"),
+        (3, {}, "SP4 does not exist; the plan has SP1..SP3"),
+        (1, {"success_new": 1.5}, "must lie in \\[0, 1\\], got 1.5"),
+        (1, {"success_new": -0.5}, "must lie in"),
+        (1, {"success_new": 1.0, "max_delta": 0.0}, "max-delta must be > 0 s, got 0.0"),
+        (2, {"success_new": 0.9}, "SP3 ends without a detection action"),
+    ],
+)
+def test_whatif_concurrent_refusals(j: int, kwargs: dict[str, float], message: str) -> None:
+    with pytest.raises(AnalysisError, match=message):
+        _whatif_concurrent(j, **kwargs)
+
+
+def test_whatif_concurrent_accepts_r_of_zero_and_an_explicit_span() -> None:
+    result = _whatif_concurrent(0, success_new=0.0, max_delta=3.0)
+    assert result.success_new == 0.0 and result.curve[-1]["delta_t"] == 3.0
+    assert all(p["apr"] == 0.0 for p in result.curve)  # nothing ever gets past SP1
+    last = _whatif_concurrent(2)
+    assert last.subplan == "SP3" and last.breakeven_delta_t == 0.0
+
+
+def test_whatif_concurrent_respects_the_other_checks_of_the_sub_plan() -> None:
+    """Figure 3.4: SP1 closes with A5 (r 0.95) and holds the absorbed A3 (r 0.97).
+
+    Only A5 can change, so SP1 can reach at most r = 0.97; the region stops there.
+    """
+    from collabassess.api import whatif_for_spec
+    from collabassess.engine.check import load_spec
+    from collabassess.engine.concurrent import EvaluationOptions
+    from tests.conftest import SPECS
+
+    spec = load_spec(SPECS / "rrc-internal.yaml")
+    options = EvaluationOptions(semantics="concurrent")
+    with pytest.raises(AnalysisError, match=r"cannot reach r = 0\.99: its other detection"):
+        whatif_for_spec(spec, "R2", 0, success=0.99, options=options)
+    reachable = whatif_for_spec(spec, "R2", 0, success=0.96, options=options)
+    assert reachable.success_base == pytest.approx(0.97 * 0.95, rel=1e-12)
+    assert reachable.apr_new_at_zero > reachable.apr_base
+    assert reachable.breakeven_delta_t > 0
+    ceiling = [p["success"] for p in reachable.region]
+    assert ceiling[0] == pytest.approx(0.97 * 0.95) and max(ceiling) <= 0.97 + 1e-12
+    assert len(ceiling) == 1 + int((0.97 - 0.9215) / ((1 - 0.9215) / 20))
+    at_ceiling = whatif_for_spec(spec, "R2", 0, success=0.97, options=options)
+    assert at_ceiling.apr_new_at_zero > reachable.apr_new_at_zero
+
+
+def _montgomery_2x2() -> tuple[np.ndarray, np.ndarray]:
+    cells = {(0, 0): [28, 25, 27], (1, 0): [36, 32, 32], (0, 1): [18, 19, 23], (1, 1): [31, 30, 29]}
+    y = [v for values in cells.values() for v in values]
+    levels = [cell for cell, values in cells.items() for _ in values]
+    return np.array(y, float), np.array(levels, bool)
+
+
+def test_every_table_field_of_a_replicated_2x2_by_hand() -> None:
+    y, levels = _montgomery_2x2()
+    result = factorial_anova(y, levels, ["A", "B"], response="yield", alpha=0.05)
+    assert (result.response, result.factors, result.replicates, result.runs) == (
+        "yield",
+        ["A", "B"],
+        3,
+        12,
+    )
+    assert [t.term for t in result.terms] == ["A", "B", "A:B"]
+    assert [t.df for t in result.terms] == [1, 1, 1]
+    assert [t.mean_sq for t in result.terms] == [t.sum_sq for t in result.terms]
+    assert result.error["df"] == 8
+    assert result.error["sum_sq"] == pytest.approx(94 / 3, rel=1e-12)
+    assert result.error["mean_sq"] == pytest.approx(94 / 24, rel=1e-12)
+    assert result.total == {"df": 11, "sum_sq": pytest.approx(323.0, rel=1e-14)}
+    assert result.f_critical == pytest.approx(stats.f.ppf(0.95, 1, 8), rel=1e-12)
+    assert (result.pooled, result.error_source, result.lenth, result.notes) == (
+        [],
+        "residual",
+        None,
+        [],
+    )
+    assert (result.alpha, result.rounded_to, result.method) == (0.05, None, "contrasts")
+    # Full model: fitted values are the cell means.
+    means = {(0, 0): 80 / 3, (1, 0): 100 / 3, (0, 1): 20.0, (1, 1): 30.0}
+    expected_fit = [means[(int(a), int(b))] for a, b in levels]
+    assert result.fitted == pytest.approx(expected_fit, rel=1e-13)
+    assert result.residuals == pytest.approx(y - np.array(expected_fit), abs=1e-12)
+    assert result.two_way_means == {
+        "A:B": {
+            "low,low": pytest.approx(80 / 3),
+            "low,high": pytest.approx(20.0),
+            "high,low": pytest.approx(100 / 3),
+            "high,high": pytest.approx(30.0),
+        }
+    }
+
+
+def test_pooling_a_term_moves_it_into_the_error() -> None:
+    """Model A + B: SS_E = 94/3 + 25/3 on 9 df; fitted values from the additive model."""
+    y, levels = _montgomery_2x2()
+    result = factorial_anova(y, levels, ["A", "B"], terms=[("A",), ("B",)])
+    assert result.pooled == ["A:B"]
+    assert result.error_source == "residual + pooled terms"
+    assert result.error["df"] == 9 and result.error["sum_sq"] == pytest.approx(119 / 3)
+    assert result.notes == ["replicated design: residual error plus the pooled A:B"]
+    assert result.f_critical == pytest.approx(stats.f.ppf(0.95, 1, 9), rel=1e-12)
+    terms = {t.term: t for t in result.terms}
+    assert pytest.approx((625 / 3) / (119 / 27), rel=1e-12) == terms["A"].F
+    x_a, x_b = np.where(levels[:, 0], 1, -1), np.where(levels[:, 1], 1, -1)
+    additive = y.mean() + 25 / 6 * x_a - 2.5 * x_b
+    assert result.fitted == pytest.approx(additive, rel=1e-13)
+
+
+def test_unreplicated_design_pools_its_highest_interaction() -> None:
+    levels = np.array(list(itertools.product([False, True], repeat=3)))
+    y = np.array([10.0, 14.0, 11.0, 19.0, 12.0, 13.0, 17.0, 24.0])
+    result = factorial_anova(y, levels, ["A", "B", "C"])
+    assert result.replicates == 1 and result.pooled == ["A:B:C"]
+    assert result.error_source == "pooled interactions"
+    assert result.error["df"] == 1
+    assert result.notes[0].startswith("unreplicated design: the error term is the pooled A:B:C")
+    assert result.lenth is not None and set(result.lenth["effects"]) == {
+        "A",
+        "B",
+        "C",
+        "A:B",
+        "A:C",
+        "B:C",
+        "A:B:C",
+    }
+    x = np.where(levels, 1.0, -1.0)
+    abc = float((y * x.prod(axis=1)).sum())
+    assert result.error["sum_sq"] == pytest.approx(abc**2 / 8, rel=1e-12)
+    with pytest.raises(AnalysisError, match="no degrees of freedom left for error"):
+        factorial_anova(y, levels, ["A", "B", "C"], terms=all_terms(["A", "B", "C"]))
+
+
+def test_zero_error_leaves_f_and_p_undefined() -> None:
+    levels = np.array(list(itertools.product([False, True], repeat=2)) * 2)
+    y = np.where(levels[:, 0], 5.0, 1.0)  # replicates agree exactly, B does nothing
+    result = factorial_anova(y, levels, ["A", "B"])
+    assert result.error["sum_sq"] == 0.0
+    assert any("error sum of squares is zero" in n for n in result.notes)
+    for term in result.terms:
+        assert (term.F, term.p, term.significant) == (None, None, None)
+    assert {t.term: t.effect for t in result.terms} == {"A": 4.0, "B": 0.0, "A:B": 0.0}
+    assert result.terms[0].percent_contribution == 100.0
+
+
+@pytest.mark.parametrize(
+    ("levels", "y", "message"),
+    [
+        ([[True, False], [True, True]], [1.0, 2.0], "factor 'A' takes only one level"),
+        ([[True, False], [False, False], [True, True]], [1.0, 2.0, 3.0], "no run has A=off, B=on"),
+        (
+            [[True, False], [False, False], [True, True], [False, True], [True, True]],
+            [1.0, 2.0, 3.0, 4.0, 5.0],
+            "cells have between 1 and 2 runs",
+        ),
+        ([[True], [False]], [1.0, 2.0], "levels must have shape \\(2, 2\\), got \\(2, 1\\)"),
+    ],
+)
+def test_designs_the_contrast_method_refuses(
+    levels: list[list[bool]], y: list[float], message: str
+) -> None:
+    with pytest.raises(AnalysisError, match=message):
+        factorial_anova(np.array(y), np.array(levels), ["A", "B"])
+
+
+def test_anova_argument_checks() -> None:
+    y, levels = _montgomery_2x2()
+    with pytest.raises(AnalysisError, match="name at least one factor"):
+        factorial_anova(y, levels[:, :0], [])
+    for alpha in (0.0, 1.0):
+        with pytest.raises(AnalysisError, match="alpha must lie in"):
+            factorial_anova(y, levels, ["A", "B"], alpha=alpha)
+
+
+def test_terms_text_and_rounding() -> None:
+    from collabassess.analysis.anova import parse_terms
+
+    factors = ["SA", "SB", "SC"]
+    assert parse_terms("SB:SA, SC*SA,SA:SB, ,SC", factors) == [("SA", "SB"), ("SA", "SC"), ("SC",)]
+    with pytest.raises(AnalysisError, match="names 'SD', which is not one of the factors"):
+        parse_terms("SA,SD", factors)
+    with pytest.raises(AnalysisError, match="repeats a factor"):
+        parse_terms("SA:SA", factors)
+    with pytest.raises(AnalysisError, match="names no term"):
+        parse_terms(" , ", factors)
+    assert all_terms(["A", "B", "C"]) == [
+        ("A",),
+        ("B",),
+        ("C",),
+        ("A", "B"),
+        ("A", "C"),
+        ("B", "C"),
+        ("A", "B", "C"),
+    ]
+    assert round_half_up(0.0315, 3) == 0.032 and round_half_up(2.5, 0) == 3.0
+    assert round_half_up(-0.0315, 3) == -0.032 and round_half_up(0.0314999, 3) == 0.031

@@ -294,3 +294,109 @@ def test_y_up_conversion_of_a_rotation() -> None:
     """A turn about the y-up tracker's vertical (y) is a turn about z after conversion."""
     r, p = y_up_to_z_up(Rotation.from_rotvec([0.0, 0.7, 0.0]).as_matrix(), np.array([1.0, 0, 2]))
     assert np.allclose(r, rot_z(0.7)) and np.allclose(p, [1.0, -2.0, 0.0])
+
+
+def _coefficients_to_50_digits(t: float) -> tuple[float, float, float]:
+    import math
+    from decimal import Decimal, localcontext
+
+    with localcontext() as ctx:
+        ctx.prec = 50
+        x = Decimal(t)
+        f = math.factorial
+        a = sum((-1) ** k * x ** (2 * k) / Decimal(f(2 * k + 2)) for k in range(40))
+        b = sum((-1) ** k * x ** (2 * k) / Decimal(f(2 * k + 3)) for k in range(40))
+        h = x / 2
+        sin = sum((-1) ** k * h ** (2 * k + 1) / Decimal(f(2 * k + 1)) for k in range(60))
+        cos = sum((-1) ** k * h ** (2 * k) / Decimal(f(2 * k)) for k in range(60))
+        return float(a), float(b), float((1 - h * cos / sin) / (x * x))
+
+
+def test_series_coefficients_within_two_ulp_below_the_switch() -> None:
+    """Below SERIES_BELOW the Taylor series give a, b, c to 2 eps (1.5 eps seen)."""
+    from collabassess.kinematics.se3 import SERIES_BELOW, _coefficients
+
+    angles = [*np.linspace(0.05, SERIES_BELOW, 40, endpoint=False), SERIES_BELOW * (1 - 1e-12)]
+    for t in angles:
+        got = [float(v) for v in _coefficients(np.array(t))]
+        for value, reference in zip(got, _coefficients_to_50_digits(float(t)), strict=True):
+            assert value == pytest.approx(reference, rel=2 * np.finfo(float).eps, abs=0), t
+
+
+def test_coefficients_at_zero_are_the_limits_without_warnings() -> None:
+    import warnings
+
+    from collabassess.kinematics.se3 import _coefficients
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        a, b, c = _coefficients(np.array([0.0, 1.0]))
+    assert (a[0], b[0], c[0]) == (0.5, 1 / 6, 1 / 12)
+    assert (a[1], b[1]) == pytest.approx((1 - np.cos(1.0), 1 - np.sin(1.0)), rel=1e-15)
+
+
+@pytest.mark.parametrize("batch", [(), (2,), (2, 3)])
+def test_shapes_of_exp_and_log_for_single_and_batched_poses(batch: tuple[int, ...]) -> None:
+    rng = np.random.default_rng(3)
+    xi = rng.normal(size=(*batch, 6)) * 0.4
+    pose = exp_se3(xi)
+    assert pose.shape == (*batch, 4, 4)
+    assert np.allclose(pose[..., 3, :], [0, 0, 0, 1])
+    assert log_se3(pose).shape == (*batch, 6)
+    assert exp_so3(xi[..., 3:]).shape == (*batch, 3, 3)
+    assert log_so3(pose[..., :3, :3]).shape == (*batch, 3)
+    flat = xi.reshape(-1, 6)
+    for i, row in enumerate(exp_se3(flat)):
+        assert np.allclose(row, RigidTransform.from_exp_coords(twist_to_scipy(flat[i])).as_matrix())
+
+
+def test_twist_order_conversion_of_integer_and_batched_twists() -> None:
+    swapped = twist_to_scipy([1, 2, 3, 4, 5, 6])
+    assert swapped.dtype == np.float64 and swapped.tolist() == [4, 5, 6, 1, 2, 3]
+    back = twist_from_scipy([4, 5, 6, 1, 2, 3])
+    assert back.dtype == np.float64 and back.tolist() == [1, 2, 3, 4, 5, 6]
+    batch = np.arange(12.0).reshape(2, 6)
+    assert twist_to_scipy(batch).tolist() == [[3, 4, 5, 0, 1, 2], [9, 10, 11, 6, 7, 8]]
+    assert twist_from_scipy(twist_to_scipy(batch)).tolist() == batch.tolist()
+
+
+def test_integer_inputs_are_read_as_floats() -> None:
+    from collabassess.kinematics.se3 import hat
+
+    assert hat([1, 2, 3]).tolist() == [[0, -3, 2], [3, 0, -1], [-2, 1, 0]]
+    assert np.allclose(exp_so3([0, 0, 0]), np.eye(3))
+    assert np.allclose(log_so3(np.eye(3, dtype=int)), 0)
+    assert exp_se3([1, 0, 0, 0, 0, 0]).dtype == np.float64
+    assert np.allclose(log_se3(np.eye(4, dtype=int)), 0)
+
+
+def test_a_new_retargeter_starts_where_the_robot_is() -> None:
+    """Integer poses are taken as floats; the first hand pose only anchors (no jump)."""
+    mapping = Retargeter(np.eye(3, dtype=int), np.array([1, 0, 0]))
+    assert mapping.clutched is False
+    assert mapping.target_rotation.dtype == np.float64
+    assert mapping.target_position.dtype == np.float64
+    hand = Rotation.from_rotvec([0.0, 0.0, 1.0]).as_matrix()
+    r, p = mapping.update(hand, np.array([0.5, 0.5, 0.5]))
+    assert np.allclose(r, np.eye(3)) and np.allclose(p, [1.0, 0.0, 0.0])
+    r, p = mapping.update(rot_z(0.2) @ hand, np.array([0.5, 0.7, 0.5]))
+    assert np.allclose(r, rot_z(0.2)) and np.allclose(p, [1.0, 0.2, 0.0])
+
+
+def test_the_re_anchoring_threshold_is_150_degrees() -> None:
+    """At 150.5 deg the retargeter re-anchors, at 149.5 deg it does not (k_r = 1/2)."""
+    for turn, anchored_again in ((150.5, True), (149.5, False)):
+        mapping = Retargeter(np.eye(3), np.zeros(3), FINE_MOTION)
+        mapping.anchor(np.eye(3), np.zeros(3))
+        mapping.update(rot_z(np.radians(turn)), np.zeros(3))
+        r, _ = mapping.update(rot_z(np.radians(turn + 40)), np.zeros(3))
+        # Re-anchored: turn/2 + 20 deg; otherwise (turn + 40)/2 wrapped past 180.
+        wrapped = (turn + 40 - 360) / 2
+        expected = turn / 2 + 20 if anchored_again else wrapped
+        assert np.allclose(r, rot_z(np.radians(expected)), atol=1e-12), turn
+
+
+def test_operation_flow_starts_idle_with_tools_off() -> None:
+    flow = OperationFlow()
+    assert flow.phase is Phase.IDLE
+    assert flow.cutter is False and flow.clutch is False and flow.log == []

@@ -10,6 +10,7 @@ from collabassess.markov.chain import (
     ChainParameters,
     apr_closed_form,
     apr_from_stationary,
+    attempt_time,
     generator,
     stationary_closed_form,
     stationary_explicit,
@@ -160,3 +161,119 @@ def test_near_certain_success_keeps_relative_precision() -> None:
     assert float(apr_closed_form(tau, r, t0, t_r)) == pytest.approx(float(exact_apr), rel=1e-14)
     assert stationary_closed_form(p)[0] == pytest.approx(float(exact_pi0), rel=1e-10)
     assert stationary_explicit(generator(p))[0] == pytest.approx(float(exact_pi0), rel=1e-10)
+
+
+def test_generator_of_three_sub_plans_by_hand() -> None:
+    """tau = (2, 4, 5), r = (1/2, 3/4, 1/5), t0 = 1, tR = 8 (rates in 1/s)."""
+    params = ChainParameters.of([2.0, 4.0, 5.0], [0.5, 0.75, 0.2], 1.0, 8.0)
+    expected = np.array(
+        [
+            # S0     S1     S2      S3      S4 (troubleshooting)
+            [-1.0, 1.0, 0.0, 0.0, 0.0],
+            [0.0, -0.5, 0.25, 0.0, 0.25],
+            [0.0, 0.0, -0.25, 0.1875, 0.0625],
+            [0.0, 0.2, 0.0, -0.2, 0.0],  # S3 -> S1 whatever r_3 (the product leaves)
+            [0.125, 0.0, 0.0, 0.0, -0.125],
+        ]
+    )
+    assert generator(params).tolist() == expected.tolist()
+    assert params.states == ["S0", "S1", "S2", "S3", "S4"]
+    # Renewal cycle: E = 2 + (1/2) 4 + (3/8) 5 + (5/8)(8 + 1) = 11.5; APR = (3/8)(1/5) / E.
+    pi = stationary_explicit(generator(params))
+    occupancy = np.array([5 / 8 * 1, 2, 0.5 * 4, 3 / 8 * 5, 5 / 8 * 8]) / 11.5
+    assert pi == pytest.approx(occupancy, rel=1e-14)
+    assert stationary_closed_form(params) == pytest.approx(occupancy, rel=1e-14)
+    assert float(apr_closed_form(params.tau, params.r, 1.0, 8.0)) == pytest.approx(
+        3 / 40 / 11.5, rel=1e-15
+    )
+    assert apr_from_stationary(pi, params) == pytest.approx(3 / 40 / 11.5, rel=1e-14)
+    assert float(attempt_time(params.tau, params.r, 1.0, 8.0)) == pytest.approx(11.5, rel=1e-15)
+
+
+def test_one_sub_plan_is_absorbing_in_q() -> None:
+    """m = 1: S1 -> S1 is a self-loop, so S0 and S2 are transient and pi = (0, 1, 0)."""
+    params = ChainParameters.of([4.0], [0.5], 1.0, 8.0)
+    assert generator(params).tolist() == [[-1.0, 1.0, 0.0], [0.0, 0.0, 0.0], [0.125, 0.0, -0.125]]
+    assert stationary_explicit(generator(params)).tolist() == [0.0, 1.0, 0.0]
+    assert stationary_closed_form(params).tolist() == [0.0, 1.0, 0.0]
+
+
+def test_failure_probability_keeps_its_digits_near_certainty() -> None:
+    """1 - P_m for r_i = 1 - 1e-12 (three of them before the last): 3e-12 to 12 digits."""
+    from fractions import Fraction
+
+    r = np.array([1 - 1e-12, 1 - 1e-12, 1 - 1e-12, 0.5])
+    exact = 1 - Fraction(r[0]) ** 3
+    got = float(attempt_time(np.ones(4), r, 1.0, 1.0)) - float(
+        sum(Fraction(r[0]) ** k for k in range(4))
+    )
+    assert got / 2 == pytest.approx(float(exact), rel=1e-3)  # the (tR + t0) = 2 s term
+    # Far from certainty the plain 1 - P_m is used: r = (1/2, 1/2, x): 3/4 fail before SP3.
+    assert float(attempt_time(np.ones(3), np.array([0.5, 0.5, 0.9]), 1.0, 3.0)) == 1.75 + 3.0
+
+
+@pytest.mark.parametrize(
+    ("tau", "r", "t0", "tr", "fragment"),
+    [
+        ([1.0, 2.0], [1.0], 0.5, 5.0, "same shape, got \\(2,\\) and \\(1,\\)"),
+        ([1.0, float("inf")], [1.0, 1.0], 0.5, 5.0, "finite and > 0 s"),
+        ([1.0, -1.0], [1.0, 1.0], 0.5, 5.0, "got min -1.0"),
+        ([1e-320], [1.0], 0.5, 5.0, "rate 1/t overflows"),
+        ([1.0], [-0.1], 0.5, 5.0, "success rate must lie in \\[0, 1\\]"),
+        ([1.0], [1.0], -1.0, 5.0, "setup time t0 must be finite and > 0 s, got -1.0"),
+        ([1.0], [1.0], float("inf"), 5.0, "setup time t0"),
+        ([1.0], [1.0], 0.5, 0.0, "troubleshooting time tR must be finite and > 0 s, got 0.0"),
+    ],
+)
+def test_every_bad_parameter_is_named(tau, r, t0, tr, fragment) -> None:
+    with pytest.raises(ChainError, match=fragment):
+        ChainParameters.of(tau, r, t0, tr)
+
+
+def test_boundary_parameters_are_accepted() -> None:
+    params = ChainParameters.of([1e-300, 1.0], [0.0, 1.0], 1e-9, 1e9)
+    assert params.r.tolist() == [0.0, 1.0] and params.setup_time == 1e-9
+    assert params.tau.dtype == np.float64 and params.r.dtype == np.float64
+    integers = ChainParameters.of([1, 2], [1, 1], 1, 2)
+    assert integers.tau.dtype == np.float64 and isinstance(integers.setup_time, float)
+
+
+def test_explicit_solve_refuses_what_is_not_a_unichain_generator() -> None:
+    from collabassess.markov.chain import EXPLICIT_SOLVE_MAX_STATES
+
+    with pytest.raises(ChainError, match="must be square"):
+        stationary_explicit(np.zeros((2, 3)))
+    with pytest.raises(ChainError, match="off-diagonal rates of Q must be >= 0"):
+        stationary_explicit(np.array([[1.0, -1.0], [1.0, -1.0]]))
+    with pytest.raises(ChainError, match="has 2 closed classes"):
+        stationary_explicit(np.zeros((2, 2)))
+    n = EXPLICIT_SOLVE_MAX_STATES
+    assert n == 2000
+    with pytest.raises(ChainError, match="limited to 2000 states \\(got 2001\\)"):
+        stationary_explicit(np.zeros((n + 1, n + 1)))
+    ring = np.roll(np.eye(n), 1, axis=1) - np.eye(n)  # n states in a cycle, equal rates
+    assert stationary_explicit(ring) == pytest.approx(np.full(n, 1 / n), rel=1e-12)
+
+
+def test_state_meanings() -> None:
+    from collabassess.markov.chain import state_meanings
+
+    assert state_meanings(["SP1", "SP2"]) == [
+        "setup",
+        "executing SP1",
+        "executing SP2",
+        "troubleshooting",
+    ]
+
+
+def test_closed_forms_broadcast_over_variants() -> None:
+    from collabassess.markov.chain import stationary_closed_form_batch
+
+    tau = np.array([[2.0, 4.0, 5.0], [1.0, 1.0, 1.0]])
+    r = np.array([[0.5, 0.75, 0.2], [1.0, 1.0, 1.0]])
+    pi = stationary_closed_form_batch(tau, r, np.array([1.0, 2.0]), 8.0)
+    assert pi.shape == (2, 5)
+    assert pi[0] == pytest.approx(np.array([5 / 8, 2, 2, 15 / 8, 5]) / 11.5, rel=1e-14)
+    assert pi[1].tolist() == [0.0, 1 / 3, 1 / 3, 1 / 3, 0.0]
+    aprs = apr_closed_form(tau, r, np.array([1.0, 2.0]), np.array([8.0, 8.0]))
+    assert aprs == pytest.approx([3 / 40 / 11.5, 1 / 3], rel=1e-15)

@@ -61,13 +61,22 @@ def _verdict(p: float, alpha: float) -> str:
 
 
 def _constant(result: TTestResult, diff: float, *, pairs: bool = False) -> TTestResult:
-    """No variation at all: t and p do not exist; the samples differ or they do not."""
+    """No variation at all: t and p do not exist; the samples differ or they do not.
+
+    The difference is then known exactly, so its interval is the point (diff, diff)
+    whatever the alternative (a Welch df would be undefined here).
+    """
     if pairs:
         verdict = PAIRS_SHIFTED if diff != 0 else PAIRS_EQUAL
     else:
         verdict = CONSTANT_DIFFERENT if diff != 0 else CONSTANT_EQUAL
     return dataclasses.replace(
-        result, t=math.nan, p=math.nan, verdict=verdict, significant=diff != 0
+        result,
+        t=math.nan,
+        p=math.nan,
+        ci=(diff, diff),
+        verdict=verdict,
+        significant=diff != 0,
     )
 
 

@@ -86,7 +86,9 @@ def check_chain(
     if tau.shape != r.shape:
         raise ChainError(f"tau and r must have the same shape, got {tau.shape} and {r.shape}")
     if not np.all(np.isfinite(tau)) or np.any(tau <= 0):
-        raise ChainError(f"every sub-plan time must be finite and > 0 s, got min {tau.min()!r}")
+        raise ChainError(
+            f"every sub-plan time must be finite and > 0 s, got min {float(tau.min())!r}"
+        )
     with np.errstate(divide="ignore", over="ignore"):
         if not np.all(np.isfinite(1.0 / tau)):
             raise ChainError("a sub-plan time is so small that its rate 1/t overflows")
