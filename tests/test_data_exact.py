@@ -296,3 +296,134 @@ def test_cli_fields_by_hand(tmp_path: Path) -> None:
     assert doc["throughput"] == pytest.approx(4 / 119, rel=1e-14)
     assert doc["observed_time"] == 29.75
     assert [s["success"] for s in doc["subplans"]] == pytest.approx([2 / 3, 0.5, 1.0], rel=1e-15)
+
+
+def test_success_spellings_and_several_experiments(series_spec: Spec, tmp_path: Path) -> None:
+    """true/false, 1.0/0.0 and True/False read as 1/0; experiments keep their own tallies."""
+    spelled = {"1": "true", "0": "false"}
+    words = [(rep, a, t, spelled[ok]) for rep, a, t, ok in THREE_EPISODES]
+    floats = [(rep, a, t, ok + ".0") for rep, a, t, ok in THREE_EPISODES]
+    capital = [(rep, a, t, spelled[ok].capitalize()) for rep, a, t, ok in THREE_EPISODES]
+    text = _csv(words, name="w") + "".join(
+        _csv(rows, name=name).split("\n", 1)[1] for rows, name in ((floats, "f"), (capital, "c"))
+    )
+    seen: list[tuple[int, int, str]] = []
+    path = tmp_path / "runs.csv"
+    path.write_text(text)
+    study = measure_experiments(series_spec, path, progress=lambda *a: seen.append(a))
+    assert [e.experiment for e in study.experiments] == ["w", "f", "c"]
+    assert seen == [(1, 3, "w"), (2, 3, "f"), (3, 3, "c")]
+    for result in study.experiments:
+        _exact(result.apr, F(4, 119))
+        assert result.attempts["C"] == 3 and result.episode_good == [1, 0, 0]
+    assert study.metadata_columns == ["task_plan"]
+    assert study.file == str(path)
+    first = study.experiments[0]
+    assert (first.metadata, first.task_plan, first.variant) == ({"task_plan": "P"}, "P", {})
+    assert first.semantics == "thesis"
+    assert len(study.subplan_times) == 3 * 6
+
+
+def test_only_the_named_task_plans_are_kept(series_spec: Spec, tmp_path: Path) -> None:
+    from collabassess.exception import SelectionError
+
+    path = tmp_path / "runs.csv"
+    path.write_text(
+        _csv(THREE_EPISODES, name="p") + _csv(THREE_EPISODES, "Q", "q").split("\n", 1)[1]
+    )
+    kept = measure_experiments(series_spec, path, task_plans=["Q"])
+    assert [e.experiment for e in kept.experiments] == ["q"]
+    assert {e.experiment for e in kept.subplan_times} == {"q"}
+    both = measure_experiments(series_spec, path)
+    assert [e.experiment for e in both.experiments] == ["p", "q"]
+    with pytest.raises(SelectionError, match="'R' is not a task plan of this spec; it has P, Q"):
+        measure_experiments(series_spec, path, task_plans=["R"])
+
+
+def test_a_file_for_several_plans_needs_a_task_plan_column(
+    series_spec: Spec, tmp_path: Path
+) -> None:
+    path = tmp_path / "runs.csv"
+    path.write_text("experiment,replicate,action,time,success\ne1,1,A,1.0,1\n")
+    with pytest.raises(DataError) as info:
+        measure_experiments(series_spec, path)
+    (d,) = info.value.diagnostics
+    assert (d.code, d.line) == ("missing-column", 1)
+    assert "add a task_plan column with one of P, Q" in d.hint
+    single = load_spec_text(SERIES_SPEC.split("  Q:")[0], "one.yaml")
+    path.write_text(
+        "experiment,replicate,action,time,success\n"
+        + "".join(f"e1,{r},{a},{t},{ok}\n" for r, a, t, ok in THREE_EPISODES)
+    )
+    (result,) = measure_experiments(single, path).experiments
+    assert result.task_plan == "P" and result.metadata == {}
+    _exact(result.apr, F(4, 119))
+
+
+@pytest.mark.parametrize(
+    ("row", "code", "line"),
+    [
+        (" ,1,A,1.0,1,P", "empty-cell", 2),
+        ("e1,1,A,1.0,1,Z", "unknown-task-plan", 2),
+        ("e1,1,A,1.0,0,P", "failure-not-detection", 2),
+        ("e1,1,Z9,1.0,1,P", "unknown-action", 2),
+        ("e1,1,A,1.0,yes,P", "bad-success", 2),
+        ("e1,1,U,1.0,1,P", "action-not-in-variant", 2),
+    ],
+)
+def test_a_bad_row_is_located(
+    series_spec: Spec, tmp_path: Path, row: str, code: str, line: int
+) -> None:
+    path = tmp_path / "runs.csv"
+    path.write_text(HEADER + row + "\n")
+    with pytest.raises(DataError) as info:
+        measure_experiments(series_spec, path)
+    (d,) = info.value.diagnostics
+    assert (d.code, d.line) == (code, line)
+
+
+def test_a_sub_plan_that_takes_no_time_is_refused(series_spec: Spec, tmp_path: Path) -> None:
+    rows = [(rep, a, "0" if a in {"A", "C"} else t, ok) for rep, a, t, ok in THREE_EPISODES]
+    with pytest.raises(DataError) as info:
+        _measure(series_spec, tmp_path, _csv(rows))
+    (d,) = info.value.diagnostics
+    assert d.code == "subplan-zero-time" and "SP1 of experiment 'e1'" in d.message
+
+
+def test_interval_settings_and_their_defaults(series_spec: Spec, tmp_path: Path) -> None:
+    import numpy as np
+
+    from collabassess.data.experiments import Uncertainty
+
+    assert Uncertainty() == Uncertainty(level=0.95, draws=2000, seed=2026)
+    path = tmp_path / "runs.csv"
+    path.write_text(_csv(THREE_EPISODES))
+    (default,) = measure_experiments(series_spec, path).experiments
+    assert default.ci_level == 0.95 and len(default.apr_draws) == 2000
+    chosen = Uncertainty(level=0.5, draws=400, seed=7)
+    (result,) = measure_experiments(series_spec, path, uncertainty=chosen).experiments
+    assert result.ci_level == 0.5 and len(result.apr_draws) == 400
+    low, high = np.quantile(result.apr_draws, [0.25, 0.75])
+    assert result.apr_ci == (low, high)
+    (again,) = measure_experiments(series_spec, path, uncertainty=chosen).experiments
+    assert list(again.apr_draws) == list(result.apr_draws)
+    other = Uncertainty(level=0.5, draws=400, seed=8)
+    (moved,) = measure_experiments(series_spec, path, uncertainty=other).experiments
+    assert list(moved.apr_draws) != list(result.apr_draws)
+
+
+def test_measured_information_through_the_concurrent_chain(
+    series_spec: Spec, tmp_path: Path
+) -> None:
+    """One lane whose last sub-plan cannot fail: both semantics give 4/119."""
+    from collabassess.engine.concurrent import EvaluationOptions
+
+    path = tmp_path / "runs.csv"
+    path.write_text(_csv(THREE_EPISODES))
+    options = EvaluationOptions(semantics="concurrent")
+    (result,) = measure_experiments(series_spec, path, options=options).experiments
+    assert result.semantics == "concurrent"
+    _exact(result.apr, F(4, 119))
+    assert result.states == result.state_meanings and len(result.states) == len(result.stationary)
+    assert sum(result.stationary) == pytest.approx(1.0, rel=1e-12)
+    assert len(result.states) > 5  # the action-level chain, not the five thesis states

@@ -198,3 +198,62 @@ def test_payback_without_investment_or_without_income() -> None:
     assert math.isnan(float(discounted_payback(-1.0, free)[0]))
     assert math.isnan(float(discounted_payback(0.0, _interest_free(1.0))[0]))
     assert math.isnan(float(discounted_payback(-1.0, _interest_free(1.0))[0]))
+
+
+def test_irr_at_zero_below_zero_and_where_there_is_none() -> None:
+    """[-I + P, P, P, P, P]: I = 5 P gives 0; I = 6 P a negative rate; P >= I none."""
+    assert irr(1.0, _interest_free(5.0)) == 0.0
+    negative = irr(1.0, _interest_free(6.0))
+    flows = [-5.0, 1.0, 1.0, 1.0, 1.0]
+    assert negative < 0
+    assert negative == pytest.approx(float(npf.irr(flows)), rel=1e-12)
+    assert float(npf.npv(negative, flows)) == pytest.approx(0.0, abs=1e-12)
+    positive = irr(1.0, _interest_free(4.0))
+    assert positive == pytest.approx(float(npf.irr([-3.0, 1.0, 1.0, 1.0, 1.0])), rel=1e-12)
+    for flow, inputs in (
+        (1.0, _interest_free(1.0)),  # the first flow repays it all: infinite
+        (2.0, _interest_free(1.0)),
+        (0.0, _interest_free(4.0)),
+        (-1.0, _interest_free(4.0)),
+        (1.0, _interest_free(0.0)),
+        (1.0, _interest_free(4.0, periods=0)),
+        (float("nan"), _interest_free(4.0)),
+    ):
+        assert math.isnan(irr(flow, inputs)), (flow, inputs)
+
+
+def test_irr_far_above_one_and_its_ceiling() -> None:
+    """P = 0.9999 I over t = 0..4: NPV(r) = 0 near r = 1e4 (found by widening the bracket);
+    closer to P = I the root passes IRR_MAX = 1e6 and there is no IRR."""
+    from collabassess.economics.cashflow import IRR_MAX
+
+    assert IRR_MAX == 1e6
+    rate = irr(0.9999, _interest_free(1.0))
+    assert 1e3 < rate < 1e5
+    assert 0.9999 * annuity_factor(rate, 4) == pytest.approx(1.0, rel=1e-12)
+    assert math.isnan(irr(1 - 1e-8, _interest_free(1.0)))
+
+
+def test_discounting_arguments_are_checked() -> None:
+    with pytest.raises(ValueError, match=r"interest_rate=-1\.0 must be a finite number > -1"):
+        annuity_factor(-1.0, 4)
+    with pytest.raises(ValueError, match="interest_rate=nan"):
+        capital_recovery_factor(float("nan"), 4)
+    assert math.isnan(capital_recovery_factor(0.05, 0))
+    assert math.isnan(capital_recovery_factor(0.05, -1))
+    assert capital_recovery_factor(0.05, 1) == pytest.approx(1.05, rel=1e-15)
+    assert annuity_factor(0.25, 1) == pytest.approx(1.8, rel=1e-15)
+    assert annuity_factor(-0.5, 2) == pytest.approx(1 + 2 + 4, rel=1e-15)
+
+
+def test_present_value_by_hand_and_per_period_scaling() -> None:
+    """F = 2 per s, 10 s a period, i = 1/4 over t = 0..2: 20 (1 + 4/5 + 16/25) = 48.8."""
+    inputs = EconomicInputs(1.0, 0.0, 10.0, 0.25, 2, 10.0)
+    assert float(present_value(2.0, inputs)) == pytest.approx(48.8, rel=1e-15)
+    assert present_value(np.array([2.0, -1.0]), inputs) == pytest.approx([48.8, -24.4])
+    # Payback: 20 at t = 0 repays I = 10 at once; I = 30 needs 10/16 of the t = 1 flow.
+    assert float(discounted_payback(2.0, inputs)[0]) == 0.0
+    more = EconomicInputs(1.0, 0.0, 30.0, 0.25, 2, 10.0)
+    assert float(discounted_payback(2.0, more)[0]) == pytest.approx(10 / 16, rel=1e-15)
+    shape = discounted_payback(np.array([[2.0, 0.0], [-1.0, 2.0]]), more)
+    assert shape.shape == (2, 2) and math.isnan(shape[0, 1]) and shape[1, 1] == shape[0, 0]

@@ -210,3 +210,76 @@ def test_a_coordination_product_with_a_check_closes_a_sub_plan() -> None:
     # Without a detection member the product is not a checkpoint: one sub-plan.
     one = reduce_structure(s, lambda a: False)
     assert len(one.segments) == 1
+
+
+def test_action_order_waits_for_lanes_and_whole_products() -> None:
+    """Left A X B, right C Y D, product [X, Y]: B and D wait for both X and Y."""
+    from collabassess.plan.reduce import action_order
+
+    s = structure({"left": ["A", "X", "B"], "right": ["C", "Y", "D"]}, [["X", "Y"]])
+    red = reduce_structure(s, lambda a: False)
+    order, preds = action_order(red)
+    waits = {order[i]: {order[p] for p in ps} for i, ps in enumerate(preds)}
+    assert waits == {
+        "A": set(),
+        "C": set(),
+        "X": {"A"},
+        "Y": {"C"},
+        "B": {"X", "Y"},
+        "D": {"X", "Y"},
+    }
+    assert sorted(order) == ["A", "B", "C", "D", "X", "Y"]
+    for i, ps in enumerate(preds):
+        assert all(p < i for p in ps)  # a topological order
+
+
+def test_dependence_follows_the_dag() -> None:
+    from collabassess.plan.reduce import depends_on
+
+    spec = load_spec(SPECS / "rrc-internal.yaml")
+    red = evaluate_plan(spec, "R2").groups[0].reduction
+    assert depends_on(red, "A3", "A3")
+    assert depends_on(red, "A3", "A5") and depends_on(red, "A3", "A10")
+    assert not depends_on(red, "A3", "A4")  # the other arm
+    assert not depends_on(red, "A5", "A3")  # not backwards
+    assert red.absorbed(lambda a: spec.model.actions[a].detection) == [("A3", 0)]
+    assert red.actions == [a for seg in red.segments for a in seg.actions]
+    assert sorted(red.actions) == sorted(f"A{i}" for i in range(1, 11))
+    assert [len(seg.actions) for seg in red.segments] == [5, 5]
+
+
+def test_a_lane_ending_on_a_check_leaves_an_empty_sub_plan() -> None:
+    with pytest.raises(StructureError) as info:
+        reduce_structure(structure({"arm": ["A", "C"]}), {"C"}.__contains__)
+    assert info.value.code == "subplan-empty"
+    assert info.value.path == ("lanes",)
+
+
+def test_a_cycle_through_a_product_is_named() -> None:
+    """Left X A, right A Y, product [X, Y]: A waits for Y (via the product), Y for A."""
+    s = structure({"left": ["X", "A"], "right": ["A", "Y"]}, [["X", "Y"]])
+    with pytest.raises(StructureError) as info:
+        reduce_structure(s, lambda a: False)
+    assert info.value.code == "plan-cycle" and info.value.path == ("lanes",)
+    assert "(coordination)" in info.value.message
+    names = info.value.message.split(": ", 1)[1].split(" -> ")
+    assert names[0] == names[-1]  # a closed path, whichever node it starts from
+    assert set(names) == {"A", "Y", "(coordination)"} and len(names) == 4
+
+
+def test_segment_time_of_a_chain_and_of_a_fork() -> None:
+    from collabassess.plan.reduce import segment_information
+
+    one = reduce_structure(structure({"arm": ["A", "B", "C"]}), lambda a: False)
+    assert one.segments[0].is_chain and one.segments[0].closing == ()
+    times = {"A": np.array([1.0, 2.0]), "B": np.array([3.0, 0.5]), "C": np.array([0.25, 4.0])}
+    tau, r = segment_information(one, times, {a: np.ones(2) for a in times})
+    assert tau.tolist() == [[4.25], [6.5]] and r.tolist() == [[1.0], [1.0]]
+    fork = reduce_structure(
+        structure({"l": ["J", "A", "K"], "r": ["J", "B", "K"]}), lambda a: False
+    )
+    assert not fork.segments[0].is_chain
+    t = {"J": np.array([1.0]), "A": np.array([5.0]), "B": np.array([2.0]), "K": np.array([0.5])}
+    succ = {"J": np.array([0.5]), "A": np.array([0.5]), "B": np.array([1.0]), "K": np.array([1.0])}
+    tau, r = segment_information(fork, t, succ)
+    assert tau.tolist() == [[6.5]] and r.tolist() == [[0.25]]
