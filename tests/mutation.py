@@ -12,8 +12,9 @@ survivor with its diff, and, where a survivor has been argued to be equivalent
     .venv/bin/python -m tests.mutation            # run mutmut (about 40 min on 2 cores), report
     .venv/bin/python -m tests.mutation --report   # only rewrite the report from mutants/
 
-The score of a module is killed / (mutants - argued equivalents).  Timeouts
-count as killed (the mutant made the tests hang, which they notice).
+The score of a module is killed / (checked mutants - argued equivalents).
+Timeouts count as killed (the mutant made the tests hang, which they notice);
+a mutant in code that no quick test reaches counts as a survivor.
 """
 
 from __future__ import annotations
@@ -33,6 +34,8 @@ EQUIVALENT = ROOT / "mutation" / "equivalent.toml"
 MUTANTS = ROOT / "mutants"
 TARGET = 0.90
 KILLED = {"killed", "timeout", "caught by type check", "segfault"}
+#: What the tests let through: a survivor, or code no quick test reaches at all.
+MISSED = {"survived", "no tests", "suspicious"}
 
 
 @dataclass(frozen=True)
@@ -80,7 +83,7 @@ def collect() -> list[Mutant]:
         codes = json.loads(meta.read_text())["exit_code_by_key"]
         for name, code in codes.items():
             status = status_by_exit_code[code]
-            diff = get_diff_for_mutant(name, path=module) if status not in KILLED else ""
+            diff = get_diff_for_mutant(name, path=module) if status in MISSED else ""
             removed, added = _changed(diff)
             out.append(Mutant(name, module, _function_of(name), status, removed, added, diff))
     return out
@@ -104,6 +107,10 @@ def _argument_for(mutant: Mutant, arguments: list[dict[str, str]]) -> str | None
     return None
 
 
+def _percent(part: int, whole: int) -> str:
+    return f"{100 * part / whole:.1f} %" if whole else "-"
+
+
 def render(mutants: list[Mutant]) -> str:
     """The Markdown report: a score table, then each survivor with its diff."""
     arguments = _arguments()
@@ -114,33 +121,50 @@ def render(mutants: list[Mutant]) -> str:
         "# Mutation testing report",
         "",
         "Written by `python -m tests.mutation` (mutmut, quick unit tests only; see",
-        "docs/verification.md).  Score = killed / (mutants - argued equivalents).",
+        "docs/verification.md).  Score = killed / (checked mutants - argued equivalents);",
+        "a mutant in code no quick test reaches counts as a survivor.",
         "",
-        "| module | mutants | killed | survived | argued equivalent | score |",
-        "|---|---:|---:|---:|---:|---:|",
+        "| module | mutants | killed | survived | argued equivalent | not checked "
+        "| killed / checked | score |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     total: Counter[str] = Counter()
     for module, group in by_module.items():
         killed = sum(m.status in KILLED for m in group)
-        survivors = [m for m in group if m.status not in KILLED]
+        survivors = [m for m in group if m.status in MISSED]
+        unchecked = len(group) - killed - len(survivors)
         argued = sum(_argument_for(m, arguments) is not None for m in survivors)
-        denominator = len(group) - argued
+        denominator = killed + len(survivors) - argued
         score = killed / denominator if denominator else 1.0
-        total.update(mutants=len(group), killed=killed, argued=argued)
+        total.update(
+            mutants=len(group),
+            killed=killed,
+            survived=len(survivors),
+            argued=argued,
+            unchecked=unchecked,
+        )
         mark = "" if score >= TARGET else " (below 90 %)"
+        raw = _percent(killed, killed + len(survivors))
         lines.append(
             f"| `{module}` | {len(group)} | {killed} | {len(survivors)} | {argued} "
-            f"| {100 * score:.1f} %{mark} |"
+            f"| {unchecked} | {raw} | {100 * score:.1f} %{mark} |"
         )
-    denominator = total["mutants"] - total["argued"]
+    denominator = total["killed"] + total["survived"] - total["argued"]
     overall = total["killed"] / denominator if denominator else 1.0
     lines += [
-        f"| **all** | {total['mutants']} | {total['killed']} | "
-        f"{total['mutants'] - total['killed']} | {total['argued']} | {100 * overall:.1f} % |",
+        f"| **all** | {total['mutants']} | {total['killed']} | {total['survived']} | "
+        f"{total['argued']} | {total['unchecked']} | "
+        f"{_percent(total['killed'], total['killed'] + total['survived'])} | "
+        f"{100 * overall:.1f} % |",
         "",
     ]
+    if total["unchecked"]:
+        lines += [
+            f"**The run was not finished: {total['unchecked']} mutants were not checked.**",
+            "",
+        ]
     for module, group in by_module.items():
-        survivors = [m for m in group if m.status not in KILLED]
+        survivors = [m for m in group if m.status in MISSED]
         if not survivors:
             continue
         lines += [f"## Survivors in `{module}`", ""]

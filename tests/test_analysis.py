@@ -28,7 +28,7 @@ from collabassess.analysis.ttest import (
 from collabassess.analysis.whatif import whatif
 from collabassess.exception import AnalysisError
 from collabassess.markov.chain import apr_closed_form
-from tests.conftest import run_cli
+from tests.conftest import SPECS, run_cli
 
 # --- t-tests ---------------------------------------------------------------------------
 
@@ -827,7 +827,10 @@ def test_whatif_concurrent_respects_the_other_checks_of_the_sub_plan() -> None:
 
     spec = load_spec(SPECS / "rrc-internal.yaml")
     options = EvaluationOptions(semantics="concurrent")
-    with pytest.raises(AnalysisError, match=r"cannot reach r = 0\.99: its other detection"):
+    with pytest.raises(
+        AnalysisError,
+        match=r"SP1 cannot reach r = 0\.99: its other detection actions already give 0\.97",
+    ):
         whatif_for_spec(spec, "R2", 0, success=0.99, options=options)
     reachable = whatif_for_spec(spec, "R2", 0, success=0.96, options=options)
     assert reachable.success_base == pytest.approx(0.97 * 0.95, rel=1e-12)
@@ -989,3 +992,73 @@ def test_terms_text_and_rounding() -> None:
     ]
     assert round_half_up(0.0315, 3) == 0.032 and round_half_up(2.5, 0) == 3.0
     assert round_half_up(-0.0315, 3) == -0.032 and round_half_up(0.0314999, 3) == 0.031
+
+
+#: Two arms then a joint action: one cycle is max(A, B) + K.  The spec says cv 0.5;
+#: the options say 1 (exponential), where E[max(A, B)] = 1 + 2 - 1/(1 + 1/2) = 7/3.
+FORK_SPEC = """
+version: 1
+task: {name: fork, goal: Two arms then a joint action.}
+defaults: {cv: 0.5}
+agents:
+  R2: {type: robot, manipulators: [left, right], cost_per_second: 0.004, investment: 90000}
+actions:
+  S: {kind: setup, time: 1.0}
+  T: {kind: troubleshooting, time: 1.0}
+  A: {time: 1.0}
+  B: {time: 2.0}
+  K: {time: 1.0}
+task_plans:
+  R2: {agent: R2, pattern: rrc-internal, lanes: {left: [A, K], right: [B, K]}}
+"""
+
+
+def test_whatif_concurrent_uses_the_options_of_the_call() -> None:
+    """cv = 1 from the options (not the spec's 0.5): APR = 1 / (7/3 + 1) = 0.3."""
+    from collabassess.analysis.whatif import whatif_concurrent
+    from collabassess.engine.check import load_spec_text
+    from collabassess.engine.concurrent import EvaluationOptions
+    from collabassess.engine.select import select_variant
+    from collabassess.exception import ChainError
+
+    chosen = select_variant(load_spec_text(FORK_SPEC, "fork.yaml"), "R2", None)
+    exponential = EvaluationOptions(semantics="concurrent", cv=1.0)
+    result = whatif_concurrent(chosen, 0, options=exponential)
+    assert result.apr_base == pytest.approx(0.3, rel=1e-12)
+    assert result.breakeven_delta_t == 0.0
+    # Without options the spec's cv 0.5 (Erlang 4) applies: E[max] is smaller, APR larger.
+    default = whatif_concurrent(chosen, 0)
+    assert 1 / 3 > default.apr_base > 0.3
+    with pytest.raises(ChainError, match="states"):
+        whatif_concurrent(
+            chosen, 0, options=EvaluationOptions(semantics="concurrent", max_states=3)
+        )
+
+
+def test_whatif_concurrent_on_a_sub_plan_that_never_succeeds() -> None:
+    """SP1 = A with r = 0: A is the only check, so any r can be reached by changing it;
+    a check with r = 0 beside the target makes every other r unreachable."""
+    from collabassess.api import whatif_for_spec
+    from collabassess.engine.check import load_spec_text
+    from collabassess.engine.concurrent import EvaluationOptions
+
+    options = EvaluationOptions(semantics="concurrent")
+    spec = load_spec_text(
+        WHATIF_SPEC.replace(
+            "success: 0.5, detection: true}\n  B", "success: 0.0, detection: true}\n  B", 1
+        ),
+        "zero.yaml",
+    )
+    result = whatif_for_spec(spec, "P", 0, success=0.5, options=options)
+    assert result.success_base == 0.0 and result.apr_base == 0.0
+    assert result.apr_new_at_zero == pytest.approx(1 / 21, rel=1e-12)
+    assert math.isinf(result.breakeven_delta_t)  # any extra time beats an APR of 0
+    rrc = load_spec_text(
+        (SPECS / "rrc-internal.yaml").read_text().replace("success: 0.97", "success: 0.0"),
+        "rrc.yaml",
+    )
+    with pytest.raises(
+        AnalysisError,
+        match=r"SP1 cannot reach r = 0\.5: its other detection actions already give 0",
+    ):
+        whatif_for_spec(rrc, "R2", 0, success=0.5, options=options)

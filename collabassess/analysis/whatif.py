@@ -113,9 +113,14 @@ class _ConcurrentWhatIf:
         self.j, self.options = j, options
         self.r_j = float(chosen.r[j])
         self.net = chosen.timed_network(options.cv)
-        self.target = self.net.actions.index(_target_action(chosen, j))
-        own_r = float(self.net.success[self.target])
-        self.others = self.r_j / own_r if own_r > 0 else 0.0
+        target = _target_action(chosen, j)
+        self.target = self.net.actions.index(target)
+        # The sub-plan's r is the product over its actions; all but the target stay.
+        self.others = math.prod(
+            float(self.net.success[self.net.actions.index(a)])
+            for a in chosen.reduction.segments[j].actions
+            if a != target
+        )
         self.own = float(self.net.time[self.target])
         self.base = self.apr(0.0, self.r_j)
 
@@ -151,7 +156,7 @@ class _ConcurrentWhatIf:
         if at_zero == 0:
             return 0.0
         if at_zero < 0:
-            if gap(-self.own) <= 0:
+            if gap(-self.own) < 0:
                 return math.nan
             return float(brentq(gap, -self.own, 0.0, xtol=1e-12))
         upper = max(self.own, 1.0)
