@@ -1053,6 +1053,7 @@ def test_whatif_concurrent_on_a_sub_plan_that_never_succeeds() -> None:
     assert result.success_base == 0.0 and result.apr_base == 0.0
     assert result.apr_new_at_zero == pytest.approx(1 / 21, rel=1e-12)
     assert math.isinf(result.breakeven_delta_t)  # any extra time beats an APR of 0
+    assert result.curve[-1]["delta_t"] == 1.0  # no finite break-even: the span is tau_1
     rrc = load_spec_text(
         (SPECS / "rrc-internal.yaml").read_text().replace("success: 0.97", "success: 0.0"),
         "rrc.yaml",
@@ -1062,3 +1063,72 @@ def test_whatif_concurrent_on_a_sub_plan_that_never_succeeds() -> None:
         match=r"SP1 cannot reach r = 0\.5: its other detection actions already give 0",
     ):
         whatif_for_spec(rrc, "R2", 0, success=0.5, options=options)
+
+
+def test_a_p_value_equal_to_alpha_is_significant() -> None:
+    """p <= alpha rejects: run once, then again at alpha = that p."""
+    a, b = np.array([1.0, 2.2, 2.9, 4.1]), np.array([2.0, 3.1, 3.5, 5.5])
+    for test in (
+        lambda alpha: two_sample(a, b, alpha=alpha),
+        lambda alpha: two_sample(a, b, welch=True, alpha=alpha),
+        lambda alpha: paired(a, b, alpha=alpha),
+    ):
+        p = test(0.05).p
+        at = test(p)
+        assert at.significant is True and at.verdict == "differs"
+        above = test(p * (1 - 1e-9))
+        assert above.significant is False and above.verdict == SAME
+
+
+def test_paired_differences_smaller_than_one() -> None:
+    a, b = np.array([1.0, 1.2, 1.5]), np.array([1.1, 1.0, 1.6])
+    d = a - b
+    result = paired(a, b)
+    assert result.t == pytest.approx(d.mean() / (d.std(ddof=1) / math.sqrt(3)), rel=1e-12)
+    assert result.cohen_d == pytest.approx(d.mean() / d.std(ddof=1), rel=1e-12)
+    assert result.p == pytest.approx(stats.ttest_rel(a, b).pvalue, rel=1e-12)
+
+
+def test_an_undefined_statistic_is_refused() -> None:
+    with pytest.raises(AnalysisError, match="the test statistic is undefined"):
+        from_stats(float("nan"), 1.0, 5, 0.0, 1.0, 5)
+
+
+def test_an_incomplete_design_names_its_missing_cell() -> None:
+    """Three factors: the missing run is A on, B off, C off (cell 4 of 0..7)."""
+    cells = [c for c in itertools.product([False, True], repeat=3) if c != (True, False, False)]
+    levels = np.array(cells * 2)
+    with pytest.raises(AnalysisError, match="no run has A=on, B=off, C=off"):
+        factorial_anova(np.arange(len(levels), dtype=float), levels, ["A", "B", "C"])
+
+
+def test_whatif_when_the_base_never_yields() -> None:
+    """r = (0, 1/2, 1): the base APR is 0, so any r_1 > 0 pays off at any extra time
+    (dt* = inf, the curve spans tau_1); changing SP2 cannot help (nan)."""
+    tau, r = np.array([1.0, 2.0, 1.0]), np.array([0.0, 0.5, 1.0])
+    first = whatif(tau, r, 1.0, 3.0, 0, success_new=1.0)
+    assert first.apr_base == 0.0 and math.isinf(first.breakeven_delta_t)
+    assert first.curve[-1]["delta_t"] == 1.0
+    assert first.apr_new_at_zero == pytest.approx(0.5 / (1 + 2 + 1 / 2 + 1 / 2 * 4), rel=1e-15)
+    second = whatif(tau, r, 1.0, 3.0, 1, success_new=1.0)
+    assert math.isnan(second.breakeven_delta_t) and second.curve[-1]["delta_t"] == 2.0
+    assert math.isnan(second.region[0]["breakeven_delta_t"])
+
+
+def test_whatif_span_is_twice_the_break_even_when_that_is_longer() -> None:
+    """SP1 with r_1 = 0.58: dt* = 10 (0.58) - 5 = 0.8 s, so the curve spans 1.6 s > tau_1."""
+    tau, r = np.array([1.0, 2.0, 1.0]), np.array([0.5, 0.5, 1.0])
+    result = whatif(tau, r, 1.0, 3.0, 0, success_new=0.58)
+    assert result.breakeven_delta_t == pytest.approx(0.8, rel=1e-12)
+    assert result.curve[-1]["delta_t"] == pytest.approx(1.6, rel=1e-12)
+    concurrent = _whatif_concurrent(0, success_new=0.58)
+    assert concurrent.breakeven_delta_t == pytest.approx(0.8, rel=1e-9)
+    assert concurrent.curve[-1]["delta_t"] == pytest.approx(1.6, rel=1e-9)
+    assert (concurrent.task_plan, concurrent.variant) == ("P", {})
+
+
+def test_whatif_reads_integer_information_as_floats() -> None:
+    exact = whatif(np.array([1.0, 2.0, 1.0]), np.array([1.0, 1.0, 1.0]), 1.0, 3.0, 1, 0.5)
+    ints = whatif([1, 2, 1], [1, 1, 1], 1, 3, 1, 0.5)
+    assert ints.breakeven_delta_t == exact.breakeven_delta_t
+    assert ints.curve == exact.curve and ints.success_new == 0.5

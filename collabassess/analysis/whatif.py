@@ -61,7 +61,7 @@ def whatif(
         e0 = float(attempt_time(tau, rr, setup_time, troubleshooting_time))
         if base <= 0:
             return float("inf") if good > 0 else float("nan")
-        return (good / base - e0) / reach if reach > 0 else float("nan")
+        return (good / base - e0) / reach  # base > 0, so every earlier r, and reach, is > 0
 
     dt_star = breakeven(r_new)
     if max_delta is None:
