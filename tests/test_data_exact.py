@@ -230,15 +230,6 @@ def test_an_action_after_the_failure_is_refused(series_spec: Spec, tmp_path: Pat
     assert "line 9" in d.message
 
 
-def test_setup_and_troubleshooting_rows_alone_are_refused(
-    series_spec: Spec,
-    tmp_path: Path,
-) -> None:
-    with pytest.raises(DataError) as info:
-        _measure(series_spec, tmp_path, _csv([("1", "S", "2.0", "1"), ("1", "T", "5", "1")]))
-    assert info.value.diagnostics[0].code == "no-episodes"
-
-
 def test_dual_arm_critical_path_by_hand(tmp_path: Path) -> None:
     """Figure 3.4: SP1 = A1 + A5 + max(A2 + A3, A4), SP2 = max(A6 + A7, A8 + A9) + A10."""
     spec = load_spec(SPECS / "rrc-internal.yaml")
@@ -361,25 +352,31 @@ def test_a_file_for_several_plans_needs_a_task_plan_column(
 
 
 @pytest.mark.parametrize(
-    ("row", "code", "line"),
+    ("rows", "code", "line", "column"),
     [
-        (" ,1,A,1.0,1,P", "empty-cell", 2),
-        ("e1,1,A,1.0,1,Z", "unknown-task-plan", 2),
-        ("e1,1,A,1.0,0,P", "failure-not-detection", 2),
-        ("e1,1,Z9,1.0,1,P", "unknown-action", 2),
-        ("e1,1,A,1.0,yes,P", "bad-success", 2),
-        ("e1,1,U,1.0,1,P", "action-not-in-variant", 2),
+        (["e1,1,A,1.0,1,P", " ,1,A,1.0,1,P"], "empty-cell", 3, "experiment"),
+        (["e1,1,A,1.0,1,Z"], "unknown-task-plan", 2, "task_plan"),
+        (["e1,1,A,1.0,1,P", "e1,1,A,1.0,0,P"], "failure-not-detection", 3, "success"),
+        (["e1,1,A,1.0,1,P", "e1,1,Z9,1.0,1,P"], "unknown-action", 3, "action"),
+        (["e1,1,A,1.0,1,P", "e1,1,A,1.0,yes,P"], "bad-success", 3, "success"),
+        (["e1,1,A,1.0,1,P", "e1,1,U,1.0,1,P"], "action-not-in-variant", 3, "action"),
+        (["e1,1,A,1.0,1,P", "e1,1,C,1.0,0,P", "e1,1,B,1,1,P"], "after-failure", 4, "action"),
+        (["e1,1,A,1.0,1,P", "e1,1,C,1.0,1,Q"], "metadata-varies", 3, "task_plan"),
+        (["e1,1,S,1.0,1,P", "e1,1,T,1.0,1,P"], "no-episodes", 2, "action"),
+        (["e1,1,A,0,1,P", "e1,1,C,0,1,P", "e1,1,B,1,1,P"], "subplan-zero-time", 2, "time"),
     ],
 )
 def test_a_bad_row_is_located(
-    series_spec: Spec, tmp_path: Path, row: str, code: str, line: int
+    series_spec: Spec, tmp_path: Path, rows: list[str], code: str, line: int, column: str
 ) -> None:
+    """Code, line and column of every refusal; the line is the row's, not the first."""
     path = tmp_path / "runs.csv"
-    path.write_text(HEADER + row + "\n")
+    path.write_text(HEADER + "".join(r + "\n" for r in rows))
     with pytest.raises(DataError) as info:
         measure_experiments(series_spec, path)
     (d,) = info.value.diagnostics
-    assert (d.code, d.line) == (code, line)
+    assert (d.code, d.line, d.dotted_path) == (code, line, column)
+    assert d.file == str(path) and d.hint
 
 
 def test_a_sub_plan_that_takes_no_time_is_refused(series_spec: Spec, tmp_path: Path) -> None:
@@ -427,3 +424,13 @@ def test_measured_information_through_the_concurrent_chain(
     assert result.states == result.state_meanings and len(result.states) == len(result.stationary)
     assert sum(result.stationary) == pytest.approx(1.0, rel=1e-12)
     assert len(result.states) > 5  # the action-level chain, not the five thesis states
+
+
+def test_throughput_is_zero_when_no_time_was_observed(series_spec: Spec, tmp_path: Path) -> None:
+    """Plan Q measured only by a 0 s B: the sub-plans keep their nominal times (SP2 =
+    U 4 + B 0 + D 0.25), no time was observed and nothing was produced."""
+    (result,) = _measure(series_spec, tmp_path, _csv([("1", "B", "0", "1")], "Q")).experiments
+    assert result.observed_time == 0.0 and result.good_products == 0
+    assert result.throughput == 0.0
+    _exact(result.subplans[1].time, F(17, 4))
+    assert result.unmeasured == ["A", "C", "U", "D", "E"]
