@@ -28,6 +28,7 @@ from collabassess.analysis.ttest import (
 from collabassess.analysis.whatif import whatif
 from collabassess.exception import AnalysisError
 from collabassess.markov.chain import apr_closed_form
+from collabassess.results import WhatIf
 from tests.conftest import SPECS, run_cli
 
 # --- t-tests ---------------------------------------------------------------------------
@@ -612,6 +613,19 @@ def test_whatif_breakeven_is_exact() -> None:
     assert worse.breakeven_delta_t < 0
 
 
+def _assert_sp2_made_certain(result: WhatIf, rel: float) -> None:
+    """The example below: base 1/21, 1/9 at no extra time, break-even 12 s."""
+    assert result.apr_base == pytest.approx(1 / 21, rel=rel)
+    assert result.apr_new_at_zero == pytest.approx(1 / 9, rel=rel)
+    assert result.breakeven_delta_t == pytest.approx(12.0, rel=rel)
+    assert (result.subplan, result.tau, result.success_base, result.success_new) == (
+        "SP2",
+        2.0,
+        0.5,
+        1.0,
+    )
+
+
 def test_whatif_by_hand_with_exact_fractions() -> None:
     """tau = (1, 2, 1), r = (1/2, 1/2, 1), t0 = 1, tR = 3; SP2 made certain.
 
@@ -620,15 +634,7 @@ def test_whatif_by_hand_with_exact_fractions() -> None:
     """
     tau, r = np.array([1.0, 2.0, 1.0]), np.array([0.5, 0.5, 1.0])
     result = whatif(tau, r, 1.0, 3.0, 1, success_new=1.0)
-    assert result.apr_base == pytest.approx(1 / 21, rel=1e-15)
-    assert result.apr_new_at_zero == pytest.approx(1 / 9, rel=1e-15)
-    assert result.breakeven_delta_t == pytest.approx(12.0, rel=1e-14)
-    assert (result.subplan, result.tau, result.success_base, result.success_new) == (
-        "SP2",
-        2.0,
-        0.5,
-        1.0,
-    )
+    _assert_sp2_made_certain(result, rel=1e-14)
     # Curve: 0 .. max(2 dt*, tau_2) = 24 s; APR(dt) = (1/2) / (9/2 + dt/2).
     assert [p["delta_t"] for p in result.curve] == pytest.approx(np.linspace(0, 24, 101))
     for point in result.curve:
@@ -760,15 +766,7 @@ def _whatif_concurrent(j: int, **kwargs: object):
 def test_whatif_concurrent_by_hand_on_one_lane() -> None:
     """One lane: the concurrent chain has the thesis numbers, dt*(s) = 24 s - 12."""
     result = _whatif_concurrent(1, success_new=1.0)
-    assert result.apr_base == pytest.approx(1 / 21, rel=1e-12)
-    assert result.apr_new_at_zero == pytest.approx(1 / 9, rel=1e-12)
-    assert result.breakeven_delta_t == pytest.approx(12.0, rel=1e-9)
-    assert (result.subplan, result.tau, result.success_base, result.success_new) == (
-        "SP2",
-        2.0,
-        0.5,
-        1.0,
-    )
+    _assert_sp2_made_certain(result, rel=1e-9)
     assert result.curve[-1]["delta_t"] == pytest.approx(24.0, rel=1e-9)
     for point in result.curve:
         assert point["apr"] == pytest.approx(0.5 / (4.5 + point["delta_t"] / 2), rel=1e-12)

@@ -180,26 +180,11 @@ def test_se3_round_trip_within_1e12_over_every_angle() -> None:
 
 
 def test_left_jacobian_coefficients_against_exact_series() -> None:
-    import math
-    from decimal import Decimal, getcontext
-
     from collabassess.kinematics.se3 import _coefficients
-
-    getcontext().prec = 50
-
-    def exact(t: float) -> tuple[float, float, float]:
-        x = Decimal(t)
-        f = math.factorial
-        a = sum((-1) ** k * x ** (2 * k) / Decimal(f(2 * k + 2)) for k in range(40))
-        b = sum((-1) ** k * x ** (2 * k) / Decimal(f(2 * k + 3)) for k in range(40))
-        h = x / 2
-        sin = sum((-1) ** k * h ** (2 * k + 1) / Decimal(f(2 * k + 1)) for k in range(60))
-        cos = sum((-1) ** k * h ** (2 * k) / Decimal(f(2 * k)) for k in range(60))
-        return float(a), float(b), float((1 - h * cos / sin) / (x * x))
 
     for t in np.logspace(-8, np.log10(np.pi - 1e-6), 60):
         got = [float(v) for v in _coefficients(np.array(t))]
-        for value, reference in zip(got, exact(float(t)), strict=True):
+        for value, reference in zip(got, _coefficients_to_50_digits(float(t)), strict=True):
             assert value == pytest.approx(reference, rel=1e-13), t
 
 
