@@ -1,0 +1,45 @@
+"""The mutation report: its scores by hand, and the argued equivalents are well formed."""
+
+from __future__ import annotations
+
+import tomllib
+
+import pytest
+
+from tests import mutation
+from tests.mutation import Mutant, render
+
+
+def _mutant(module: str, status: str, removed: str = "a < b", added: str = "a <= b") -> Mutant:
+    diff = f"--- {module}\n+++ {module}\n@@ -1 +1 @@\n-    {removed}\n+    {added}"
+    return Mutant(f"pkg.mod.x_f__mutmut_{id(status)}", module, "f", status, removed, added, diff)
+
+
+def test_scores_count_argued_equivalents_out(monkeypatch: pytest.MonkeyPatch) -> None:
+    """m.py: 8 killed, 1 timeout, 1 argued survivor -> 9/9 = 100 %, raw 9/10 = 90 %;
+    n.py: 3 killed, 1 survivor, 1 not checked -> 3/4 = 75 %."""
+    argued = [{"module": "m.py", "function": "f", "removed": "x = 1", "added": "x = 2", "why": "w"}]
+    monkeypatch.setattr(mutation, "_arguments", lambda: argued)
+    mutants = [_mutant("m.py", "killed") for _ in range(8)]
+    mutants += [_mutant("m.py", "timeout"), _mutant("m.py", "survived", "x = 1", "x = 2")]
+    mutants += [_mutant("n.py", "killed") for _ in range(3)]
+    mutants += [_mutant("n.py", "survived"), _mutant("n.py", "not checked")]
+    text = render(mutants)
+    assert "| `m.py` | 10 | 9 | 1 | 1 | 0 | 90.0 % | 100.0 % |" in text
+    assert "| `n.py` | 5 | 3 | 1 | 0 | 1 | 75.0 % | 75.0 % (below 90 %) |" in text
+    assert "| **all** | 15 | 12 | 2 | 1 | 1 | 85.7 % | 92.3 % |" in text
+    assert "The run was not finished: 1 mutants were not checked." in text
+    assert "### `f` " in text and "equivalent: w" in text and "survived, not argued" in text
+
+
+def test_every_argued_equivalent_names_a_mutated_module_and_says_why() -> None:
+    config = tomllib.loads((mutation.ROOT / "pyproject.toml").read_text())["tool"]["mutmut"]
+    entries = tomllib.loads(mutation.EQUIVALENT.read_text())["mutant"]
+    assert entries
+    keys = set()
+    for entry in entries:
+        assert set(entry) == {"module", "function", "removed", "added", "why"}
+        assert entry["module"] in config["only_mutate"]
+        assert entry["removed"] != entry["added"] and len(entry["why"]) > 20
+        keys.add((entry["module"], entry["function"], entry["removed"], entry["added"]))
+    assert len(keys) == len(entries)  # no entry twice
