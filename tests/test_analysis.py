@@ -314,6 +314,16 @@ def test_ttest_cli_formats_and_paired_errors(tmp_path: Path) -> None:
         "verdict",
     } <= set(doc)
     assert doc["test"] == "paired" and doc["df"] == 5
+    # Differences d_i = 220 + 7 i: mean 237.5, sd 7 sqrt(3.5); all fields by hand.
+    d = np.array([220.0 + 7 * i for i in range(6)])
+    se = d.std(ddof=1) / math.sqrt(6)
+    half = stats.t.ppf(0.975, 5) * se
+    assert doc["mean_a"] == 325.0 and doc["mean_b"] == 87.5
+    assert doc["t"] == pytest.approx(237.5 / se, rel=1e-12)
+    assert doc["p"] == pytest.approx(2 * stats.t.sf(237.5 / se, 5), rel=1e-9)
+    assert doc["ci"] == pytest.approx([237.5 - half, 237.5 + half], rel=1e-12)
+    assert doc["cohen_d"] == pytest.approx(237.5 / d.std(ddof=1), rel=1e-12)
+    assert (doc["alternative"], doc["alpha"], doc["verdict"]) == ("two-sided", 0.05, "differs")
     text = run_cli(
         "ttest",
         str(csv),
@@ -541,6 +551,23 @@ def test_anova_cli_by_group_formats_and_plots(tmp_path: Path) -> None:
         "percent_change",
         "significant",
     } <= set(term)
+    # Every number of the JSON by hand from the rounded T1 APRs (--round 3).
+    y = np.array([round_half_up(v, 3) for v in RD_T1_APR])
+    x = np.where(np.array(LEVELS_2_3, bool), 1.0, -1.0)
+    ss_total = float(((y - y.mean()) ** 2).sum())
+    names = ["SA", "SB", "SC", "SA:SB", "SA:SC", "SB:SC"]
+    columns = [[0], [1], [2], [0, 1], [0, 2], [1, 2]]
+    for row, name, cols in zip(t1["terms"], names, columns, strict=True):
+        sign = x[:, cols].prod(axis=1)
+        on, off = y[sign > 0].mean(), y[sign < 0].mean()
+        ss = float((y * sign).sum()) ** 2 / 8
+        assert row["term"] == name
+        assert row["mean_on"] == pytest.approx(on, rel=1e-12)
+        assert row["mean_off"] == pytest.approx(off, rel=1e-12)
+        assert row["effect"] == pytest.approx(on - off, rel=1e-9, abs=1e-15)
+        assert row["sum_sq"] == pytest.approx(ss, rel=1e-9, abs=1e-18)
+        assert row["percent_contribution"] == pytest.approx(100 * ss / ss_total, rel=1e-9)
+        assert row["percent_change"] == pytest.approx(100 * (on - off) / off, rel=1e-9, abs=1e-12)
     assert sorted(p.name for p in (tmp_path / "plots").iterdir()) == sorted(
         f"{g}_{n}.png"
         for g in ("T1", "T2")

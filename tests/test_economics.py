@@ -103,6 +103,19 @@ def test_spec_economics_end_to_end() -> None:
     assert np.allclose(
         plan.economics["net_present_value"], plan.economics["present_value"] - 120_000
     )
+    # Payback by a running discounted sum, CRF by its definition, per-period flow.
+    for one, payback in zip(flow, plan.economics["discounted_payback_periods"], strict=True):
+        per, cum, t = one * 576_000, 0.0, 0
+        while cum + per / 1.005**t < 120_000:
+            cum, t = cum + per / 1.005**t, t + 1
+        assert payback == pytest.approx(
+            max(t - 1 + (120_000 - cum) / (per / 1.005**t), 0), rel=1e-12
+        )
+    assert plan.economics["cash_flow_per_period"] == pytest.approx(flow * 576_000, rel=1e-15)
+    growth = 1.005**36
+    assert plan.economics["capital_recovery_factor"] == pytest.approx(
+        0.005 * growth / (growth - 1), rel=1e-12
+    )
 
 
 def test_closed_form_annuity_and_crf_match_numpy_financial_and_the_limits() -> None:
