@@ -270,3 +270,28 @@ def test_present_value_by_hand_and_per_period_scaling() -> None:
     assert float(discounted_payback(2.0, more)[0]) == pytest.approx(10 / 16, rel=1e-15)
     shape = discounted_payback(np.array([[2.0, 0.0], [-1.0, 2.0]]), more)
     assert shape.shape == (2, 2) and math.isnan(shape[0, 1]) and shape[1, 1] == shape[0, 0]
+
+
+def test_irr_over_one_period_and_just_above_zero() -> None:
+    """[-I + P, P]: P + P / (1 + r) = I, so r = P / (I - P) - 1 (I = 3, P = 1: -1/2);
+    I = 4.5 over five flows: NPV(0) = 0.5 > 0, a small positive root."""
+    assert irr(1.0, _interest_free(3.0, periods=1)) == pytest.approx(-0.5, rel=1e-14)
+    assert irr(1.0, _interest_free(1.5, periods=1)) == pytest.approx(1.0, rel=1e-14)
+    rate = irr(1.0, _interest_free(4.5))
+    assert rate == pytest.approx(float(npf.irr([-3.5, 1.0, 1.0, 1.0, 1.0])), rel=1e-12)
+    assert 0 < rate < 0.1
+
+
+def test_irr_up_to_its_ceiling() -> None:
+    """Over t = 0..1 with P close to I: r = P / (I - P) - 1.  A root of 5e5 per period
+    is found (it lies past the last power of 4 below 1e6); one of 2e6 is past IRR_MAX."""
+    for root in (5e5, 9.9e5):
+        investment = (root + 2) / (root + 1)  # P = 1
+        got = irr(1.0, _interest_free(investment, periods=1))
+        assert got == pytest.approx(1 / (investment - 1) - 1, rel=1e-9)
+    assert math.isnan(irr(1.0, _interest_free((2e6 + 2) / (2e6 + 1), periods=1)))
+
+
+def test_irr_below_minus_one_plus_a_trillionth_is_none() -> None:
+    """P = 1e-3 against I = 1e15 over two flows: the root is below -1 + 1e-12."""
+    assert math.isnan(irr(1e-3, _interest_free(1e15, periods=1)))

@@ -193,16 +193,15 @@ def irr(cash_flow: float, inputs: EconomicInputs) -> float:
     def npv(rate: float) -> float:
         return per_period * annuity_factor(rate, inputs.periods) - inputs.investment
 
-    if npv(0.0) == 0.0:
-        return 0.0
+    # brentq returns an end of the bracket exactly when NPV is 0 there (r = 0 included).
     if npv(0.0) < 0:
         low = -1.0 + 1e-12
-        if npv(low) <= 0:
+        if npv(low) < 0:  # the root lies below -1 + 1e-12: no rate to report
             return float("nan")
         return float(brentq(npv, low, 0.0, xtol=1e-15, rtol=4 * np.finfo(float).eps))
     high = 1.0
     while npv(high) > 0:
-        high *= 4
-        if high > IRR_MAX:
+        if high >= IRR_MAX:
             return float("nan")
+        high = min(4 * high, IRR_MAX)
     return float(brentq(npv, 0.0, high, xtol=1e-15, rtol=4 * np.finfo(float).eps))
