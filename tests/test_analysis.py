@@ -1157,3 +1157,38 @@ def test_whatif_reads_integer_information_as_floats() -> None:
     ints = whatif([1, 2, 1], [1, 1, 1], 1, 3, 1, 0.5)
     assert ints.breakeven_delta_t == exact.breakeven_delta_t
     assert ints.curve == exact.curve and ints.success_new == 0.5
+
+
+def test_lenth_every_field_by_hand() -> None:
+    """|e| = 1, 2, 4, 11.25: s0 = 1.5 * 3 = 4.5 and 11.25 = 2.5 s0 exactly is trimmed
+    (|e| < 2.5 s0), so PSE = 1.5 * median(1, 2, 4) = 3 (with it, 4.5); d = 4/3."""
+    from collabassess.analysis.anova import lenth_summary
+
+    effects = {"A": 1.0, "B": -2.0, "C": 4.0, "A:B": -11.25}
+    summary = lenth_summary(effects, 0.05)
+    assert summary["pse"] == 3.0 and summary["df"] == pytest.approx(4 / 3)
+    assert summary["margin_of_error"] == pytest.approx(stats.t.ppf(0.975, 4 / 3) * 3, rel=1e-12)
+    gamma = (1 + 0.95**0.25) / 2
+    assert summary["simultaneous_margin_of_error"] == pytest.approx(
+        stats.t.ppf(gamma, 4 / 3) * 3, rel=1e-12
+    )
+    for name, value in effects.items():
+        entry = summary["effects"][name]
+        assert entry["effect"] == value
+        assert entry["t"] == pytest.approx(abs(value) / 3, rel=1e-15)
+        assert entry["p"] == pytest.approx(2 * stats.t.sf(abs(value) / 3, 4 / 3), rel=1e-12)
+    # Effects below 1 keep their t (PSE 0.03): the scale does not matter.
+    small = lenth_summary({k: v / 100 for k, v in effects.items()}, 0.05)
+    assert small["pse"] == pytest.approx(0.03, rel=1e-15)
+    assert small["effects"]["C"]["t"] == pytest.approx(4 / 3, rel=1e-12)
+
+
+def test_lenth_without_effects_or_without_spread() -> None:
+    from collabassess.analysis.anova import lenth_summary
+
+    none = lenth_summary({}, 0.05)
+    assert (none["pse"], none["df"], none["effects"]) == (0.0, 0.0, {})
+    assert math.isnan(none["margin_of_error"]) and math.isnan(none["simultaneous_margin_of_error"])
+    flat = lenth_summary({"A": 0.0, "B": 0.0, "C": 0.0}, 0.05)
+    assert flat["pse"] == 0.0 and flat["margin_of_error"] == 0.0
+    assert all(e["t"] is None and e["p"] is None for e in flat["effects"].values())

@@ -228,7 +228,7 @@ def _error_notes(replicates: int, pooled: list[str]) -> list[str]:
     if replicates == 1:
         return [
             "unreplicated design: the error term is the pooled "
-            + (", ".join(pooled) if pooled else "nothing")
+            + ", ".join(pooled)  # never empty: an unreplicated model must leave a term out
             + " (no pure error)"
         ]
     if pooled:
