@@ -277,3 +277,25 @@ def test_closed_forms_broadcast_over_variants() -> None:
     assert pi[1].tolist() == [0.0, 1 / 3, 1 / 3, 1 / 3, 0.0]
     aprs = apr_closed_form(tau, r, np.array([1.0, 2.0]), np.array([8.0, 8.0]))
     assert aprs == pytest.approx([3 / 40 / 11.5, 1 / 3], rel=1e-15)
+
+
+def test_a_scalar_is_not_a_list_of_sub_plan_times() -> None:
+    with pytest.raises(ChainError, match=r"at least one sub-plan time, got shape \(\)"):
+        ChainParameters.of(1.0, 1.0, 0.5, 5.0)
+    with pytest.raises(ChainError, match=r"got shape \(0,\)"):
+        ChainParameters.of([], [], 0.5, 5.0)
+
+
+def test_transient_states_get_exactly_zero() -> None:
+    """S0 -> S1 <-> S2, S3 -> S0: only {S1, S2} is recurrent; pi = (0, 2/3, 1/3, 0)."""
+    q = np.array(
+        [
+            [-1.0, 1.0, 0.0, 0.0],
+            [0.0, -1.0, 1.0, 0.0],
+            [0.0, 2.0, -2.0, 0.0],
+            [0.5, 0.0, 0.0, -0.5],
+        ]
+    )
+    pi = stationary_explicit(q)
+    assert pi[0] == 0.0 and pi[3] == 0.0
+    assert pi[1:3] == pytest.approx([2 / 3, 1 / 3], rel=1e-15)
