@@ -434,3 +434,17 @@ def test_throughput_is_zero_when_no_time_was_observed(series_spec: Spec, tmp_pat
     assert result.throughput == 0.0
     _exact(result.subplans[1].time, F(17, 4))
     assert result.unmeasured == ["A", "C", "U", "D", "E"]
+
+
+def test_cells_padded_with_spaces_read_as_written(series_spec: Spec, tmp_path: Path) -> None:
+    """' e1 ', ' A ', ' true ', ' P ' are e1, A, true and P (spreadsheets pad cells)."""
+    padded = HEADER + "".join(
+        f" e1 , {rep} , {a} , {t} , {' true ' if ok == '1' else ' false '} , P \n"
+        for rep, a, t, ok in THREE_EPISODES
+    )
+    study = _measure(series_spec, tmp_path, padded)
+    (result,) = study.experiments
+    assert result.experiment == "e1" and result.metadata == {"task_plan": "P"}
+    _exact(result.apr, F(4, 119))
+    assert result.episode_good == [1, 0, 0]
+    assert [e.replicate for e in study.subplan_times] == ["1", "1", "1", "2", "3", "3"]
