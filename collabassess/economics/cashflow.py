@@ -181,9 +181,9 @@ def irr(cash_flow: float, inputs: EconomicInputs) -> float:
     from scipy.optimize import brentq
 
     per_period = cash_flow * inputs.seconds_per_period
+    # P >= I covers I <= 0 too (P > 0 there): the first flow repays it all.
     if (
-        inputs.investment <= 0
-        or inputs.periods < 1
+        inputs.periods < 1
         or not math.isfinite(per_period)
         or per_period <= 0
         or per_period >= inputs.investment
