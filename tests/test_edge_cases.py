@@ -26,3 +26,17 @@ def test_whatif_names_its_plan_and_variant() -> None:
     assert (named.task_plan, named.variant) == ("P", {"SA": True})
     plain = whatif(tau, r, 1.0, 3.0, 1)
     assert (plain.task_plan, plain.variant) == ("", {})
+
+
+def test_lenth_of_no_effects_computes_no_median() -> None:
+    """No effects: PSE 0 and undefined margins, with no empty-median warning on the way."""
+    import math
+    import warnings
+
+    from collabassess.analysis.anova import lenth_summary
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        none = lenth_summary({}, 0.05)
+    assert none["pse"] == 0.0 and none["effects"] == {}
+    assert math.isnan(none["margin_of_error"])
