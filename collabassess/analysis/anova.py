@@ -125,14 +125,15 @@ def factorial_anova(
     ss_error = max(ss_total - ss_model, 0.0)
     notes = _error_notes(n, pooled)
     zero_error = ss_error <= 1e-12 * max(ss_total, np.finfo(float).tiny)
-    ms_error = ss_error / df_error if df_error > 0 else math.nan
+    # df_E >= 1 always: an unreplicated model must leave a term out (refused above),
+    # and n >= 2 replicates leave at least 2^k degrees of freedom.
+    ms_error = ss_error / df_error
     if zero_error:
         notes.append(
             "the error sum of squares is zero: F and p are undefined (the pooled "
             "terms fit exactly); judge the effects by size or Lenth's margin"
         )
-    f_crit = _f_quantile(1 - alpha, df_error) if df_error > 0 else None
-    f_usable = not zero_error and df_error > 0
+    f_crit = _f_quantile(1 - alpha, df_error)
     table = [
         _term(
             y,
@@ -142,7 +143,7 @@ def factorial_anova(
             n,
             len(factors),
             ss_total,
-            ms_error if f_usable else None,
+            None if zero_error else ms_error,
             df_error,
             alpha,
         )
@@ -163,7 +164,7 @@ def factorial_anova(
         error={
             "df": df_error,
             "sum_sq": ss_error,
-            "mean_sq": ms_error if math.isfinite(ms_error) else None,
+            "mean_sq": ms_error,
         },
         total={"df": len(y) - 1, "sum_sq": ss_total},
         alpha=alpha,
