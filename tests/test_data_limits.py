@@ -106,3 +106,18 @@ def test_concurrent_options_reach_the_measured_chain(tmp_path: Path) -> None:
     narrow = measured(cv=0.2)
     assert narrow.states == [] and narrow.stationary == []
     assert half.apr < narrow.apr < thesis.apr
+
+
+def test_a_fast_cell_under_a_second(tmp_path: Path) -> None:
+    """Five actions of 0.1 s, all passing: one product in 0.5 s, throughput 2 per s;
+    the sub-plans are named SP1..SP3 in order."""
+    from collabassess.engine.check import load_spec_text
+
+    spec = load_spec_text(SERIES_SPEC, "two-checks.yaml")
+    rows = [("1", a, "0.1", "1") for a in ("A", "C", "B", "D", "E")]
+    path = tmp_path / "runs.csv"
+    path.write_text(_csv(rows))
+    (result,) = measure_experiments(spec, path, uncertainty=FEW).experiments
+    assert result.observed_time == pytest.approx(0.5, rel=1e-15)
+    assert result.throughput == pytest.approx(2.0, rel=1e-15)
+    assert [s.id for s in result.subplans] == ["SP1", "SP2", "SP3"]
