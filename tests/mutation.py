@@ -7,7 +7,9 @@ changed function.  A mutant the tests do not notice *survives*.  This script
 runs it and turns its results into a report: the score of each module and every
 survivor with its diff, and, where a survivor has been argued to be equivalent
 (it cannot change any result), the argument, read from
-``mutation/equivalent.toml``.
+``mutation/equivalent.toml``: either for one mutant (module, function, the
+changed lines) or, as ``[[pattern]]``, for one kind of change in the listed
+functions (regular expressions over the changed lines).
 
     .venv/bin/python -m tests.mutation            # run mutmut (about 40 min on 2 cores), report
     .venv/bin/python -m tests.mutation --report   # only rewrite the report from mutants/
@@ -21,12 +23,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import subprocess
 import sys
 import tomllib
 from collections import Counter, defaultdict
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 REPORT = ROOT / "mutation" / "REPORT.md"
@@ -89,21 +93,35 @@ def collect() -> list[Mutant]:
     return out
 
 
-def _arguments() -> list[dict[str, str]]:
+def _arguments() -> list[dict[str, Any]]:
     if not EQUIVALENT.exists():
         return []
-    return list(tomllib.loads(EQUIVALENT.read_text()).get("mutant", []))
+    document = tomllib.loads(EQUIVALENT.read_text())
+    return [*document.get("mutant", []), *document.get("pattern", [])]
 
 
-def _argument_for(mutant: Mutant, arguments: list[dict[str, str]]) -> str | None:
+def _matches(entry: dict[str, Any], mutant: Mutant) -> bool:
+    """An exact entry names one function and its changed lines; a pattern entry lists
+    the functions it is claimed for and regular expressions for the changed lines."""
+    if entry["module"] != mutant.module:
+        return False
+    if "removed_pattern" in entry:
+        return (
+            mutant.function in entry["functions"]
+            and re.fullmatch(entry["removed_pattern"], mutant.removed) is not None
+            and re.fullmatch(entry["added_pattern"], mutant.added) is not None
+        )
+    return bool(
+        entry["function"] == mutant.function
+        and entry["removed"].strip() == mutant.removed
+        and entry["added"].strip() == mutant.added
+    )
+
+
+def _argument_for(mutant: Mutant, arguments: list[dict[str, Any]]) -> str | None:
     for entry in arguments:
-        if (
-            entry["module"] == mutant.module
-            and entry["function"] == mutant.function
-            and entry["removed"].strip() == mutant.removed
-            and entry["added"].strip() == mutant.added
-        ):
-            return entry["why"]
+        if _matches(entry, mutant):
+            return str(entry["why"])
     return None
 
 

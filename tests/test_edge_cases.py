@@ -40,3 +40,55 @@ def test_lenth_of_no_effects_computes_no_median() -> None:
         none = lenth_summary({}, 0.05)
     assert none["pse"] == 0.0 and none["effects"] == {}
     assert math.isnan(none["margin_of_error"])
+
+
+def test_integer_money_inputs_give_floats() -> None:
+    """Integer APRs, rates, costs and probabilities give the float results of floats."""
+    from collabassess.economics.cashflow import (
+        cash_flow_per_second,
+        failure_flow_cost,
+        present_value,
+    )
+
+    inputs = EconomicInputs(3, 0, 10, 0.0, 2, 10)
+    flow = cash_flow_per_second(1, [1, 0], [2, 3], 0, inputs)
+    assert flow.dtype == np.float64 and float(flow) == 3 - 3.0
+    assert failure_flow_cost([0, 1, 0, 0], [2, 1], [0, 1], [4, 5]).dtype == np.float64
+    assert float(failure_flow_cost([0, 1, 0, 0], [2, 1], [0, 1], [4, 5])) == 2.0
+    assert present_value(1, inputs).dtype == np.float64 and float(present_value(1, inputs)) == 30
+
+
+def test_cash_flow_of_several_variants_at_once() -> None:
+    """Two variants (rows): each one's rework is summed over its own sub-plans."""
+    from collabassess.economics.cashflow import cash_flow_per_second
+
+    inputs = EconomicInputs(2.0, 0.5, 10.0, 0.0, 2, 10.0)
+    r = np.array([[1.0, 0.5], [0.5, 0.5]])
+    costs = np.array([1.0, 2.0])
+    flows = cash_flow_per_second(np.array([1.0, 2.0]), r, costs, np.array([0.0, 0.25]), inputs)
+    # row 1: 2 - (0.5 + 0 + 1) = 0.5; row 2: 4 - (0.5 + 0.5 + 1) - 0.25 = 1.75
+    assert flows.tolist() == [0.5, 1.75]
+
+
+def test_chain_parameters_are_floats_whatever_they_are_given() -> None:
+    from collabassess.markov.chain import ChainParameters
+
+    params = ChainParameters.of([1, 2], [1, 0], 1, 2)
+    assert params.tau.dtype == np.float64 and params.r.dtype == np.float64
+    assert isinstance(params.setup_time, float) and isinstance(params.troubleshooting_time, float)
+
+
+def test_chain_checks_name_zero_times_and_stay_silent_near_the_float_limits() -> None:
+    import warnings
+
+    from collabassess.exception import ChainError
+    from collabassess.markov.chain import ChainParameters
+
+    with pytest.raises(ChainError, match=r"finite and > 0 s, got min 0\.0"):
+        ChainParameters.of([0.0, 1.0], [1.0, 1.0], 1.0, 1.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        # 1/1e-308 = 1e308 is still a float (2/1e-308 would not be): accepted, no warning.
+        assert ChainParameters.of([1e-308], [1.0], 1.0, 1.0).tau[0] == 1e-308
+        with pytest.raises(ChainError, match="rate 1/t overflows"):
+            ChainParameters.of([1e-320], [1.0], 1.0, 1.0)

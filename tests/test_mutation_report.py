@@ -34,7 +34,12 @@ def test_scores_count_argued_equivalents_out(monkeypatch: pytest.MonkeyPatch) ->
 
 def test_every_argued_equivalent_names_a_mutated_module_and_says_why() -> None:
     config = tomllib.loads((mutation.ROOT / "pyproject.toml").read_text())["tool"]["mutmut"]
-    entries = tomllib.loads(mutation.EQUIVALENT.read_text())["mutant"]
+    document = tomllib.loads(mutation.EQUIVALENT.read_text())
+    for pattern in document.get("pattern", []):
+        assert set(pattern) == {"module", "functions", "removed_pattern", "added_pattern", "why"}
+        assert pattern["module"] in config["only_mutate"] and pattern["functions"]
+        assert len(pattern["why"]) > 20
+    entries = document["mutant"]
     assert entries
     keys = set()
     for entry in entries:
@@ -43,3 +48,19 @@ def test_every_argued_equivalent_names_a_mutated_module_and_says_why() -> None:
         assert entry["removed"] != entry["added"] and len(entry["why"]) > 20
         keys.add((entry["module"], entry["function"], entry["removed"], entry["added"]))
     assert len(keys) == len(entries)  # no entry twice
+
+
+def test_a_pattern_argues_only_for_its_functions(monkeypatch: pytest.MonkeyPatch) -> None:
+    pattern = {
+        "module": "m.py",
+        "functions": ["f"],
+        "removed_pattern": r"x = np\.asarray\(x, dtype=float\)",
+        "added_pattern": r"x = np\.asarray\(x, (dtype=None)?\)",
+        "why": "float arithmetic follows",
+    }
+    monkeypatch.setattr(mutation, "_arguments", lambda: [pattern])
+    removed = "x = np.asarray(x, dtype=float)"
+    inside = _mutant("m.py", "survived", removed, "x = np.asarray(x, )")
+    outside = Mutant("n", "m.py", "g", "survived", removed, "x = np.asarray(x, )", "")
+    assert mutation._argument_for(inside, [pattern]) == "float arithmetic follows"
+    assert mutation._argument_for(outside, [pattern]) is None

@@ -89,7 +89,7 @@ def check_chain(
         raise ChainError(
             f"every sub-plan time must be finite and > 0 s, got min {float(tau.min())!r}"
         )
-    with np.errstate(divide="ignore", over="ignore"):
+    with np.errstate(over="ignore"):  # tau > 0 here, so 1/tau cannot divide by zero
         if not np.all(np.isfinite(1.0 / tau)):
             raise ChainError("a sub-plan time is so small that its rate 1/t overflows")
     if not np.all((r >= 0) & (r <= 1)):
