@@ -1,0 +1,100 @@
+"""Every refusal of evaluate --data in full: file, line, column, code, message and hint.
+
+A user meets these on their own data; each one must say where, what and the fix.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from collabassess.data.experiments import Uncertainty, measure_experiments
+from collabassess.engine.check import load_spec, load_spec_text
+from collabassess.exception import DataError
+from tests.conftest import SPECS
+from tests.test_data_exact import SERIES_SPEC
+
+HEADER = "experiment,replicate,action,time,success,task_plan"
+PIH_HEADER = "experiment,replicate,action,time,success,task_plan,SA,SB,SC"
+GOOD = "e1,1,A,1.0,1,P"
+
+CASES = [
+    # (spec, header, rows, code, line, column, in the message, in the hint)
+    ("series", HEADER, [], "no-rows", 1, None, "header but no rows", "one row per executed action"),
+    ("series", HEADER, [GOOD, " ,1,A,1.0,1,P"], "empty-cell", 3, "experiment",
+     "the experiment name is empty", "name every row's experiment"),
+    ("series", HEADER, [GOOD, "e1,1,Z9,1.0,1,P"], "unknown-action", 3, "action",
+     "action 'Z9' is not in the spec", "use the spec's action ids"),
+    ("series", HEADER, [GOOD, "e1,1,A,1.0,yes,P"], "bad-success", 3, "success",
+     "success must be 0 or 1, got 'yes'", "write 1 when the action succeeded, 0 when it failed"),
+    ("series", HEADER, ["e1,1,A,1.0,1,Z"], "unknown-task-plan", 2, "task_plan",
+     "task plan 'Z' is not in the spec", "task plans: P, Q"),
+    ("series", "experiment,replicate,action,time,success", ["e1,1,A,1.0,1"], "missing-column", 1,
+     None, "the spec has several task plans, so the data needs a task_plan column",
+     "add a task_plan column with one of P, Q"),
+    ("series", HEADER, [GOOD, "e1,1,C,1.0,1,Q"], "metadata-varies", 3, "task_plan",
+     "'task_plan' is 'Q' here but 'P' on line 2 of the same experiment 'e1'",
+     "metadata columns must be constant within an experiment"),
+    ("series", HEADER, ["e1,1,S,1.0,1,P", "e1,1,T,2.0,1,P"], "no-episodes", 2, "action",
+     "experiment 'e1' has only setup and troubleshooting rows: no episode ran",
+     "add the rows of its executed manipulation actions"),
+    ("series", HEADER, [GOOD, "e1,1,U,1.0,1,P"], "action-not-in-variant", 3, "action",
+     "'U' is not part of task plan 'P' in this variant (no factors)",
+     "check the experiment's factor columns"),
+    ("series", HEADER, [GOOD, "e1,1,C,1.0,0,P", "e1,1,B,1.0,1,P"], "after-failure", 4, "action",
+     "episode '1' of 'e1' goes on after the failed detection action on line 3",
+     "an episode stops at its first failed detection action"),
+    ("series", HEADER, ["e1,1,A,1.0,0,P"], "failure-not-detection", 2, "success",
+     "'A' is not a detection action, so its failure cannot be observed",
+     "write 1, or make it a detection action in the spec"),
+    ("series", HEADER, ["e1,1,A,0,1,P", "e1,1,C,0,1,P"], "subplan-zero-time", 2, "time",
+     "sub-plan SP1 of experiment 'e1' has a mean time of 0 s",
+     "times must be measured in seconds and > 0"),
+    ("pih", "experiment,replicate,action,time,success,task_plan,SA,SB",
+     ["e1,1,GD,3.0,1,RD-T1,on,off"], "missing-column", 1, "SC",
+     "task plan 'RD-T1' has factor 'SC', but the data has no column 'SC'",
+     "add it with on/off (or 1/0) per row"),
+    ("pih", PIH_HEADER, ["e1,1,GD,3.0,1,RD-T1,on,maybe,off"], "bad-level", 2, "SB",
+     "'maybe' is not a factor level", "write 1/0, +/-, true/false, on/off or yes/no"),
+    ("pih", PIH_HEADER, ["e1,1,GD,3.0,1,RD-T1,on,off,off", "e1,1,S_LD_H,1.0,1,RD-T1,on,off,off"],
+     "action-not-in-variant", 3, "action",
+     "'S_LD_H' is not part of task plan 'RD-T1' in this variant (SA=on, SB=off, SC=off)",
+     "check the experiment's factor columns"),
+]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def specs() -> dict[str, object]:
+    return {
+        "series": load_spec_text(SERIES_SPEC, "two-checks.yaml"),
+        "pih": load_spec(SPECS / "pih.yaml"),
+    }
+
+
+@pytest.mark.parametrize(
+    ("spec", "header", "rows", "code", "line", "column", "message", "hint"),
+    CASES,
+    ids=[f"{c[3]}-{i}" for i, c in enumerate(CASES)],
+)
+def test_every_refusal_says_where_what_and_the_fix(
+    specs: dict[str, object],
+    tmp_path: Path,
+    spec: str,
+    header: str,
+    rows: list[str],
+    code: str,
+    line: int,
+    column: str | None,
+    message: str,
+    hint: str,
+) -> None:
+    path = tmp_path / "runs.csv"
+    path.write_text("\n".join([header, *rows]) + "\n")
+    with pytest.raises(DataError) as info:
+        measure_experiments(specs[spec], path, uncertainty=Uncertainty(draws=100))  # type: ignore[arg-type]
+    (d,) = info.value.diagnostics
+    assert (d.file, d.line, d.code) == (str(path), line, code)
+    assert d.dotted_path == (column or "")
+    assert message in d.message
+    assert hint in d.hint
