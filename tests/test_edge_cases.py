@@ -92,3 +92,38 @@ def test_chain_checks_name_zero_times_and_stay_silent_near_the_float_limits() ->
         assert ChainParameters.of([1e-308], [1.0], 1.0, 1.0).tau[0] == 1e-308
         with pytest.raises(ChainError, match="rate 1/t overflows"):
             ChainParameters.of([1e-320], [1.0], 1.0, 1.0)
+
+
+def test_failure_probability_near_certainty_to_the_last_digits() -> None:
+    """r = (1 - 3e-12, 1 - 7e-13, 1 - 1.3e-12, 1/2): 1 - P_3 is about 5e-12.  Formed as
+    1 - prod it keeps only 12 digits; the sum of P_k (1 - r_k) keeps all of them, so the
+    setup and troubleshooting shares of pi match exact rationals to 1e-14."""
+    from fractions import Fraction
+
+    from collabassess.markov.chain import ChainParameters, stationary_closed_form
+
+    r = [1 - 3e-12, 1 - 7e-13, 1 - 1.3e-12, 0.5]
+    tau, t0, t_r = [1.0, 2.0, 3.0, 4.0], 0.5, 5.0
+    fr, ft = [Fraction(v) for v in r], [Fraction(v) for v in tau]
+    reach = [Fraction(1), fr[0], fr[0] * fr[1], fr[0] * fr[1] * fr[2]]
+    failure = 1 - reach[-1]
+    cycle = sum(p * t for p, t in zip(reach, ft, strict=True)) + failure * Fraction(t_r + t0)
+    pi = stationary_closed_form(ChainParameters.of(tau, r, t0, t_r))
+    assert pi[0] == pytest.approx(float(failure * Fraction(t0) / cycle), rel=1e-14)
+    assert pi[-1] == pytest.approx(float(failure * Fraction(t_r) / cycle), rel=1e-14)
+    # Far from certainty (P_3 = 1/8 <= 1/2) the plain 1 - P_3 = 7/8 is exact.
+    half = stationary_closed_form(ChainParameters.of(tau, [0.5, 0.5, 0.5, 0.5], t0, t_r))
+    assert half[0] == pytest.approx(7 / 8 * 0.5 / (1 + 1 + 0.75 + 0.5 + 7 / 8 * 5.5), rel=1e-15)
+
+
+def test_an_empty_last_sub_plan_says_why_and_what_to_do() -> None:
+    from collabassess.exception import StructureError
+    from collabassess.plan.reduce import reduce_structure
+    from collabassess.plan.structure import PlanStructure
+
+    with pytest.raises(StructureError) as info:
+        reduce_structure(PlanStructure((("arm", ("A", "C")),), ()), {"C"}.__contains__)
+    assert info.value.message == (
+        "a detection action ends its lane, so the last sub-plan has no action"
+    )
+    assert info.value.hint == "the last action of a plan must not be a detection action"
