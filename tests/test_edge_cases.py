@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -127,3 +129,37 @@ def test_an_empty_last_sub_plan_says_why_and_what_to_do() -> None:
         "a detection action ends its lane, so the last sub-plan has no action"
     )
     assert info.value.hint == "the last action of a plan must not be a detection action"
+
+
+def test_irr_with_npv_just_positive_at_the_lower_end() -> None:
+    """I chosen so that NPV(-1 + 1e-12) = 0.5: the root is inside the bracket, at its end."""
+    from collabassess.economics.cashflow import annuity_factor
+
+    low = -1.0 + 1e-12
+    investment = 1e-3 * annuity_factor(low, 1) - 0.5
+    rate = irr(1e-3, _interest_free(investment, periods=1))
+    assert rate == pytest.approx(low, abs=1e-15)
+
+
+def test_payback_of_no_income_divides_nothing_by_zero() -> None:
+    import math
+    import warnings
+
+    from collabassess.economics.cashflow import discounted_payback
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert math.isnan(float(discounted_payback(0.0, _interest_free(1.0, periods=3))[0]))
+
+
+def test_unknown_task_plan_names_its_parameter(tmp_path: Path) -> None:
+    from collabassess.data.experiments import measure_experiments
+    from collabassess.engine.check import load_spec_text
+    from collabassess.exception import SelectionError
+    from tests.test_data_exact import SERIES_SPEC, THREE_EPISODES, _csv
+
+    path = tmp_path / "runs.csv"
+    path.write_text(_csv(THREE_EPISODES))
+    with pytest.raises(SelectionError) as info:
+        measure_experiments(load_spec_text(SERIES_SPEC, "s.yaml"), path, task_plans=["R"])
+    assert (info.value.parameter, info.value.value) == ("task_plan", "R")
