@@ -111,8 +111,9 @@ def test_failure_probability_near_certainty_to_the_last_digits() -> None:
     failure = 1 - reach[-1]
     cycle = sum(p * t for p, t in zip(reach, ft, strict=True)) + failure * Fraction(t_r + t0)
     pi = stationary_closed_form(ChainParameters.of(tau, r, t0, t_r))
-    assert pi[0] == pytest.approx(float(failure * Fraction(t0) / cycle), rel=1e-14)
-    assert pi[-1] == pytest.approx(float(failure * Fraction(t_r) / cycle), rel=1e-14)
+    # abs=0: these shares are about 2.5e-13, below pytest.approx's default abs of 1e-12.
+    assert pi[0] == pytest.approx(float(failure * Fraction(t0) / cycle), rel=1e-14, abs=0)
+    assert pi[-1] == pytest.approx(float(failure * Fraction(t_r) / cycle), rel=1e-14, abs=0)
     # Far from certainty (P_3 = 1/8 <= 1/2) the plain 1 - P_3 = 7/8 is exact.
     half = stationary_closed_form(ChainParameters.of(tau, [0.5, 0.5, 0.5, 0.5], t0, t_r))
     assert half[0] == pytest.approx(7 / 8 * 0.5 / (1 + 1 + 0.75 + 0.5 + 7 / 8 * 5.5), rel=1e-15)

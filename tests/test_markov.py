@@ -159,8 +159,9 @@ def test_near_certain_success_keeps_relative_precision() -> None:
     exact_pi0 = failure * Fraction(t0) / attempt
     p = ChainParameters.of(tau, r, t0, t_r)
     assert float(apr_closed_form(tau, r, t0, t_r)) == pytest.approx(float(exact_apr), rel=1e-14)
-    assert stationary_closed_form(p)[0] == pytest.approx(float(exact_pi0), rel=1e-10)
-    assert stationary_explicit(generator(p))[0] == pytest.approx(float(exact_pi0), rel=1e-10)
+    # abs=0: pi_0 is about 5e-13, below pytest.approx's default absolute tolerance.
+    assert stationary_closed_form(p)[0] == pytest.approx(float(exact_pi0), rel=1e-10, abs=0)
+    assert stationary_explicit(generator(p))[0] == pytest.approx(float(exact_pi0), rel=1e-10, abs=0)
 
 
 def test_generator_of_three_sub_plans_by_hand() -> None:
@@ -198,16 +199,9 @@ def test_one_sub_plan_is_absorbing_in_q() -> None:
     assert stationary_closed_form(params).tolist() == [0.0, 1.0, 0.0]
 
 
-def test_failure_probability_keeps_its_digits_near_certainty() -> None:
-    """1 - P_m for r_i = 1 - 1e-12 (three of them before the last): 3e-12 to 12 digits."""
-    from fractions import Fraction
-
-    r = np.array([1 - 1e-12, 1 - 1e-12, 1 - 1e-12, 0.5])
-    exact = 1 - Fraction(r[0]) ** 3
-    got = float(attempt_time(np.ones(4), r, 1.0, 1.0)) - float(
-        sum(Fraction(r[0]) ** k for k in range(4))
-    )
-    assert got / 2 == pytest.approx(float(exact), rel=1e-3)  # the (tR + t0) = 2 s term
+def test_failure_probability_far_from_certainty() -> None:
+    """r = (1/2, 1/2, x): 3/4 of the attempts fail before SP3 (the digits near
+    certainty are pinned against rationals in tests/test_edge_cases.py)."""
     # Far from certainty the plain 1 - P_m is used: r = (1/2, 1/2, x): 3/4 fail before SP3.
     assert float(attempt_time(np.ones(3), np.array([0.5, 0.5, 0.9]), 1.0, 3.0)) == 1.75 + 3.0
 
