@@ -9,10 +9,7 @@ import pytest
 
 from collabassess.analysis.whatif import whatif
 from collabassess.economics.cashflow import EconomicInputs, irr
-
-
-def _interest_free(investment: float, periods: int) -> EconomicInputs:
-    return EconomicInputs(1.0, 0.0, investment, 0.0, periods, 1.0)
+from tests.test_economics import _interest_free
 
 
 def test_irr_just_above_minus_one() -> None:

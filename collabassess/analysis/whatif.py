@@ -114,10 +114,11 @@ class _ConcurrentWhatIf:
         self.r_j = float(chosen.r[j])
         self.net = chosen.timed_network(options.cv)
         target = _target_action(chosen, j)
-        self.target = self.net.actions.index(target)
+        position = {a: i for i, a in enumerate(self.net.actions)}
+        self.target = position[target]
         # The sub-plan's r is the product over its actions; all but the target stay.
         self.others = math.prod(
-            float(self.net.success[self.net.actions.index(a)])
+            float(self.net.success[position[a]])
             for a in chosen.reduction.segments[j].actions
             if a != target
         )
