@@ -144,6 +144,7 @@ def build_graph(structure: PlanStructure) -> nx.DiGraph:
         graph.add_node(node, kind="barrier", members=tuple(group))
         for member in group:
             barrier_of[member] = node
+    lane_ends = []
     for _lane, sequence in structure.lanes:
         previous = START
         for action in sequence:
@@ -152,7 +153,13 @@ def build_graph(structure: PlanStructure) -> nx.DiGraph:
             previous = barrier_of.get(action, action)
             if previous != action:
                 graph.add_edge(action, previous)
-        graph.add_edge(previous, END)
+        lane_ends.append(previous)
+    # A lane that ends at a joint action or a coordination product another lane
+    # carries on from stops there: an edge from it to END would bypass every
+    # later checkpoint of that lane.
+    for end in lane_ends:
+        if graph.out_degree(end) == 0:
+            graph.add_edge(end, END)
     return graph
 
 
