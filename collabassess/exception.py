@@ -34,6 +34,7 @@ __all__ = [
     "ChainError",
     "CollabassessError",
     "DataError",
+    "ExactUnavailable",
     "ExportError",
     "InputError",
     "LimitError",
@@ -42,6 +43,7 @@ __all__ = [
     "SelectionError",
     "SpecInvalid",
     "SpecUnusable",
+    "StateSpaceTooLarge",
     "StructureError",
 ]
 
@@ -97,6 +99,27 @@ class SelectionError(CollabassessError, ValueError):
 
 class ChainError(CollabassessError, ValueError):
     """Parameters that do not describe a valid chain (named, with the value given)."""
+
+
+class StateSpaceTooLarge(ChainError):
+    """A chain with more reachable states than allowed (refused before it is built)."""
+
+
+class ExactUnavailable(ChainError):
+    """No exact method answers a variant (its times, or a chain above the state limit).
+
+    ``where`` names the task plan and variant, ``reason`` says why and, when
+    the state limit is the cause, ``limit`` is that limit.  The message
+    offers the route that works: the Monte Carlo method.
+    """
+
+    def __init__(self, where: str, reason: str, limit: int | None = None):
+        self.where, self.reason, self.limit = where, reason, limit
+        route = "raise max_states, or " if limit is not None else ""
+        super().__init__(
+            f"no exact answer for {where or 'this variant'}: {reason}; {route}"
+            "use method='monte-carlo' (simulated to a stated precision)"
+        )
 
 
 class AnalysisError(CollabassessError, ValueError):

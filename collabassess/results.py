@@ -69,8 +69,9 @@ class VariantResult:
     like ``RD-T1[SA,SC]``.  Under the concurrent semantics ``states`` are the
     reachable states by name (listed up to 2,000 of them; ``state_count`` is
     always given), ``failure_flows`` the failures per second of each
-    detection action, and ``phase_notes`` say where a cv was rounded to a
-    whole number of Erlang phases.
+    detection action, and ``phase_notes`` say how the cvs became phases.
+    ``method`` is how the APR was found, "exact" or "monte-carlo" (in words:
+    ``method_detail``); a Monte Carlo APR has its 95 % interval ``apr_ci``.
     """
 
     task_plan: str
@@ -97,6 +98,9 @@ class VariantResult:
     phase_notes: list[str] = field(default_factory=list)
     failure_flows: dict[str, float] | None = None
     monte_carlo: MonteCarloSummary | None = None
+    method: str = "exact"
+    method_detail: str = ""
+    apr_ci: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)

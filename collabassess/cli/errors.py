@@ -5,7 +5,12 @@ from __future__ import annotations
 import sys
 from collections.abc import Callable
 
-from collabassess.exception import CollabassessError, InputError, SelectionError
+from collabassess.exception import (
+    CollabassessError,
+    ExactUnavailable,
+    InputError,
+    SelectionError,
+)
 
 __all__ = [
     "EXIT_FINDINGS",
@@ -42,6 +47,14 @@ def _selection_message(exc: SelectionError) -> str:
     return f"{flag} {exc.value!r} {exc.reason}"
 
 
+def _exact_message(exc: ExactUnavailable) -> str:
+    route = "raise --max-states, or " if exc.limit is not None else ""
+    return (
+        f"no exact answer for {exc.where or 'this variant'}: {exc.reason}; {route}"
+        "use --method monte-carlo (simulated to --precision) or --method auto"
+    )
+
+
 def run_command(body: Callable[[], int]) -> int:
     """Run a command body; map library errors to messages on stderr and exit codes.
 
@@ -56,6 +69,9 @@ def run_command(body: Callable[[], int]) -> int:
         return EXIT_UNUSABLE
     except SelectionError as exc:
         print(f"collabassess: error: {_selection_message(exc)}", file=sys.stderr)
+        return EXIT_UNUSABLE
+    except ExactUnavailable as exc:
+        print(f"collabassess: error: {_exact_message(exc)}", file=sys.stderr)
         return EXIT_UNUSABLE
     except CollabassessError as exc:
         print(f"collabassess: error: {exc}", file=sys.stderr)

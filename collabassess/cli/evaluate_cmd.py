@@ -13,12 +13,17 @@ import typer
 from collabassess.cli.errors import EXIT_FINDINGS, EXIT_OK, UsageProblem, run_command
 from collabassess.cli.options import (
     MAX_STATES,
+    BudgetOption,
     CvOption,
     Distribution,
+    DistributionOption,
     ForceOption,
     IgnoreOption,
     MaxStatesOption,
+    Method,
+    MethodOption,
     OutputFileOption,
+    PrecisionOption,
     QuietOption,
     SchedulerOption,
     Semantics,
@@ -111,10 +116,10 @@ def evaluate(
     seed: Annotated[
         int, typer.Option("--seed", help="Seed of the Monte Carlo and of the APR bootstrap.")
     ] = 2026,
-    distribution: Annotated[
-        Distribution,
-        typer.Option("--distribution", help="Time distribution of the Monte Carlo."),
-    ] = Distribution.gamma,
+    distribution: DistributionOption = Distribution.phase_type,
+    method: MethodOption = Method.auto,
+    precision: PrecisionOption = 1e-3,
+    budget: BudgetOption = None,
     strict: StrictOption = False,
     ignore: IgnoreOption = None,
     top: Annotated[
@@ -172,6 +177,9 @@ def evaluate(
         monte_carlo,
         seed,
         distribution,
+        method,
+        precision,
+        budget,
         strict,
         ignore or [],
         top,
@@ -202,6 +210,9 @@ class _Request:
     monte_carlo: int | None
     seed: int
     distribution: Distribution
+    method: Method
+    precision: float
+    budget: float | None
     strict: bool
     ignore: list[str]
     top: int | None
@@ -213,7 +224,15 @@ class _Request:
 
     def options(self) -> EvaluationOptions:
         return evaluation_options(
-            self.semantics, self.cv, self.max_states, self.monte_carlo, self.seed, self.distribution
+            self.semantics,
+            self.cv,
+            self.max_states,
+            self.monte_carlo,
+            self.seed,
+            self.distribution,
+            self.method,
+            self.precision,
+            self.budget,
         )
 
 

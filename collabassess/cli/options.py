@@ -32,13 +32,18 @@ if TYPE_CHECKING:
 __all__ = [
     "MAX_STATES",
     "AlphaOption",
+    "BudgetOption",
     "CvOption",
     "Distribution",
+    "DistributionOption",
     "ForceOption",
     "IgnoreOption",
     "MaxStatesOption",
+    "Method",
+    "MethodOption",
     "OutputFileOption",
     "OutputFolderOption",
+    "PrecisionOption",
     "QuietOption",
     "ResponseOption",
     "SchedulerOption",
@@ -64,8 +69,9 @@ class Semantics(StrEnum):
 
 
 class Distribution(StrEnum):
-    """Time distributions of the Monte Carlo."""
+    """Time distributions of the concurrent semantics (exact methods need phase-type)."""
 
+    phase_type = "phase-type"
     gamma = "gamma"
     lognormal = "lognormal"
     deterministic = "deterministic"
@@ -173,7 +179,55 @@ CvOption = Annotated[
     ),
 ]
 MaxStatesOption = Annotated[
-    int, typer.Option("--max-states", help="Refuse concurrent chains with more states.")
+    int,
+    typer.Option(
+        "--max-states",
+        help="Largest exact chain (of one part of a plan) under the concurrent semantics.",
+    ),
+]
+
+
+class Method(StrEnum):
+    """How the concurrent semantics answers a variant."""
+
+    auto = "auto"
+    exact = "exact"
+    monte_carlo = "monte-carlo"
+
+
+MethodOption = Annotated[
+    Method,
+    typer.Option(
+        "--method",
+        help="Concurrent semantics: auto (exact where it applies and fits --max-states, "
+        "else Monte Carlo to --precision), exact (or refuse), monte-carlo.",
+    ),
+]
+PrecisionOption = Annotated[
+    float,
+    typer.Option(
+        "--precision",
+        metavar="REL",
+        help="Monte Carlo answers: stop when the 95 % interval's half-width is at most "
+        "this fraction of the APR.",
+    ),
+]
+BudgetOption = Annotated[
+    float | None,
+    typer.Option(
+        "--budget",
+        metavar="SECONDS",
+        help="Monte Carlo answers: stop after this many seconds per variant even if "
+        "--precision is not reached (the result says the precision reached).",
+    ),
+]
+DistributionOption = Annotated[
+    Distribution,
+    typer.Option(
+        "--distribution",
+        help="Times under the concurrent semantics: phase-type (the two-moment fit the "
+        "exact methods solve), gamma or lognormal (Monte Carlo only), deterministic.",
+    ),
 ]
 #: The default of --max-states.
 MAX_STATES = DEFAULT_MAX_STATES
@@ -185,7 +239,10 @@ def evaluation_options(
     max_states: int,
     monte_carlo: int | None = None,
     seed: int = 2026,
-    distribution: Distribution = Distribution.gamma,
+    distribution: Distribution = Distribution.phase_type,
+    method: Method = Method.auto,
+    precision: float = 1e-3,
+    budget: float | None = None,
 ) -> EvaluationOptions:
     """The library's options from the flags; a bad value is refused naming its flag."""
     import math
@@ -199,7 +256,26 @@ def evaluation_options(
         raise UsageProblem(f"--max-states must be at least 3, got {max_states}")
     if monte_carlo is not None and monte_carlo < 2:
         raise UsageProblem(f"--monte-carlo needs at least 2 episodes, got {monte_carlo}")
-    return EvaluationOptions(semantics.value, cv, max_states, monte_carlo, seed, distribution.value)
+    if not (math.isfinite(precision) and 0 < precision < 1):
+        raise UsageProblem(f"--precision must lie in (0, 1), got {precision}")
+    if budget is not None and not (math.isfinite(budget) and budget > 0):
+        raise UsageProblem(f"--budget must be a finite number of seconds > 0, got {budget}")
+    if semantics is Semantics.thesis and method is not Method.auto:
+        raise UsageProblem(
+            "--method is for --semantics concurrent: the thesis semantics is always "
+            "answered exactly, by its closed form"
+        )
+    return EvaluationOptions(
+        semantics.value,
+        cv,
+        max_states,
+        monte_carlo,
+        seed,
+        distribution.value,
+        method.value,
+        precision,
+        time_budget=budget,
+    )
 
 
 def without_ignored(findings: Sequence[Diagnostic], ignore: Sequence[str]) -> list[Diagnostic]:

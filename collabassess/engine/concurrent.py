@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import zlib
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -34,17 +35,22 @@ from collabassess.plan.reduce import Reduction, action_order
 from collabassess.taskspec.models import SpecModel
 
 __all__ = [
+    "METHODS",
     "SEMANTICS",
+    "AnsweredVariant",
     "ConcurrentVariant",
     "EvaluationOptions",
     "action_cv",
     "concurrent_economics",
     "monte_carlo_variant",
+    "phase_network",
     "solve_variant",
     "timed_network",
 ]
 
 SEMANTICS = ("thesis", "concurrent")
+#: How a variant is answered under the concurrent semantics.
+METHODS = ("auto", "exact", "monte-carlo")
 
 
 @dataclass(frozen=True)
@@ -52,10 +58,16 @@ class EvaluationOptions:
     """How variants are evaluated.
 
     ``semantics`` "thesis" (the chain of equivalent sub-plans) or "concurrent"
-    (every action, Erlang times); ``cv`` replaces every action's coefficient
-    of variation; ``max_states`` bounds the concurrent chain; with
-    ``monte_carlo`` episodes, every variant is also simulated (concurrent
-    semantics, ``distribution`` of times, seeded by ``seed``).
+    (every action a node, phase-type times, abort at a failing check); ``cv``
+    replaces every action's coefficient of variation.  Under the concurrent
+    semantics ``method`` ("auto", "exact" or "monte-carlo", see
+    :mod:`collabassess.engine.methods`) decides how each variant is answered:
+    ``max_states`` bounds an exact chain (of a part, for plans solved by
+    parts); a Monte Carlo answer runs until the relative half-width of its
+    95 % interval is at most ``precision``, or ``max_episodes`` attempts, or
+    ``time_budget`` seconds per variant.  With ``monte_carlo`` episodes, every
+    variant is also simulated beside its answer, as a cross-check.  Times of
+    a Monte Carlo follow ``distribution``; ``seed`` seeds every simulation.
     """
 
     semantics: str = "thesis"
@@ -64,8 +76,22 @@ class EvaluationOptions:
     monte_carlo: int | None = None
     seed: int = 2026
     distribution: str = "gamma"
+    method: str = "auto"
+    precision: float = 1e-3
+    max_episodes: int = 50_000_000
+    time_budget: float | None = None
 
     def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ChainError(f"method={self.method!r} is not one of {', '.join(METHODS)}")
+        if not (np.isfinite(self.precision) and 0 < self.precision < 1):
+            raise ChainError(f"precision={self.precision!r} must lie in (0, 1)")
+        if self.max_episodes < 2:
+            raise ChainError(f"max_episodes={self.max_episodes} must be at least 2")
+        if self.time_budget is not None and not (
+            np.isfinite(self.time_budget) and self.time_budget > 0
+        ):
+            raise ChainError(f"time_budget={self.time_budget!r} must be finite and > 0 s")
         if self.semantics not in SEMANTICS:
             raise ChainError(f"semantics={self.semantics!r} is not one of {', '.join(SEMANTICS)}")
         if self.cv is not None and not (np.isfinite(self.cv) and self.cv > 0):
@@ -134,14 +160,13 @@ def _phase_notes(net: TimedNetwork, phases: NDArray[np.int64]) -> list[str]:
     return notes
 
 
-def solve_variant(net: TimedNetwork, max_states: int = DEFAULT_MAX_STATES) -> ConcurrentVariant:
-    """Build and solve the concurrent chain of one variant.
+def phase_network(net: TimedNetwork) -> tuple[ActionNetwork, list[str]]:
+    """The variant's action network with phase-type times, and notes on the phases.
 
     Raises
     ------
     ChainError
-        An action with cv 0 (deterministic: not phase-type), or more states than
-        ``max_states`` (:class:`~collabassess.markov.concurrent.StateSpaceTooLarge`).
+        An action with cv 0 (a deterministic time is not phase-type).
     """
     zero = [a for a, cv, t in zip(net.actions, net.cv, net.time, strict=True) if cv <= 0 and t > 0]
     if zero:
@@ -162,8 +187,21 @@ def solve_variant(net: TimedNetwork, max_states: int = DEFAULT_MAX_STATES) -> Co
         net.setup_time,
         net.troubleshooting_time,
     )
+    return network, _phase_notes(net, phases)
+
+
+def solve_variant(net: TimedNetwork, max_states: int = DEFAULT_MAX_STATES) -> ConcurrentVariant:
+    """Build and solve the whole concurrent chain of one variant.
+
+    Raises
+    ------
+    ChainError
+        An action with cv 0 (deterministic: not phase-type), or more states than
+        ``max_states`` (:class:`~collabassess.markov.concurrent.StateSpaceTooLarge`).
+    """
+    network, notes = phase_network(net)
     chain = build_chain(network, max_states)
-    return ConcurrentVariant(network, chain, solve_chain(chain), _phase_notes(net, phases))
+    return ConcurrentVariant(network, chain, solve_chain(chain), notes)
 
 
 def variant_seed(seed: int, task_plan: str, variant: dict[str, bool]) -> np.random.SeedSequence:
@@ -194,22 +232,35 @@ def monte_carlo_variant(
     )
 
 
+class AnsweredVariant(Protocol):
+    """What the economics needs of a concurrent answer (an APR and each check's flow)."""
+
+    @property
+    def apr(self) -> float: ...  # noqa: D102
+
+    @property
+    def detection_actions(self) -> tuple[str, ...]: ...  # noqa: D102
+
+    @property
+    def detection_success(self) -> NDArray[np.float64]: ...  # noqa: D102
+
+    @property
+    def failure_flows(self) -> NDArray[np.float64]: ...  # noqa: D102
+
+
 def concurrent_economics(
-    model: SpecModel, solved: ConcurrentVariant, inputs: EconomicInputs
+    model: SpecModel, answer: AnsweredVariant, inputs: EconomicInputs
 ) -> float:
     """F = APR M - (C_r + sum_d (1 - r_d) C_d) - sum_d phi_d c_d, per detection action d.
 
     C_d is d's rework cost per second, c_d its rework cost per failure and
-    phi_d its failure flow in the concurrent chain (1/s).
+    phi_d its failure flow under the concurrent semantics (1/s), whatever
+    method found it.
     """
-    chain, net = solved.chain, solved.network
-    index = {a: i for i, a in enumerate(net.actions)}
-    r = np.array([net.success[index[d]] for d in chain.detection_actions])
-    per_second = np.array(
-        [model.actions[d].rework_cost_per_second for d in chain.detection_actions]
+    checks = answer.detection_actions
+    per_second = np.array([model.actions[d].rework_cost_per_second for d in checks])
+    per_failure = np.array([model.actions[d].rework_cost_per_failure for d in checks])
+    failure_cost = float(np.asarray(answer.failure_flows) @ per_failure) if checks else 0.0
+    return float(
+        cash_flow_per_second(answer.apr, answer.detection_success, per_second, failure_cost, inputs)
     )
-    per_failure = np.array(
-        [model.actions[d].rework_cost_per_failure for d in chain.detection_actions]
-    )
-    failure_cost = float(solved.solution.failure_flows @ per_failure)
-    return float(cash_flow_per_second(solved.solution.apr, r, per_second, failure_cost, inputs))

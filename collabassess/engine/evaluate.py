@@ -23,13 +23,12 @@ from collabassess.economics.cashflow import (
     present_value,
 )
 from collabassess.engine.concurrent import (
-    ConcurrentVariant,
     EvaluationOptions,
     concurrent_economics,
     monte_carlo_variant,
-    solve_variant,
     timed_network,
 )
+from collabassess.engine.methods import ConcurrentAnswer, answer_variant
 from collabassess.exception import SelectionError, SpecInvalid, StructureError
 from collabassess.levels import variant_words
 from collabassess.markov.chain import apr_closed_form, stationary_closed_form_batch
@@ -50,6 +49,7 @@ from collabassess.results import PlanSummary
 from collabassess.taskspec.spec import Spec
 
 __all__ = [
+    "AnswerCache",
     "Evaluation",
     "EvaluationOptions",
     "PlanEvaluation",
@@ -109,8 +109,8 @@ class PlanEvaluation:
     economics: dict[str, NDArray[np.float64]] = field(default_factory=dict)
     economic_inputs: EconomicInputs | None = None
     options: EvaluationOptions = field(default_factory=EvaluationOptions)
-    #: Per variant row, with the concurrent semantics: its chain and solution.
-    concurrent: list[ConcurrentVariant] | None = None
+    #: Per variant row, with the concurrent semantics: its answer and how it was found.
+    concurrent: list[ConcurrentAnswer] | None = None
     #: Per variant row, with ``options.monte_carlo``: the simulated APR.
     monte_carlo: list[MonteCarloResult] | None = None
     #: Per variant row, its index in the plan's variant order (all 2^k variants).
@@ -191,16 +191,19 @@ def evaluate_plan(
     *,
     rows: NDArray[np.int64] | None = None,
     shapes: ShapeCache | None = None,
+    answers: AnswerCache | None = None,
 ) -> PlanEvaluation:
     """Evaluate every (or the selected) 2^k variant of a task plan.
 
     ``rows`` evaluates only those variants (indices in the plan's variant
     order, see :class:`~collabassess.plan.variants.VariantSelection`); a sweep
-    passes one chunk at a time, with a ``shapes`` cache shared by its chunks.
+    passes one chunk at a time, with a ``shapes`` cache shared by its chunks
+    and an ``answers`` cache of concurrent answers (so that the variants it
+    shows in full are not answered a second time).
 
     Under the thesis semantics (the default) the APR comes from the closed
-    form for all variants at once; under the concurrent one, from each
-    variant's own chain (see :mod:`collabassess.engine.concurrent`).
+    form for all variants at once; under the concurrent one, each variant is
+    answered by ``options.method`` (see :mod:`collabassess.engine.methods`).
 
     Raises
     ------
@@ -226,7 +229,7 @@ def evaluate_plan(
         resolved, variants, groups, apr, economic_inputs=econ_inputs, options=options, rows=rows
     )
     if options.semantics == "concurrent" or options.monte_carlo:
-        _per_variant(spec, evaluation)
+        _per_variant(spec, evaluation, answers)
     if econ_inputs is not None:
         evaluation.economics = _economics(spec, evaluation, econ_inputs)
     return evaluation
@@ -278,18 +281,27 @@ def _timed_network(spec: Spec, plan: PlanEvaluation, group: StructureGroup, k: i
     )
 
 
-def _per_variant(spec: Spec, plan: PlanEvaluation) -> None:
-    """Solve each variant's concurrent chain and/or simulate it."""
+#: Answers already found, by (task plan, variant row): a sweep answers each variant once.
+AnswerCache = dict[tuple[str, int], ConcurrentAnswer]
+
+
+def _per_variant(spec: Spec, plan: PlanEvaluation, answers: AnswerCache | None) -> None:
+    """Answer each variant under the concurrent semantics and/or simulate it beside."""
     rows = len(plan.variants)
-    concurrent: list[ConcurrentVariant | None] = [None] * rows
+    concurrent: list[ConcurrentAnswer | None] = [None] * rows
     simulated: list[MonteCarloResult | None] = [None] * rows
     for group in plan.groups:
         for k, row in enumerate(group.rows):
             net = _timed_network(spec, plan, group, k)
             if plan.options.semantics == "concurrent":
-                solved = solve_variant(net, plan.options.max_states)
-                concurrent[row] = solved
-                plan.apr[row] = solved.solution.apr
+                key = (plan.plan_id, int(plan.rows[row]))
+                answer = answers.get(key) if answers is not None else None
+                if answer is None:
+                    answer = answer_variant(net, plan.options, where=_where(plan, int(row)))
+                if answers is not None:
+                    answers[key] = answer
+                concurrent[row] = answer
+                plan.apr[row] = answer.apr
             if plan.options.monte_carlo:
                 simulated[row] = monte_carlo_variant(
                     net, plan.options, plan.plan_id, plan.variant_dict(int(row))
@@ -298,6 +310,12 @@ def _per_variant(spec: Spec, plan: PlanEvaluation) -> None:
         plan.concurrent = [c for c in concurrent if c is not None]
     if plan.options.monte_carlo:
         plan.monte_carlo = [m for m in simulated if m is not None]
+
+
+def _where(plan: PlanEvaluation, row: int) -> str:
+    """The variant in words, for a refusal: task plan 'P', variant SA on, SB off."""
+    words = variant_words(plan.variant_dict(row)) if plan.factors else ""
+    return f"task plan {plan.plan_id!r}" + (f", variant {words}" if words else "")
 
 
 def _shape(spec: Spec, resolved: ResolvedPlan, enabled: tuple[str, ...]) -> PlanShape:
@@ -396,7 +414,7 @@ def _economics(
     flow = np.zeros(n)
     if evaluation.concurrent is not None:
         flow = np.array(
-            [concurrent_economics(spec.model, c, inputs) for c in evaluation.concurrent]
+            [concurrent_economics(spec.model, answer, inputs) for answer in evaluation.concurrent]
         )
     for group in evaluation.groups if evaluation.concurrent is None else ():
         failure_cost = failure_flow_cost(

@@ -42,10 +42,6 @@ def variant_results(plan: PlanEvaluation, *, explicit: bool = True) -> Iterator[
         yield _variant_result(plan, row, explicit)
 
 
-#: Concurrent chains list their states (and pi) up to this many states.
-LISTED_STATES = 2_000
-
-
 @dataclass(frozen=True)
 class _ChainView:
     """The chain part of a result: thesis chain of sub-plans, or the concurrent chain."""
@@ -59,6 +55,8 @@ class _ChainView:
     generator: list[list[float]] | None = None
     phase_notes: list[str] = field(default_factory=list)
     failure_flows: dict[str, float] | None = None
+    method: str = "exact"
+    apr_ci: tuple[float, float] | None = None
 
 
 def _thesis_view(group: StructureGroup, k: int, explicit: bool) -> _ChainView:
@@ -90,23 +88,23 @@ def _thesis_view(group: StructureGroup, k: int, explicit: bool) -> _ChainView:
 
 def _concurrent_view(plan: PlanEvaluation, row: int) -> _ChainView:
     assert plan.concurrent is not None
-    solved = plan.concurrent[row]
-    listed = solved.chain.state_count <= LISTED_STATES
-    states = list(solved.chain.states) if listed else []
-    pi = [float(p) for p in solved.solution.stationary] if listed else []
-    flows = dict(
-        zip(solved.chain.detection_actions, map(float, solved.solution.failure_flows), strict=True)
-    )
+    answer = plan.concurrent[row]
+    listed = answer.states is not None and answer.stationary is not None
+    states = list(answer.states or []) if listed else []
+    pi = [float(p) for p in answer.stationary] if answer.stationary is not None else []
+    flows = dict(zip(answer.detection_actions, map(float, answer.failure_flows), strict=True))
     return _ChainView(
         states,
         list(states),
         pi,
-        solved.solution.method,
-        solved.chain.state_count,
+        answer.detail,
+        answer.state_count or 0,
         "concurrent",
         None,
-        solved.phase_notes,
+        list(answer.phase_notes),
         flows,
+        answer.method,
+        answer.apr_ci,
     )
 
 
@@ -177,6 +175,9 @@ def _variant_result(plan: PlanEvaluation, row: int, explicit: bool) -> VariantRe
         phase_notes=chain.phase_notes,
         failure_flows=chain.failure_flows,
         monte_carlo=_monte_carlo(plan, row),
+        method=chain.method,
+        method_detail=chain.stationary_method,
+        apr_ci=chain.apr_ci,
     )
 
 

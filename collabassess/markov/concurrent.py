@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING, overload
 import numpy as np
 from numpy.typing import NDArray
 
-from collabassess.exception import ChainError
+from collabassess.exception import ChainError, StateSpaceTooLarge
 from collabassess.markov.chain import stationary_explicit
 from collabassess.markov.limits import DEFAULT_MAX_STATES
 
@@ -62,10 +62,6 @@ DENSE_SOLVE_MAX_STATES = 300
 
 SETUP = "setup"
 TROUBLESHOOTING = "troubleshooting"
-
-
-class StateSpaceTooLarge(ChainError):
-    """The concurrent chain has more reachable states than allowed."""
 
 
 def phases_for(cv: NDArray[np.float64]) -> NDArray[np.int64]:

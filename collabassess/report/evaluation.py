@@ -93,7 +93,12 @@ def render_json(evaluation: Evaluation) -> str:
 def _chain_lines(v: VariantResult) -> list[str]:
     """What the terminal table says about a variant's chain (and its Monte Carlo)."""
     if v.semantics == "concurrent":
-        lines = [f"  concurrent semantics: {v.state_count:,} reachable states"]
+        lines = [f"  concurrent semantics, {v.method_detail}"]
+        if v.apr_ci is not None:
+            lines.append(
+                f"  the APR above is this Monte Carlo estimate: 95 % CI "
+                f"[{v.apr_ci[0]:.6g}, {v.apr_ci[1]:.6g}] 1/s"
+            )
         if v.stationary:
             lines[0] += (
                 f"; setup {v.stationary[0]:.4g} and troubleshooting "
@@ -115,8 +120,9 @@ def _chain_lines(v: VariantResult) -> list[str]:
     if v.monte_carlo is not None:
         m = v.monte_carlo
         lines.append(
-            f"  Monte Carlo ({m.distribution} times, {m.episodes:,} attempts, seed "
-            f"{m.seed}): APR {m.apr:.6g} 1/s, 95 % CI [{m.ci_low:.6g}, {m.ci_high:.6g}]"
+            f"  cross-check, Monte Carlo beside the answer ({m.distribution} times, "
+            f"{m.episodes:,} attempts, seed {m.seed}): APR {m.apr:.6g} 1/s, 95 % CI "
+            f"[{m.ci_low:.6g}, {m.ci_high:.6g}]"
         )
     return lines
 
@@ -127,10 +133,12 @@ MARKDOWN_STATES = 40
 
 def _markdown_chain(v: VariantResult) -> list[str]:
     if v.semantics == "concurrent":
-        lines = [
-            "",
-            f"Concurrent semantics: {v.state_count:,} reachable states ({v.stationary_method}).",
-        ]
+        lines = ["", f"Concurrent semantics, {v.method_detail}."]
+        if v.apr_ci is not None:
+            lines.append(
+                f"The APR is this Monte Carlo estimate: 95 % CI [{v.apr_ci[0]:.6g}, "
+                f"{v.apr_ci[1]:.6g}] 1/s."
+            )
         lines += [f"Phases: {note}." for note in v.phase_notes]
         if v.stationary and v.state_count <= MARKDOWN_STATES:
             lines += ["", "| state | stationary probability |", "|---|---:|"]
@@ -153,9 +161,9 @@ def _markdown_chain(v: VariantResult) -> list[str]:
         m = v.monte_carlo
         lines += [
             "",
-            f"Monte Carlo ({m.distribution} times, {m.episodes:,} attempts, seed "
-            f"{m.seed}): APR {m.apr:.6g} 1/s, 95 % CI [{m.ci_low:.6g}, "
-            f"{m.ci_high:.6g}].",
+            f"Cross-check, Monte Carlo beside the answer ({m.distribution} times, "
+            f"{m.episodes:,} attempts, seed {m.seed}): APR {m.apr:.6g} 1/s, 95 % CI "
+            f"[{m.ci_low:.6g}, {m.ci_high:.6g}].",
         ]
     return lines
 

@@ -73,6 +73,9 @@ def variant_dict(result: VariantResult, *, with_generator: bool = False) -> dict
     out["success"] = result.success
     out["total_time"] = result.total_time
     out["semantics"] = result.semantics
+    out["method"] = result.method
+    out["method_detail"] = result.method_detail
+    out["apr_ci"] = list(result.apr_ci) if result.apr_ci is not None else None
     out["state_count"] = result.state_count
     if result.phase_notes:
         out["phase_notes"] = result.phase_notes

@@ -19,17 +19,20 @@ that never comes), int64 counts and dictionary-encoded text.
 from __future__ import annotations
 
 import importlib.util
+import math
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from collabassess.engine.concurrent import METHODS
 from collabassess.engine.evaluate import Evaluation, PlanEvaluation
 from collabassess.units import SECONDS_PER_HOUR
 
 __all__ = [
+    "CSV_CONCURRENT",
     "CSV_ECONOMICS",
     "CSV_MONTE_CARLO",
     "CSV_TAIL",
@@ -50,6 +53,9 @@ CSV_ECONOMICS = [
     "discounted_payback_periods",
 ]
 CSV_MONTE_CARLO = ["mc_apr", "mc_ci_low", "mc_ci_high"]
+#: Concurrent semantics: the product chain's size (0: none was built), the method, and the
+#: 95 % interval of a Monte Carlo APR (empty for exact answers).
+CSV_CONCURRENT = ["state_count", "method", "apr_low", "apr_high"]
 
 #: Arrow writes these magnitudes like repr (apart from integral values).
 _ARROW_LIKE_REPR = (1e-4, 1e10)
@@ -73,7 +79,7 @@ class CsvLayout:
         """The column names, in order."""
         names = ["task_plan", *self.factors, "apr", *CSV_TAIL]
         names += CSV_ECONOMICS if self.economics else []
-        names += ["state_count"] if self.concurrent else []
+        names += CSV_CONCURRENT if self.concurrent else []
         return names + (CSV_MONTE_CARLO if self.simulated else [])
 
     def header_line(self) -> str:
@@ -114,6 +120,10 @@ class _Columns:
     patterns: list[str]
     state_count: NDArray[np.int64] | None
     monte_carlo: list[NDArray[np.float64]]
+    #: Concurrent semantics: each variant's method (codes into ``methods``) and APR interval.
+    method_codes: NDArray[np.int64] | None = None
+    methods: tuple[str, ...] = METHODS
+    interval: list[NDArray[np.float64]] = field(default_factory=list)
 
 
 def _columns(plan: PlanEvaluation, layout: CsvLayout) -> _Columns:
@@ -137,16 +147,21 @@ def _columns(plan: PlanEvaluation, layout: CsvLayout) -> _Columns:
         for key in CSV_ECONOMICS:
             floats.append(plan.economics.get(key, np.full(n, np.nan)))
             names.append(key)
-    state_count = None
+    state_count, method_codes, interval = None, None, []
     if layout.concurrent:
-        state_count = np.array([c.chain.state_count for c in plan.concurrent or []], np.int64)
+        answers = plan.concurrent or []
+        state_count = np.array([a.state_count or 0 for a in answers], np.int64)
+        method_codes = np.array([METHODS.index(a.method) for a in answers], np.int64)
+        bounds = [a.apr_ci or (math.nan, math.nan) for a in answers]
+        interval = [np.array([b[0] for b in bounds]), np.array([b[1] for b in bounds])]
     simulated = []
     if layout.simulated and plan.monte_carlo is not None:
         for key in ("apr", "ci_low", "ci_high"):
             simulated.append(np.array([getattr(m, key) for m in plan.monte_carlo], float))
     return _Columns(
-        plan.plan_id, n, levels, floats, names, count, codes, patterns, state_count, simulated
-    )
+        plan.plan_id, n, levels, floats, names, count, codes, patterns, state_count, simulated,
+        method_codes, METHODS, interval,
+    )  # fmt: skip
 
 
 def _python_floats(values: NDArray[np.float64]) -> list[str]:
@@ -168,8 +183,10 @@ def _python_rows(c: _Columns) -> str:
     columns.append(list(map(str, c.subplans.tolist())))
     columns.append(np.array(c.patterns, dtype=object)[c.pattern_codes].tolist())
     columns += floats[4:]
-    if c.state_count is not None:
+    if c.state_count is not None and c.method_codes is not None:
         columns.append(list(map(str, c.state_count.tolist())))
+        columns.append(np.array(c.methods, dtype=object)[c.method_codes].tolist())
+        columns += [_python_floats(v) for v in c.interval]
     columns += [_python_floats(v) for v in c.monte_carlo]
     # Ids are restricted to letters, digits, '_' and '-', so no field needs quoting.
     return "".join(",".join(row) + "\n" for row in zip(*columns, strict=True))
@@ -273,8 +290,10 @@ def _arrow_text_columns(c: _Columns) -> list[Any]:
     columns.append(_numbers(c.subplans))
     columns.append(_dictionary(c.pattern_codes, c.patterns))
     columns += floats[4:]
-    if c.state_count is not None:
+    if c.state_count is not None and c.method_codes is not None:
         columns.append(_numbers(c.state_count))
+        columns.append(_dictionary(c.method_codes, list(c.methods)))
+        columns += [_arrow_floats(v) for v in c.interval]
     columns += [_arrow_floats(v) for v in c.monte_carlo]
     return columns
 
@@ -339,8 +358,10 @@ def record_batch(plan: PlanEvaluation, layout: CsvLayout) -> Any:
     floats = [_arrow_typed_floats(v) for v in c.floats]
     arrays += [*floats[:4], _numbers(c.subplans), _dictionary(c.pattern_codes, c.patterns)]
     arrays += floats[4:]
-    if c.state_count is not None:
+    if c.state_count is not None and c.method_codes is not None:
         arrays.append(_numbers(c.state_count))
+        arrays.append(_dictionary(c.method_codes, list(c.methods)))
+        arrays += [_arrow_typed_floats(v) for v in c.interval]
     arrays += [_arrow_typed_floats(v) for v in c.monte_carlo]
     return pa.RecordBatch.from_arrays(arrays, schema=parquet_schema(layout))
 
@@ -355,6 +376,8 @@ def parquet_schema(layout: CsvLayout) -> Any:
     fields += [pa.field(name, pa.float64()) for name in ("apr", *CSV_TAIL[:3])]
     fields += [pa.field("subplans", pa.int64()), pa.field("pattern", text)]
     fields += [pa.field(k, pa.float64()) for k in (CSV_ECONOMICS if layout.economics else [])]
-    fields += [pa.field("state_count", pa.int64())] if layout.concurrent else []
+    if layout.concurrent:
+        fields += [pa.field("state_count", pa.int64()), pa.field("method", text)]
+        fields += [pa.field(k, pa.float64()) for k in CSV_CONCURRENT[2:]]
     fields += [pa.field(k, pa.float64()) for k in (CSV_MONTE_CARLO if layout.simulated else [])]
     return pa.schema(fields)
