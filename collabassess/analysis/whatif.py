@@ -20,7 +20,8 @@ import math
 
 import numpy as np
 
-from collabassess.engine.concurrent import EvaluationOptions, solve_variant
+from collabassess.engine.concurrent import EvaluationOptions
+from collabassess.engine.methods import answer_variant, network_seed
 from collabassess.engine.select import SelectedVariant
 from collabassess.exception import AnalysisError
 from collabassess.markov.chain import apr_closed_form, attempt_time
@@ -123,6 +124,9 @@ class _ConcurrentWhatIf:
             if a != target
         )
         self.own = float(self.net.time[self.target])
+        # One Monte Carlo stream for every change tried (common random numbers), so
+        # that a simulated APR moves with the change, not with the noise.
+        self.seed = network_seed(options.seed, self.net)
         self.base = self.apr(0.0, self.r_j)
 
     def action_success(self, success: float) -> float:
@@ -145,7 +149,7 @@ class _ConcurrentWhatIf:
         time[self.target] = max(0.0, time[self.target] + dt)
         rate[self.target] = self.action_success(success)
         changed = dataclasses.replace(self.net, time=time, success=rate)
-        return solve_variant(changed, self.options.max_states).solution.apr
+        return answer_variant(changed, self.options, seed=self.seed).apr
 
     def breakeven(self, success: float) -> float:
         from scipy.optimize import brentq

@@ -298,7 +298,9 @@ def _per_variant(spec: Spec, plan: PlanEvaluation, answers: AnswerCache | None) 
                 answer = answers.get(key) if answers is not None else None
                 if answer is None:
                     answer = answer_variant(net, plan.options, where=_where(plan, int(row)))
-                if answers is not None:
+                if answers is not None and answer.solver != "product-chain":
+                    # Small chains are solved again in milliseconds; keeping their
+                    # states and pi for every variant of a sweep would cost memory.
                     answers[key] = answer
                 concurrent[row] = answer
                 plan.apr[row] = answer.apr

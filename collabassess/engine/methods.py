@@ -195,11 +195,14 @@ def answer_variant(
     *,
     where: str = "",
     progress: Callable[[int, int], None] | None = None,
+    seed: np.random.SeedSequence | None = None,
 ) -> ConcurrentAnswer:
     """The variant's APR under the concurrent semantics by ``options.method``.
 
     ``where`` (e.g. "task plan 'RD', variant SA on") names the variant in a
-    refusal.
+    refusal.  A Monte Carlo draws from ``seed`` when given (a what-if passes
+    one stream for every change it tries: common random numbers), else from
+    :func:`network_seed`.
 
     Raises
     ------
@@ -208,7 +211,7 @@ def answer_variant(
         of one part has more than ``max_states`` states.
     """
     model = time_model(net, options.distribution)
-    seed = network_seed(options.seed, net)
+    seed = seed if seed is not None else network_seed(options.seed, net)
     if options.method == "monte-carlo":
         return _monte_carlo(net, options, seed, _sampled(model, options), progress)
     if model == "deterministic":

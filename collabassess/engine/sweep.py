@@ -28,6 +28,7 @@ from collabassess.engine.concurrent import EvaluationOptions
 from collabassess.engine.evaluate import (
     Evaluation,
     PlanEvaluation,
+    AnswerCache,
     ShapeCache,
     evaluate_plan,
     plan_levels,
@@ -154,13 +155,21 @@ class ChunkWork:
     top: int
     renderer: ChunkRenderer | None = None
     shapes: ShapeCache = field(default_factory=dict)
+    #: Concurrent answers found so far (in this process): the variants shown at the end
+    #: are not answered a second time.
+    answers: AnswerCache = field(default_factory=dict)
 
     def evaluate(self, task: ChunkTask) -> PlanEvaluation:
         """The chunk's variants, evaluated."""
         plan = self.plans[task.plan_index]
         rows = plan.selection.rows(task.start, task.stop)
         return evaluate_plan(
-            self.spec, plan.plan_id, options=self.options, rows=rows, shapes=self.shapes
+            self.spec,
+            plan.plan_id,
+            options=self.options,
+            rows=rows,
+            shapes=self.shapes,
+            answers=self.answers,
         )
 
     def __call__(self, task: ChunkTask) -> ChunkOutcome:
@@ -271,7 +280,12 @@ def sweep_spec(
             sink(outcome.payload)
     shown = [
         evaluate_plan(
-            spec, p.plan_id, options=options, rows=np.sort(t.best.ids), shapes=work.shapes
+            spec,
+            p.plan_id,
+            options=options,
+            rows=np.sort(t.best.ids),
+            shapes=work.shapes,
+            answers=work.answers,
         )
         for p, t in zip(plans, tallies, strict=True)
     ]

@@ -28,7 +28,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from collabassess.engine.concurrent import EvaluationOptions, solve_variant, timed_network
+from collabassess.engine.concurrent import EvaluationOptions, timed_network
+from collabassess.engine.methods import answer_variant
 from collabassess.exception import AnalysisError
 from collabassess.markov.chain import apr_closed_form
 from collabassess.plan.reduce import Reduction, segment_information
@@ -143,7 +144,7 @@ def apr_draws(
             troubleshooting,
             options.cv,
         )
-        out[k] = solve_variant(net, options.max_states).solution.apr
+        out[k] = answer_variant(net, options).apr
     return out
 
 
