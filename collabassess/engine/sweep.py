@@ -26,9 +26,9 @@ from numpy.typing import NDArray
 
 from collabassess.engine.concurrent import EvaluationOptions
 from collabassess.engine.evaluate import (
+    AnswerCache,
     Evaluation,
     PlanEvaluation,
-    AnswerCache,
     ShapeCache,
     evaluate_plan,
     plan_levels,
