@@ -21,7 +21,6 @@ from collabassess.markov.concurrent import (
     build_chain,
     count_states,
     network_from_lists,
-    phases_for,
     solve_chain,
     solve_chain_explicit,
 )
@@ -135,11 +134,14 @@ def test_state_count_is_exact_and_the_limit_refuses_before_building() -> None:
         build_chain(fig34(1.0), max_states=10)
 
 
-def test_phases_round_and_refuse_non_positive_cv() -> None:
-    assert phases_for(np.array([1.0, 0.5, 0.3, 0.01, 3.0])).tolist() == [1, 4, 11, 10000, 1]
+def test_networks_refuse_a_non_positive_cv_and_count_the_phases_of_the_fit() -> None:
+    net = network_from_lists(
+        list("ABCDE"), [()] * 5, [1.0] * 5, [1] * 5, [False] * 5, [1.0, 0.5, 0.3, 0.01, 3.0], 1, 1
+    )
+    assert net.phases.tolist() == [1, 4, 12, 10000, 2]  # ceil(1 / cv^2) below 1, 2 above
     for bad in (0.0, -1.0, math.nan, math.inf):
         with pytest.raises(ChainError):
-            phases_for(np.array([bad]))
+            network_from_lists(["A"], [()], [1.0], [1], [False], [bad], 1.0, 1.0)
 
 
 def test_zero_time_actions_complete_at_once() -> None:

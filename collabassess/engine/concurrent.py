@@ -16,7 +16,6 @@ import zlib
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
 from collabassess.economics.cashflow import EconomicInputs, cash_flow_per_second
 from collabassess.exception import ChainError
@@ -26,10 +25,10 @@ from collabassess.markov.concurrent import (
     ChainSolution,
     ConcurrentChain,
     build_chain,
-    phases_for,
     solve_chain,
 )
 from collabassess.markov.montecarlo import MonteCarloResult, TimedNetwork, simulate_attempts
+from collabassess.markov.phasetype import Coxian, fit_many
 from collabassess.plan.reduce import Reduction, action_order
 from collabassess.taskspec.models import SpecModel
 
@@ -52,8 +51,9 @@ class EvaluationOptions:
     """How variants are evaluated.
 
     ``semantics`` "thesis" (the chain of equivalent sub-plans) or "concurrent"
-    (every action, Erlang times); ``cv`` replaces every action's coefficient
-    of variation; ``max_states`` bounds the concurrent chain; with
+    (every action, phase-type times with each action's mean and cv); ``cv``
+    replaces every action's coefficient of variation; ``max_states`` bounds
+    the concurrent chain; with
     ``monte_carlo`` episodes, every variant is also simulated (concurrent
     semantics, ``distribution`` of times, seeded by ``seed``).
     """
@@ -115,7 +115,7 @@ def timed_network(
 
 @dataclass(frozen=True)
 class ConcurrentVariant:
-    """One variant's concurrent chain, its solution, and how its cvs became phases."""
+    """One variant's concurrent chain, its solution, and notes on the phase-type fits."""
 
     network: ActionNetwork
     chain: ConcurrentChain
@@ -123,14 +123,19 @@ class ConcurrentVariant:
     phase_notes: list[str]
 
 
-def _phase_notes(net: TimedNetwork, phases: NDArray[np.int64]) -> list[str]:
+def _phase_notes(net: TimedNetwork, fits: tuple[Coxian, ...]) -> list[str]:
+    """A note for every timed action whose fit is not plain Erlang (exact mean and cv)."""
     notes = []
-    for action, cv, k, t in zip(net.actions, net.cv, phases, net.time, strict=True):
-        exact = 1.0 / np.sqrt(k)
-        if t > 0 and abs(exact - cv) > 1e-9 * cv:
-            notes.append(
-                f"{action}: cv {cv:g} -> {k} Erlang phase{'s' if k > 1 else ''} (cv {exact:.4g})"
-            )
+    for action, cv, fit, t in zip(net.actions, net.cv, fits, net.time, strict=True):
+        k = fit.phase_count
+        if t <= 0 or abs(1.0 / np.sqrt(k) - cv) <= 1e-9 * cv:
+            continue
+        shape = (
+            "a Coxian of 2 phases (balanced-means hyperexponential)"
+            if cv > 1
+            else f"{k} phases (a mixture of Erlang {k - 1} and Erlang {k})"
+        )
+        notes.append(f"{action}: cv {cv:g} -> {shape}, with the same mean and cv")
     return notes
 
 
@@ -151,19 +156,19 @@ def solve_variant(net: TimedNetwork, max_states: int = DEFAULT_MAX_STATES) -> Co
             "the deterministic distribution"
         )
     positive = np.where(net.cv > 0, net.cv, 1.0)
-    phases = phases_for(positive)
+    fits = fit_many(np.where(net.time > 0, net.time, 0.0), positive)
     network = ActionNetwork(
         net.actions,
         net.predecessors,
         net.time,
         net.success,
         net.detection,
-        phases,
+        fits,
         net.setup_time,
         net.troubleshooting_time,
     )
     chain = build_chain(network, max_states)
-    return ConcurrentVariant(network, chain, solve_chain(chain), _phase_notes(net, phases))
+    return ConcurrentVariant(network, chain, solve_chain(chain), _phase_notes(net, fits))
 
 
 def variant_seed(seed: int, task_plan: str, variant: dict[str, bool]) -> np.random.SeedSequence:

@@ -5,12 +5,15 @@ the set D of completed actions (closed under predecessors) together with the
 phase of every action that has started; an action starts as soon as all its
 predecessors are in D, so the started actions are exactly the enabled ones.
 
-An action with mean time t and coefficient of variation cv takes an Erlang
-time with k = round(1 / cv^2) phases (at least 1), each at rate k / t, so its
-mean is t and its cv is 1 / sqrt(k).  A detection action that completes
-succeeds with its success rate r; otherwise the episode aborts at once:
+An action with mean time t and coefficient of variation cv takes a Coxian
+phase-type time with exactly that mean and cv
+(:func:`~collabassess.markov.phasetype.fit_two_moments`): in phase j it goes
+on to phase j + 1 at rate lambda_j c_j and completes at rate
+lambda_j (1 - c_j) (from its last phase at lambda_{n-1}).  A detection action
+that completes succeeds with its success rate r; otherwise the episode aborts
+at once:
 
-    running --(k/t) (1 - r)--> troubleshooting --(1/tR)--> setup --(1/t0)--> D = {}
+    running --lambda_j (1 - c_j) (1 - r)--> troubleshooting --(1/tR)--> setup --(1/t0)--> D = {}
 
 When the last action completes a good product leaves and the next episode
 starts at D = {} without setup.  Actions with zero time complete at the
@@ -41,6 +44,7 @@ from numpy.typing import NDArray
 from collabassess.exception import ChainError
 from collabassess.markov.chain import stationary_explicit
 from collabassess.markov.limits import DEFAULT_MAX_STATES
+from collabassess.markov.phasetype import Coxian, fit_many
 
 if TYPE_CHECKING:  # scipy is imported where a chain is built (0.3 s the thesis path skips)
     from scipy import sparse
@@ -52,7 +56,7 @@ __all__ = [
     "StateSpaceTooLarge",
     "build_chain",
     "count_states",
-    "phases_for",
+    "network_from_lists",
     "solve_chain",
     "solve_chain_explicit",
 ]
@@ -68,29 +72,16 @@ class StateSpaceTooLarge(ChainError):
     """The concurrent chain has more reachable states than allowed."""
 
 
-def phases_for(cv: NDArray[np.float64]) -> NDArray[np.int64]:
-    """Erlang phases k = round(1 / cv^2), at least 1, for coefficients of variation cv > 0.
-
-    Examples
-    --------
-    >>> phases_for(np.array([1.0, 0.5, 0.3, 2.0])).tolist()
-    [1, 4, 11, 1]
-    """
-    cv = np.asarray(cv, dtype=float)
-    if np.any(~np.isfinite(cv)) or np.any(cv <= 0):
-        raise ChainError("every coefficient of variation must be finite and > 0")
-    with np.errstate(over="ignore"):
-        inverse = 1.0 / cv**2
-    return np.maximum(1, np.round(np.minimum(inverse, 2**40))).astype(np.int64)
-
-
 @dataclass(frozen=True)
 class ActionNetwork:
     """A plan's actions as a DAG with their information.
 
     ``predecessors[i]`` are the indices of the actions that action i waits
     for (its lane predecessors, and all members of a coordination product
-    that a lane predecessor belongs to).  Times in s.
+    that a lane predecessor belongs to).  Times in s.  ``phase_types[i]`` is
+    the Coxian time of action i: its mean must equal ``time[i]`` (relative
+    1e-9), and a zero-time action carries
+    :data:`~collabassess.markov.phasetype.INSTANT`.
     """
 
     actions: tuple[str, ...]
@@ -98,9 +89,14 @@ class ActionNetwork:
     time: NDArray[np.float64]
     success: NDArray[np.float64]
     detection: NDArray[np.bool_]
-    phases: NDArray[np.int64]
+    phase_types: tuple[Coxian, ...]
     setup_time: float
     troubleshooting_time: float
+
+    @property
+    def phases(self) -> NDArray[np.int64]:
+        """The phase count of every action, shape (n,)."""
+        return np.array([c.phase_count for c in self.phase_types], dtype=np.int64)
 
     def __post_init__(self) -> None:
         n = len(self.actions)
@@ -110,12 +106,15 @@ class ActionNetwork:
             ("time", self.time),
             ("success", self.success),
             ("detection", self.detection),
-            ("phases", self.phases),
         ):
             if np.shape(values) != (n,):
                 raise ChainError(f"{name} must have shape ({n},), got {np.shape(values)}")
-        if len(self.predecessors) != n:
-            raise ChainError(f"predecessors must list {n} actions, got {len(self.predecessors)}")
+        for label, listed in (
+            ("predecessors", self.predecessors),
+            ("phase_types", self.phase_types),
+        ):
+            if len(listed) != n:
+                raise ChainError(f"{label} must list {n} actions, got {len(listed)}")
         if np.any(~np.isfinite(self.time)) or np.any(self.time < 0):
             raise ChainError("every action time must be finite and >= 0 s")
         if not np.any(self.time > 0):
@@ -131,6 +130,17 @@ class ActionNetwork:
         ):
             if not np.isfinite(value) or value <= 0:
                 raise ChainError(f"the {label} must be finite and > 0 s, got {value!r}")
+        self._check_phase_types()
+
+    def _check_phase_types(self) -> None:
+        for name, t, fit in zip(self.actions, self.time, self.phase_types, strict=True):
+            if not isinstance(fit, Coxian):
+                raise ChainError(f"{name}: phase_types must hold Coxian times")
+            mean = fit.mean()
+            if abs(mean - t) > 1e-9 * t or (t == 0) != (mean == 0):
+                raise ChainError(
+                    f"{name}: its phase-type time has mean {mean!r} s but its time is {t!r} s"
+                )
 
 
 @dataclass(frozen=True)
@@ -179,9 +189,11 @@ class _Builder:
         self.all_done = (1 << self.n) - 1
         self.pred_mask = [sum(1 << p for p in preds) for preds in net.predecessors]
         self.instant = [bool(t == 0) for t in net.time]
-        self.rate = [
-            float(k / t) if t > 0 else 0.0 for k, t in zip(net.phases, net.time, strict=True)
-        ]
+        #: Per action and phase: the exit rate lambda_j, and its split into going on / completing.
+        self.rate = [fit.rates.tolist() for fit in net.phase_types]
+        self.advance = [fit.advance_rates().tolist() for fit in net.phase_types]
+        self.finish = [fit.completion_rates().tolist() for fit in net.phase_types]
+        self.phase_count = [fit.phase_count for fit in net.phase_types]
         self.detection_index = {
             a: d for d, a in enumerate(i for i in range(self.n) if net.detection[i])
         }
@@ -207,7 +219,7 @@ class _Builder:
             if len(self.index) + 2 > self.max_states:
                 raise StateSpaceTooLarge(
                     f"the concurrent chain has more than {self.max_states:,} states; raise "
-                    "max_states, use fewer Erlang phases (a larger cv), or estimate the APR by "
+                    "max_states, use fewer phases (a larger cv), or estimate the APR by "
                     "Monte Carlo, which has no state limit"
                 )
             found = self.index[state] = len(self.order)
@@ -264,15 +276,31 @@ class _Builder:
         running = dict(zip(self.enabled(done), phase_values, strict=True))
         events: list[tuple[float, Outcome]] = []
         for i, phase in running.items():
-            rate = self.rate[i]
-            if phase + 1 < self.net.phases[i]:
+            if phase + 1 < self.phase_count[i] and self.advance[i][phase] > 0:
                 advanced = dict(running)
                 advanced[i] = phase + 1
                 target = (done, tuple(advanced[j] for j in sorted(advanced)))
-                events.append((rate, (1.0, target, 0, -1)))
-            else:
+                events.append((self.advance[i][phase], (1.0, target, 0, -1)))
+            rate = self.finish[i][phase]
+            if rate > 0:
                 events += [(rate, outcome) for outcome in self.complete(done, running, i, 1.0)]
         return events
+
+    def exit_rate(self, state: State) -> float:
+        """The total rate out of a running state: sum of lambda_j over the running actions."""
+        done, phase_values = state
+        return math.fsum(
+            self.rate[i][phase] for i, phase in zip(self.enabled(done), phase_values, strict=True)
+        )
+
+    def level(self, state: State) -> int:
+        """Phases passed: n_i per completed action plus the phase of each running one.
+
+        Every transition inside an attempt raises it (going on by 1, completing
+        from phase j by n_i - j), so ordering states by level is topological.
+        """
+        done, phase_values = state
+        return sum(self.phase_count[i] for i in range(self.n) if done >> i & 1) + sum(phase_values)
 
 
 class _Names(Sequence[str]):
@@ -292,7 +320,7 @@ class _Names(Sequence[str]):
         completed = [net.actions[i] for i in range(builder.n) if done >> i & 1]
         running = []
         for i, phase in zip(builder.enabled(done), phase_values, strict=True):
-            k = int(net.phases[i])
+            k = builder.phase_count[i]
             running.append(net.actions[i] if k == 1 else f"{net.actions[i]} {phase + 1}/{k}")
         return f"done{{{','.join(completed)}}} running{{{', '.join(running)}}}"
 
@@ -323,13 +351,21 @@ class _Triplets:
         self.cols.append(col)
         self.values.append(value)
 
-    def matrix(self, shape: tuple[int, int]) -> sparse.csr_matrix:
+    def matrix(
+        self,
+        shape: tuple[int, int],
+        rows: NDArray[np.int64] | None = None,
+        cols: NDArray[np.int64] | None = None,
+    ) -> sparse.csr_matrix:
+        """The matrix, with row i moved to ``rows[i]`` and column j to ``cols[j]`` if given."""
         from scipy import sparse
 
+        row = np.array(self.rows, dtype=np.int64)
+        col = np.array(self.cols, dtype=np.int64)
         return sparse.csr_matrix(
             (
                 np.array(self.values, dtype=float),
-                (np.array(self.rows, dtype=np.int64), np.array(self.cols, dtype=np.int64)),
+                (row if rows is None else rows[row], col if cols is None else cols[col]),
             ),
             shape=shape,
         )
@@ -388,9 +424,10 @@ def build_chain(net: ActionNetwork, max_states: int = DEFAULT_MAX_STATES) -> Con
     """Enumerate the reachable states of the concurrent semantics and their rates.
 
     State 0 is setup, state 1 troubleshooting, the others running states in
-    breadth-first order from the start of an episode.  Every transition
-    inside an attempt completes one more Erlang phase, so that order is
-    topological for the attempt graph (used by :func:`solve_chain`).
+    order of :meth:`_Builder.level` (phases passed; breadth-first order from
+    the start of an episode among equal levels).  Every transition inside an
+    attempt raises the level, so that order is topological for the attempt
+    graph (used by :func:`solve_chain`).
 
     Raises
     ------
@@ -401,7 +438,7 @@ def build_chain(net: ActionNetwork, max_states: int = DEFAULT_MAX_STATES) -> Con
     if expected > max_states:
         raise StateSpaceTooLarge(
             f"the concurrent chain would have more than {max_states:,} states; raise "
-            "max_states, use fewer Erlang phases (a larger cv), or estimate the APR by Monte "
+            "max_states, use fewer phases (a larger cv), or estimate the APR by Monte "
             "Carlo, which has no state limit"
         )
     builder = _Builder(net, max_states)
@@ -424,11 +461,24 @@ def build_chain(net: ActionNetwork, max_states: int = DEFAULT_MAX_STATES) -> Con
     k = 0
     while k < len(builder.order):
         state = builder.order[k]
-        exit_rates.append(sum(builder.rate[i] for i in builder.enabled(state[0])))
+        exit_rates.append(builder.exit_rate(state))
         for rate, outcome in builder.transitions(state):
             _record(edges, k + offset, rate, outcome, column(outcome[1]))
         k += 1
     return _assemble(net, builder, edges, np.asarray(exit_rates))
+
+
+def _level_order(builder: _Builder) -> NDArray[np.int64]:
+    """new[s]: the index of state s once the running states are sorted by level (stable).
+
+    Reorders ``builder.order`` to match; setup (0) and troubleshooting (1) stay.
+    """
+    levels = np.array([builder.level(state) for state in builder.order], dtype=np.int64)
+    order = np.argsort(levels, kind="stable")
+    new = np.arange(len(order) + 2, dtype=np.int64)
+    new[order + 2] = np.arange(2, len(order) + 2)
+    builder.order[:] = [builder.order[k] for k in order.tolist()]
+    return new
 
 
 def _assemble(
@@ -437,17 +487,20 @@ def _assemble(
     from scipy import sparse
 
     n = len(builder.order) + 2
-    off = edges.generator.matrix((n, n))
+    new = _level_order(builder)
+    off = edges.generator.matrix((n, n), new, new)
     off.setdiag(0.0)  # a product that restarts in the same state is a self-loop
     off.eliminate_zeros()
     q = (off - sparse.diags(np.asarray(off.sum(axis=1)).ravel())).tocsr()
     detections = tuple(net.actions[i] for i in range(builder.n) if net.detection[i])
     completion = np.zeros(n)
     for state, value in edges.completion.items():
-        completion[state] = value
+        completion[new[state]] = value
     start = np.zeros(n)
     for state, value in edges.start.items():
-        start[state] = value
+        start[new[state]] = value
+    moved_exit_rates = np.empty(n)
+    moved_exit_rates[new] = exit_rates
     start_failure = np.zeros(len(detections))
     for d, value in edges.start_failure.items():
         start_failure[d] = value
@@ -455,12 +508,12 @@ def _assemble(
         _Names(net, builder),
         q,
         completion,
-        edges.failures.matrix((n, len(detections))),
+        edges.failures.matrix((n, len(detections)), new),
         detections,
         0,
         1,
-        edges.forward.matrix((n, n)),
-        exit_rates,
+        edges.forward.matrix((n, n), new, new),
+        moved_exit_rates,
         start,
         start_failure,
         net.setup_time,
@@ -581,14 +634,19 @@ def network_from_lists(
     setup_time: float,
     troubleshooting_time: float,
 ) -> ActionNetwork:
-    """An :class:`ActionNetwork` from plain lists, with Erlang phases from the cvs."""
+    """An :class:`ActionNetwork` from plain lists, each time fitted exactly to its mean and cv.
+
+    The fits are :func:`~collabassess.markov.phasetype.fit_many` (mean and cv
+    matched exactly; a zero time is instant, whatever its cv).
+    """
+    time_a = np.asarray(time, dtype=float)
     return ActionNetwork(
         tuple(actions),
         tuple(tuple(p) for p in predecessors),
-        np.asarray(time, dtype=float),
+        time_a,
         np.asarray(success, dtype=float),
         np.asarray(detection, dtype=bool),
-        phases_for(np.asarray(cv, dtype=float)),
+        fit_many(np.where(time_a > 0, time_a, 0.0), np.asarray(cv, dtype=float)),
         float(setup_time),
         float(troubleshooting_time),
     )
