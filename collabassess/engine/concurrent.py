@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
+from numpy.typing import NDArray
 
 from collabassess.economics.cashflow import EconomicInputs, cash_flow_per_second
 from collabassess.exception import ChainError
