@@ -2,40 +2,76 @@
 
 Attempts are simulated in vectorised chunks: every action starts when its
 predecessors have finished (``finish_i = max(finish_p) + duration_i``), each
-detection action fails with probability 1 - r, and the attempt ends at the
+detection action d fails with probability 1 - r_d, and the attempt ends at the
 first failing detection action (then troubleshooting and setup follow) or
-when the last action finishes (a good product).  The attempts are the
-renewal cycles of the process, so
+when the last action finishes (a good product).  The checks are met in the
+order of their completion times; ties (zero-time actions, deterministic
+times) are broken in topological order, which changes no time, only which
+check a failure is charged to.  The attempts are the renewal cycles of the
+process, so with y = 1 for a good product and x the cycle time (s),
 
-    APR = sum(good) / sum(cycle time),
+    APR = sum(y) / sum(x),    phi_d = sum(f_d) / sum(x),
 
-with a 95 % confidence interval from the delta method for this ratio
-estimator.  Chunks of attempts have their own seeds spawned from one seed,
-so the result does not depend on how the chunks are scheduled.
+f_d = 1 when the attempt fails first at d (phi_d is d's failure flow, 1/s),
+each with a 95 % confidence interval from the delta method for a ratio
+estimator (:class:`RatioSums`).  Setup and troubleshooting run alone after a
+failed attempt and add to its cycle time, so they enter by their means
+t0 + tR (replacing an independent additive term by its mean keeps E[x] and
+removes its variance).
+
+Two estimators share one kernel, both unbiased for the same E[y], E[f_d], E[x]:
+
+* ``"crude"``: each check's success is drawn; y and f_d are 0/1.
+* ``"conditional"``: the successes are averaged out given the drawn times.
+  With the fallible checks met in the order j = 1..m of that attempt,
+  q_j = prod_{i<j} r_i (1 - r_j) is the chance of failing first at j, and
+
+      y = S = prod_d r_d,   f_j = q_j,   x = sum_j q_j (C_j + tR + t0) + S C_end,
+
+  C_j the completion time of check j and C_end that of the last action.
+  y is then a constant and only the times vary, so far fewer attempts reach a
+  given precision; with deterministic times x is exact in one attempt.
+
+Chunk i of attempts always draws from the seed sequence's child i, so a
+result does not depend on how the chunks are scheduled (runner, processes,
+machines with the same numpy build) or on the chunks before it.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
 from collabassess.exception import ChainError
+from collabassess.parallel import Runner
 
 __all__ = [
     "CHUNK_EPISODES",
     "DISTRIBUTIONS",
+    "ESTIMATORS",
+    "Z95",
+    "ChunkWork",
     "MonteCarloResult",
+    "RatioSums",
     "TimedNetwork",
+    "check_options",
+    "chunk_seed",
     "draw_times",
+    "merge_all",
     "ratio_interval",
+    "root_seed",
+    "run_chunks",
     "simulate_attempts",
+    "simulate_chunk",
+    "summarise",
 ]
 
 DISTRIBUTIONS = ("gamma", "lognormal", "deterministic")
+ESTIMATORS = ("crude", "conditional")
 #: Attempts simulated per chunk (and per spawned seed).
 CHUNK_EPISODES = 65_536
 Z95 = 1.959963984540054
@@ -61,18 +97,81 @@ class TimedNetwork:
             if any(p >= i for p in preds):
                 raise ChainError("actions must be listed in topological order")
 
+    @property
+    def detection_actions(self) -> tuple[str, ...]:
+        """The detection actions' names, in topological order."""
+        return tuple(a for a, d in zip(self.actions, self.detection, strict=True) if d)
+
 
 @dataclass(frozen=True)
 class MonteCarloResult:
-    """APR (1/s) estimated from simulated attempts, with its 95 % confidence interval."""
+    """APR (1/s) estimated from simulated attempts, with its 95 % confidence interval.
+
+    ``good`` is the number of good products (``"crude"``) or its expectation
+    given the drawn times (``"conditional"``); ``failures[d]`` likewise for
+    the attempts that failed first at ``detection_actions[d]``, whose failure
+    flow ``failure_flows[d]`` = failures / total_time (1/s) has the interval
+    [``failure_low[d]``, ``failure_high[d]``].  ``precision_reached`` is the
+    relative half-width (ci_high - ci_low) / (2 apr); ``stopped_by`` is
+    "episodes" (a fixed count), "precision", "max_episodes" or "time_budget".
+    """
 
     distribution: str
     episodes: int
     apr: float
     ci_low: float
     ci_high: float
-    good: int
+    good: float
     seed: int
+    estimator: str = "crude"
+    total_time: float = math.nan
+    precision_target: float | None = None
+    precision_reached: float = math.inf
+    stopped_by: str = "episodes"
+    chunks: int = 0
+    detection_actions: tuple[str, ...] = ()
+    failures: tuple[float, ...] = ()
+    failure_flows: tuple[float, ...] = ()
+    failure_low: tuple[float, ...] = ()
+    failure_high: tuple[float, ...] = ()
+
+
+def check_options(distribution: str, estimator: str = "crude") -> None:
+    """Raise :class:`ChainError` for an unknown distribution or estimator."""
+    _check_distribution(distribution)
+    _check_estimator(estimator)
+
+
+def _check_distribution(distribution: str) -> None:
+    if distribution not in DISTRIBUTIONS:
+        raise ChainError(f"distribution={distribution!r} is not one of " + ", ".join(DISTRIBUTIONS))
+
+
+def _check_estimator(estimator: str) -> None:
+    if estimator not in ESTIMATORS:
+        raise ChainError(f"estimator={estimator!r} is not one of " + ", ".join(ESTIMATORS))
+
+
+def _is_random(mean: float, cv: float, distribution: str) -> bool:
+    return mean > 0 and cv > 0 and distribution != "deterministic"
+
+
+def _draw_into(
+    rng: np.random.Generator, out: NDArray[np.float64], mean: float, cv: float, distribution: str
+) -> None:
+    """Fill ``out`` with times of the given mean and cv (see :func:`draw_times`)."""
+    if not _is_random(mean, cv, distribution):
+        out.fill(mean)
+    elif distribution == "gamma":
+        shape = 1.0 / cv**2
+        rng.standard_gamma(shape, out=out)
+        out *= mean / shape
+    else:
+        sigma2 = math.log1p(cv**2)
+        rng.standard_normal(out=out)
+        out *= math.sqrt(sigma2)
+        out += math.log(mean) - sigma2 / 2
+        np.exp(out, out=out)
 
 
 def draw_times(
@@ -80,40 +179,88 @@ def draw_times(
 ) -> NDArray[np.float64]:
     """``size`` times with the given mean (s) and coefficient of variation.
 
-    gamma: shape 1/cv^2, scale mean cv^2; lognormal: sigma^2 = ln(1 + cv^2),
-    mu = ln(mean) - sigma^2 / 2; deterministic, or cv = 0, or mean = 0: the mean.
+    gamma: shape k = 1/cv^2, scale mean/k; lognormal: sigma^2 = ln(1 + cv^2),
+    mu = ln(mean) - sigma^2 / 2; deterministic, or cv <= 0, or mean <= 0:
+    exactly the mean, and no draw from ``rng``.  So each action of a network
+    is drawn by its own cv: one with cv 0 (``time_sd: 0``) keeps its mean
+    whatever the distribution of the others.
     """
-    if distribution not in DISTRIBUTIONS:
-        raise ChainError(f"distribution={distribution!r} is not one of " + ", ".join(DISTRIBUTIONS))
-    if mean <= 0 or cv <= 0 or distribution == "deterministic":
-        return np.full(size, float(mean))
-    if distribution == "gamma":
-        shape = 1.0 / cv**2
-        return rng.gamma(shape, mean / shape, size)
-    sigma2 = math.log1p(cv**2)
-    return rng.lognormal(math.log(mean) - sigma2 / 2, math.sqrt(sigma2), size)
+    _check_distribution(distribution)
+    out = np.empty(size)
+    _draw_into(rng, out, float(mean), float(cv), distribution)
+    return out
 
 
-def _chunk(
-    net: TimedNetwork, rng: np.random.Generator, size: int, distribution: str
-) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
-    """Cycle times (s) and good-product flags of ``size`` attempts."""
-    finish = np.empty((size, len(net.actions)))
-    fail_time = np.full(size, np.inf)
-    for i, preds in enumerate(net.predecessors):
-        start = finish[:, list(preds)].max(axis=1) if preds else 0.0
-        finish[:, i] = start + draw_times(
-            rng, float(net.time[i]), float(net.cv[i]), size, distribution
+@dataclass(frozen=True)
+class RatioSums:
+    """Running statistics of k numerators y and one denominator x over n episodes.
+
+    Held as the totals sum(x), sum(y) and the centred (co)moments
+    M2x = sum (x - xbar)^2, M2y = sum (y - ybar)^2, Cxy = sum (y - ybar)(x - xbar):
+    the five power sums sum y, sum x, sum y^2, sum x^2, sum xy in a form that
+    does not cancel.  Two sets merge exactly (Chan et al.): with
+    delta = mean_b - mean_a, M2 = M2_a + M2_b + delta^2 n_a n_b / n, likewise
+    Cxy with delta_x delta_y, so memory is O(k) whatever n.
+    """
+
+    count: int
+    total_x: float
+    total_y: NDArray[np.float64]
+    m2_x: float
+    m2_y: NDArray[np.float64]
+    c_xy: NDArray[np.float64]
+
+    @classmethod
+    def of(cls, y: NDArray[np.float64], x: NDArray[np.float64]) -> RatioSums:
+        """The statistics of ``y`` (k x n, or n) and ``x`` (n)."""
+        y2 = np.atleast_2d(np.asarray(y, dtype=float))
+        x1 = np.asarray(x, dtype=float)
+        n = len(x1)
+        total_x = float(x1.sum())
+        dx = x1 - total_x / n
+        total_y = y2.sum(axis=1)
+        dy = y2 - (total_y / n)[:, None]
+        return cls(
+            n,
+            total_x,
+            total_y,
+            float((dx * dx).sum()),
+            (dy * dy).sum(axis=1),
+            (dy * dx).sum(axis=1),
         )
-        if net.detection[i]:
-            failed = rng.random(size) >= net.success[i]
-            fail_time = np.where(failed, np.minimum(fail_time, finish[:, i]), fail_time)
-    good = ~np.isfinite(fail_time)
-    attempt = np.where(good, finish.max(axis=1), fail_time)
-    recovery = draw_times(
-        rng, net.troubleshooting_time, net.troubleshooting_cv, size, distribution
-    ) + draw_times(rng, net.setup_time, net.setup_cv, size, distribution)
-    return attempt + np.where(good, 0.0, recovery), good
+
+    def merge(self, other: RatioSums) -> RatioSums:
+        """The statistics of both sets of episodes (exact up to rounding)."""
+        na, nb = self.count, other.count
+        n = na + nb
+        weight = na * nb / n
+        delta_x = other.total_x / nb - self.total_x / na
+        delta_y = other.total_y / nb - self.total_y / na
+        return RatioSums(
+            n,
+            self.total_x + other.total_x,
+            self.total_y + other.total_y,
+            self.m2_x + other.m2_x + delta_x**2 * weight,
+            self.m2_y + other.m2_y + delta_y**2 * weight,
+            self.c_xy + other.c_xy + delta_x * delta_y * weight,
+        )
+
+    def interval(
+        self, z: float = Z95
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Ratios R_k = sum y_k / sum x and their delta-method intervals R_k +- z se_k.
+
+        The residuals e = y - R x have mean 0, so their sample variance is
+        s^2 = (M2y - 2 R Cxy + R^2 M2x) / (n - 1) and se = s sqrt(n) / sum x.
+        With n < 2 the interval is (-inf, inf).
+        """
+        rate = self.total_y / self.total_x
+        if self.count < 2:
+            return rate, np.full_like(rate, -np.inf), np.full_like(rate, np.inf)
+        residual = self.m2_y - 2 * rate * self.c_xy + rate**2 * self.m2_x
+        se = np.sqrt(np.maximum(residual, 0.0) / (self.count - 1)) * math.sqrt(self.count)
+        se /= self.total_x
+        return rate, rate - z * se, rate + z * se
 
 
 def ratio_interval(
@@ -122,7 +269,8 @@ def ratio_interval(
     """sum(good) / sum(time) over episodes with a delta-method 95 % interval.
 
     The variance of the ratio estimator R = sum y / sum x is estimated from
-    the residuals y - R x: se = sd(y - R x) sqrt(n) / sum(x).
+    the residuals y - R x: se = sd(y - R x) sqrt(n) / sum(x).  The same
+    interval from running sums is :meth:`RatioSums.interval`.
     """
     y = np.asarray(good, dtype=float)
     x = np.asarray(elapsed, dtype=float)
@@ -134,37 +282,280 @@ def ratio_interval(
     return rate, rate - Z95 * se, rate + Z95 * se
 
 
+@dataclass(frozen=True)
+class _Layout:
+    """What the kernel needs of a network, worked out once per chunk.
+
+    ``checks`` are the detection actions with r < 1 (the others never fail),
+    ``slots`` their rows among all detection actions, ``ancestors_r[j]`` the
+    product of r over the checks that precede check j in the DAG (always met
+    before it), and ``unrelated[j]`` the checks neither before nor after j,
+    whose order against j depends on the drawn times.
+    """
+
+    checks: tuple[int, ...]
+    slots: tuple[int, ...]
+    r: tuple[float, ...]
+    ancestors_r: tuple[float, ...]
+    unrelated: tuple[tuple[int, ...], ...]
+    sinks: tuple[int, ...]
+    detections: int
+
+
+def _layout(net: TimedNetwork) -> _Layout:
+    n = len(net.actions)
+    ancestors = [0] * n
+    for i, preds in enumerate(net.predecessors):
+        for p in preds:
+            ancestors[i] |= ancestors[p] | 1 << p
+    has_successor = {p for preds in net.predecessors for p in preds}
+    detections = [i for i in range(n) if net.detection[i]]
+    slots = tuple(s for s, i in enumerate(detections) if net.success[i] < 1)
+    checks = tuple(detections[s] for s in slots)
+    r = tuple(float(net.success[i]) for i in checks)
+    related = [
+        [bool(ancestors[j] >> i & 1 or ancestors[i] >> j & 1) for i in checks] for j in checks
+    ]
+    return _Layout(
+        checks,
+        slots,
+        r,
+        tuple(
+            math.prod(r[b] for b, i in enumerate(checks) if ancestors[j] >> i & 1) for j in checks
+        ),
+        tuple(
+            tuple(b for b in range(len(checks)) if b != a and not related[a][b])
+            for a in range(len(checks))
+        ),
+        tuple(i for i in range(n) if i not in has_successor),
+        len(detections),
+    )
+
+
+def _finish_times(
+    net: TimedNetwork, rng: np.random.Generator, size: int, distribution: str
+) -> NDArray[np.float64]:
+    """Completion times (s), one row per action: finish_i = max(finish_p) + duration_i."""
+    finish = np.empty((len(net.actions), size))
+    start = np.empty(size)
+    for i, preds in enumerate(net.predecessors):
+        mean, cv = float(net.time[i]), float(net.cv[i])
+        row = finish[i]
+        if len(preds) == 1:
+            np.copyto(start, finish[preds[0]])
+        elif preds:
+            np.maximum(finish[preds[0]], finish[preds[1]], out=start)
+            for p in preds[2:]:
+                np.maximum(start, finish[p], out=start)
+        if _is_random(mean, cv, distribution):
+            _draw_into(rng, row, mean, cv, distribution)
+            if preds:
+                row += start
+        elif preds:
+            np.add(start, mean, out=row)
+        else:
+            row.fill(mean)
+    return finish
+
+
+def _end_times(layout: _Layout, finish: NDArray[np.float64]) -> NDArray[np.float64]:
+    """C_end: the completion of the last action, the latest of the actions nothing waits for."""
+    end: NDArray[np.float64] = finish[layout.sinks[0]]
+    return end if len(layout.sinks) == 1 else np.asarray(finish[list(layout.sinks)].max(axis=0))
+
+
+def _crude(
+    net: TimedNetwork, layout: _Layout, rng: np.random.Generator, finish: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Draw each check's success: outcome rows (good, first failure per check) and cycles."""
+    size = finish.shape[1]
+    end = _end_times(layout, finish)
+    y = np.zeros((1 + layout.detections, size))
+    if not layout.checks:
+        y[0] = 1.0
+        return y, np.array(end)
+    draws = rng.random((len(layout.checks), size))
+    earliest = np.full(size, np.inf)
+    first = np.zeros(size, dtype=np.intp)
+    for a, (check, r) in enumerate(zip(layout.checks, layout.r, strict=True)):
+        # Strictly earlier only: a tie stays with the check earlier in topological order.
+        sooner = (draws[a] >= r) & (finish[check] < earliest)
+        np.copyto(earliest, finish[check], where=sooner)
+        first[sooner] = a
+    aborted = np.isfinite(earliest)
+    y[0] = ~aborted
+    for a, slot in enumerate(layout.slots):
+        y[1 + slot] = aborted & (first == a)
+    recovery = net.troubleshooting_time + net.setup_time
+    return y, np.where(aborted, earliest + recovery, end)
+
+
+def _conditional(
+    net: TimedNetwork, layout: _Layout, finish: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Average the successes out given the times: rows (S, q_j per check) and E[cycle | times]."""
+    size = finish.shape[1]
+    y = np.zeros((1 + layout.detections, size))
+    success = math.prod(layout.r)
+    y[0] = success
+    cycle = success * _end_times(layout, finish)
+    recovery = net.troubleshooting_time + net.setup_time
+    times = finish[list(layout.checks)] if layout.checks else finish[:0]
+    for a, (slot, r) in enumerate(zip(layout.slots, layout.r, strict=True)):
+        reach = np.full(size, layout.ancestors_r[a])
+        for b in layout.unrelated[a]:
+            # b is met before a when it completes earlier, or at once and earlier in order.
+            before = times[b] <= times[a] if b < a else times[b] < times[a]
+            reach *= np.where(before, layout.r[b], 1.0)
+        q = y[1 + slot]
+        np.multiply(reach, 1.0 - r, out=q)
+        cycle += q * (times[a] + recovery)
+    return y, cycle
+
+
+def simulate_chunk(
+    net: TimedNetwork,
+    seed: np.random.SeedSequence,
+    size: int,
+    distribution: str = "gamma",
+    estimator: str = "crude",
+) -> RatioSums:
+    """The statistics of ``size`` simulated attempts drawn from ``seed``.
+
+    Numerators: row 0 good products, row 1 + d first failures at detection
+    action d (see the module docstring for both estimators); denominator the
+    cycle time (s).
+    """
+    check_options(distribution, estimator)
+    rng = np.random.default_rng(seed)
+    layout = _layout(net)
+    finish = _finish_times(net, rng, size, distribution)
+    if estimator == "crude":
+        y, cycle = _crude(net, layout, rng, finish)
+    else:
+        y, cycle = _conditional(net, layout, finish)
+    return RatioSums.of(y, cycle)
+
+
+def chunk_seed(root: np.random.SeedSequence, index: int) -> np.random.SeedSequence:
+    """Child ``index`` of ``root`` (what ``root.spawn`` gives a fresh root), made directly."""
+    return np.random.SeedSequence(
+        root.entropy, spawn_key=(*root.spawn_key, index), pool_size=root.pool_size
+    )
+
+
+@dataclass(frozen=True)
+class ChunkWork:
+    """One network's chunk kernel as a task function: ``(index, size) -> RatioSums``.
+
+    Picklable, so a :class:`~collabassess.parallel.Runner` can send it to
+    worker processes or Dask workers; chunk i always draws from child i.
+    """
+
+    net: TimedNetwork
+    root: np.random.SeedSequence = field(compare=False)
+    distribution: str = "gamma"
+    estimator: str = "crude"
+
+    def __call__(self, task: tuple[int, int]) -> RatioSums:
+        """Simulate chunk ``task = (index, size)``."""
+        index, size = task
+        return simulate_chunk(
+            self.net, chunk_seed(self.root, index), size, self.distribution, self.estimator
+        )
+
+
+def run_chunks(
+    work: ChunkWork, tasks: Iterable[tuple[int, int]], runner: Runner | None = None
+) -> Iterator[RatioSums]:
+    """The chunks' statistics in task order, in this process or over ``runner``."""
+    if runner is None:
+        return (work(task) for task in tasks)
+    return runner.map(work, tasks)
+
+
+def root_seed(seed: int | np.random.SeedSequence) -> np.random.SeedSequence:
+    """``seed`` as a seed sequence."""
+    return seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+
+
+def summarise(
+    work: ChunkWork,
+    sums: RatioSums,
+    chunks: int,
+    stopped_by: str = "episodes",
+    precision_target: float | None = None,
+) -> MonteCarloResult:
+    """The result of the simulated attempts whose statistics are ``sums``."""
+    rate, low, high = sums.interval(Z95)
+    apr = float(rate[0])
+    half = float(high[0] - low[0]) / 2
+    reached = half / apr if apr > 0 else (0.0 if half == 0 and sums.count > 1 else math.inf)
+    entropy = work.root.entropy if isinstance(work.root.entropy, int) else 0
+    return MonteCarloResult(
+        work.distribution,
+        sums.count,
+        apr,
+        float(low[0]),
+        float(high[0]),
+        float(sums.total_y[0]),
+        entropy,
+        work.estimator,
+        sums.total_x,
+        precision_target,
+        reached,
+        stopped_by,
+        chunks,
+        work.net.detection_actions,
+        tuple(float(v) for v in sums.total_y[1:]),
+        tuple(float(v) for v in rate[1:]),
+        tuple(float(v) for v in low[1:]),
+        tuple(float(v) for v in high[1:]),
+    )
+
+
+def merge_all(parts: Iterable[RatioSums]) -> RatioSums:
+    """The statistics of all parts, merged in their order."""
+    total: RatioSums | None = None
+    for part in parts:
+        total = part if total is None else total.merge(part)
+    if total is None:
+        raise ChainError("no chunk was simulated")
+    return total
+
+
 def simulate_attempts(
     net: TimedNetwork,
     episodes: int,
     seed: int | np.random.SeedSequence,
     distribution: str = "gamma",
     progress: Callable[[int, int], None] | None = None,
+    *,
+    estimator: str = "crude",
+    runner: Runner | None = None,
 ) -> MonteCarloResult:
     """Simulate ``episodes`` attempts and estimate the APR with its 95 % interval.
+
+    Chunks of :data:`CHUNK_EPISODES` attempts (the last one shorter);
+    ``progress(done, total)`` is called with the chunks done.
 
     Raises
     ------
     ChainError
-        ``episodes`` < 2 or an unknown distribution.
+        ``episodes`` < 2, an unknown distribution or estimator.
     """
     if episodes < 2:
         raise ChainError(f"episodes={episodes} is too few: at least 2 are needed for an interval")
-    if distribution not in DISTRIBUTIONS:
-        raise ChainError(f"distribution={distribution!r} is not one of " + ", ".join(DISTRIBUTIONS))
+    check_options(distribution, estimator)
     sizes = [CHUNK_EPISODES] * (episodes // CHUNK_EPISODES)
     if episodes % CHUNK_EPISODES:
         sizes.append(episodes % CHUNK_EPISODES)
-    root = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
-    seeds = root.spawn(len(sizes))
-    cycles, goods = [], []
-    for done, (size, child) in enumerate(zip(sizes, seeds, strict=True)):
-        cycle, good = _chunk(net, np.random.default_rng(child), size, distribution)
-        cycles.append(cycle)
-        goods.append(good)
-        if progress is not None:
-            progress(done + 1, len(sizes))
-    good = np.concatenate(goods)
-    apr, low, high = ratio_interval(good.astype(float), np.concatenate(cycles))
-    entropy = root.entropy if isinstance(root.entropy, int) else 0
-    return MonteCarloResult(distribution, episodes, apr, low, high, int(good.sum()), entropy)
+    work = ChunkWork(net, root_seed(seed), distribution, estimator)
+
+    def counted() -> Iterator[RatioSums]:
+        for done, part in enumerate(run_chunks(work, enumerate(sizes), runner)):
+            if progress is not None:
+                progress(done + 1, len(sizes))
+            yield part
+
+    return summarise(work, merge_all(counted()), len(sizes))
