@@ -321,7 +321,8 @@ def _layout(net: TimedNetwork) -> _Layout:
         slots,
         r,
         tuple(
-            math.prod(r[b] for b, i in enumerate(checks) if ancestors[j] >> i & 1) for j in checks
+            float(math.prod(r[b] for b, i in enumerate(checks) if ancestors[j] >> i & 1))
+            for j in checks
         ),
         tuple(
             tuple(b for b in range(len(checks)) if b != a and not related[a][b])
@@ -402,7 +403,7 @@ def _conditional(
     recovery = net.troubleshooting_time + net.setup_time
     times = finish[list(layout.checks)] if layout.checks else finish[:0]
     for a, (slot, r) in enumerate(zip(layout.slots, layout.r, strict=True)):
-        reach = np.full(size, layout.ancestors_r[a])
+        reach = np.full(size, layout.ancestors_r[a], dtype=float)
         for b in layout.unrelated[a]:
             # b is met before a when it completes earlier, or at once and earlier in order.
             before = times[b] <= times[a] if b < a else times[b] < times[a]
@@ -490,7 +491,11 @@ def summarise(
     rate, low, high = sums.interval(Z95)
     apr = float(rate[0])
     half = float(high[0] - low[0]) / 2
-    reached = half / apr if apr > 0 else (0.0 if half == 0 and sums.count > 1 else math.inf)
+    if apr > 0:
+        reached = half / apr
+    else:  # conditional: S = 0 exactly; crude: no good product seen yet, nothing known
+        exact = work.estimator == "conditional" and half == 0 and sums.count > 1
+        reached = 0.0 if exact else math.inf
     entropy = work.root.entropy if isinstance(work.root.entropy, int) else 0
     return MonteCarloResult(
         work.distribution,
