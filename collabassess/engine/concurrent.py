@@ -75,10 +75,10 @@ class EvaluationOptions:
     max_states: int = DEFAULT_MAX_STATES
     monte_carlo: int | None = None
     seed: int = 2026
-    distribution: str = "gamma"
+    distribution: str = "phase-type"
     method: str = "auto"
     precision: float = 1e-3
-    max_episodes: int = 50_000_000
+    max_episodes: int = 100_000_000
     time_budget: float | None = None
 
     def __post_init__(self) -> None:

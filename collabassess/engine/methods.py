@@ -142,7 +142,8 @@ def _phase_type(net: TimedNetwork, options: EvaluationOptions) -> ConcurrentAnsw
         solution = solve_chain(chain)
         return ConcurrentAnswer(
             solution.apr, "exact", "product-chain",
-            f"exact: the product chain of {chain.state_count:,} states ({solution.method})",
+            f"exact: the product chain of {chain.state_count:,} states, solved by "
+            "renewal-reward over its attempt graph",
             names, success, np.asarray(solution.failure_flows, dtype=np.float64),
             state_count=chain.state_count, states=chain.states,
             stationary=solution.stationary, phase_notes=tuple(notes),
@@ -163,9 +164,9 @@ def _monte_carlo(
     options: EvaluationOptions,
     seed: np.random.SeedSequence,
     distribution: str,
-    progress: Callable[[int, int], None] | None,
+    progress: Callable[[int, float], None] | None,
 ) -> ConcurrentAnswer:
-    from collabassess.markov.montecarlo import simulate_to_precision
+    from collabassess.markov.sequential import simulate_to_precision
 
     result = simulate_to_precision(
         net,
@@ -194,7 +195,7 @@ def answer_variant(
     options: EvaluationOptions,
     *,
     where: str = "",
-    progress: Callable[[int, int], None] | None = None,
+    progress: Callable[[int, float], None] | None = None,
     seed: np.random.SeedSequence | None = None,
 ) -> ConcurrentAnswer:
     """The variant's APR under the concurrent semantics by ``options.method``.

@@ -47,6 +47,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from collabassess.exception import ChainError
+from collabassess.markov.phasetype import Coxian, fit_two_moments
 from collabassess.parallel import Runner
 
 __all__ = [
@@ -70,7 +71,7 @@ __all__ = [
     "summarise",
 ]
 
-DISTRIBUTIONS = ("gamma", "lognormal", "deterministic")
+DISTRIBUTIONS = ("phase-type", "gamma", "lognormal", "deterministic")
 ESTIMATORS = ("crude", "conditional")
 #: Attempts simulated per chunk (and per spawned seed).
 CHUNK_EPISODES = 65_536
@@ -166,6 +167,8 @@ def _draw_into(
         shape = 1.0 / cv**2
         rng.standard_gamma(shape, out=out)
         out *= mean / shape
+    elif distribution == "phase-type":
+        _draw_coxian(rng, out, fit_two_moments(mean, cv))
     else:
         sigma2 = math.log1p(cv**2)
         rng.standard_normal(out=out)
@@ -174,11 +177,36 @@ def _draw_into(
         np.exp(out, out=out)
 
 
+def _draw_coxian(rng: np.random.Generator, out: NDArray[np.float64], fit: Coxian) -> None:
+    """Times of a Coxian: the phases passed, each exponential at its rate.
+
+    With one rate for every phase (the Erlang mixtures below cv 1) the time is
+    Gamma(N, 1/rate) for the number N of phases passed, drawn from its law
+    P(N = j + 1) = reach_j (1 - continue_j); otherwise phase by phase.
+    """
+    rates, go_on = fit.rates, fit.continue_probability
+    if np.all(rates == rates[0]):
+        stop = np.append(1.0 - go_on, 1.0)
+        law = fit.reach() * stop
+        passed = rng.choice(len(rates), size=out.shape, p=law / law.sum()) + 1
+        rng.standard_gamma(passed.astype(np.float64), out=out)
+        out /= rates[0]
+        return
+    out.fill(0.0)
+    running = np.ones(out.shape, dtype=bool)
+    for j, rate in enumerate(rates):
+        out[running] += rng.standard_exponential(int(running.sum())) / rate
+        if j < len(go_on):
+            running &= rng.random(out.shape) < go_on[j]
+
+
 def draw_times(
     rng: np.random.Generator, mean: float, cv: float, size: int, distribution: str
 ) -> NDArray[np.float64]:
     """``size`` times with the given mean (s) and coefficient of variation.
 
+    phase-type: the two-moment Coxian fit the exact methods solve
+    (:func:`collabassess.markov.phasetype.fit_two_moments`);
     gamma: shape k = 1/cv^2, scale mean/k; lognormal: sigma^2 = ln(1 + cv^2),
     mu = ln(mean) - sigma^2 / 2; deterministic, or cv <= 0, or mean <= 0:
     exactly the mean, and no draw from ``rng``.  So each action of a network
