@@ -282,10 +282,10 @@ def test_concurrent_cash_flow_charges_each_check_at_its_failure_flow() -> None:
     plan = evaluate_spec(spec, ["single-arm"], {"RG": False}, CONCURRENT).plans[0]
     solved = plan.concurrent[0]
     inputs = plan.economic_inputs
-    flows = dict(zip(solved.chain.detection_actions, solved.solution.failure_flows, strict=True))
+    flows = dict(zip(solved.detection_actions, solved.failure_flows, strict=True))
     # F = APR M - C_r - sum_d phi_d c_d (no per-second rework in this spec).
     by_hand = (
-        solved.solution.apr * 2.4
+        solved.apr * 2.4
         - inputs.system_cost_per_second
         - sum(0.4 * flows[f"Check_S{i}"] for i in range(1, 5))
     )

@@ -25,6 +25,7 @@ from hypothesis import strategies as st
 
 from collabassess.api import from_dict
 from collabassess.engine.check import check_spec, errors_of
+from collabassess.engine.concurrent import EvaluationOptions
 from collabassess.engine.evaluate import evaluate_spec
 from collabassess.taskspec.load import spec_from_data
 
@@ -214,3 +215,28 @@ def test_a_check_after_a_lane_ends_is_a_checkpoint() -> None:
     assert math.isclose(
         float(evaluate_spec(from_dict(joined)).plans[0].apr[0]), 0.8 / 7, rel_tol=1e-14
     )
+
+
+def _checks_are_checkpoint_actions(plan: _Plan) -> bool:
+    """Every check is itself an action on every path (not a member of a product)."""
+    spec = spec_from_data(_spec(plan))
+    reduction = evaluate_spec(spec).plans[0].groups[0].reduction
+    closers = {seg.closing for seg in reduction.segments}
+    checks = [a for a, entry in plan.actions.items() if entry.get("detection")]
+    return all((check,) in closers for check in checks)
+
+
+@FORMS
+@given(plans())
+def test_deterministic_concurrent_equals_the_thesis_where_the_thesis_is_exact(
+    plan: _Plan,
+) -> None:
+    # With fixed times and every check on a checkpoint, an attempt aborts exactly where
+    # its sub-plan ends: the two semantics are the same process.
+    assume(_checks_are_checkpoint_actions(plan))
+    spec = spec_from_data(_spec(plan))
+    options = EvaluationOptions(semantics="concurrent", distribution="deterministic")
+    concurrent = evaluate_spec(spec, options=options).plans[0]
+    assert concurrent.concurrent is not None
+    assert concurrent.concurrent[0].solver == "deterministic"
+    assert math.isclose(float(concurrent.apr[0]), _thesis_apr(plan), rel_tol=1e-12)

@@ -124,7 +124,8 @@ def _detections(net: TimedNetwork) -> tuple[tuple[str, ...], NDArray[np.float64]
 def _deterministic(net: TimedNetwork) -> ConcurrentAnswer:
     from collabassess.markov.deterministic import solve_deterministic
 
-    solved = solve_deterministic(net)
+    # distribution="deterministic" fixes every time at its mean, whatever its cv.
+    solved = solve_deterministic(net, ignore_cv=True)
     names, success = _detections(net)
     return ConcurrentAnswer(
         solved.apr, "exact", "deterministic", solved.method, names, success,
