@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -105,17 +106,154 @@ def test_parallel_exponentials_take_the_expected_maximum() -> None:
     assert solve_chain(build_chain(net)).apr == pytest.approx(1 / (3 - 0.72), rel=1e-13)
 
 
+def _survival(generator: np.ndarray, t: float) -> float:
+    from scipy.linalg import expm
+
+    return float(expm(generator * t)[0].sum())
+
+
+def _series(first: np.ndarray, second: np.ndarray) -> np.ndarray:
+    """The sub-generator of X + Y (X then Y), both starting in their phase 0."""
+    n, m = len(first), len(second)
+    out = np.zeros((n + m, n + m))
+    out[:n, :n], out[n:, n:] = first, second
+    out[:n, n] = -first.sum(axis=1)  # X's exit rates lead into Y's first phase
+    return out
+
+
+def _expected_max(u: np.ndarray, v: np.ndarray) -> float:
+    """E[max(U, V)] = integral of 1 - F_U(t) F_V(t) dt for independent phase-type U, V."""
+    from scipy.integrate import quad
+
+    def tail(t: float) -> float:
+        return 1.0 - (1.0 - _survival(u, t)) * (1.0 - _survival(v, t))
+
+    return float(quad(tail, 0, np.inf, epsabs=1e-13, epsrel=1e-12, limit=400)[0])
+
+
+def _expected_max_by_kronecker(u: np.ndarray, v: np.ndarray) -> float:
+    """E[max] = E[U] + E[V] - E[min], min(U, V) phase-type with generator U (+) V (Kronecker)."""
+    ones_u, ones_v = np.ones(len(u)), np.ones(len(v))
+    both = np.kron(u, np.eye(len(v))) + np.kron(np.eye(len(u)), v)
+    e_min = np.linalg.solve(-both, np.ones(len(both)))[0]
+    return float(np.linalg.solve(-u, ones_u)[0] + np.linalg.solve(-v, ones_v)[0] - e_min)
+
+
+def fig34_by_integration(
+    cv: float, expected_max: Callable[[np.ndarray, np.ndarray], float] = _expected_max
+) -> float:
+    """Figure 3.4's APR by renewal over attempts, with E[max] integrated from the fits' CDFs.
+
+    A1; then A2 -> A3 (check 0.97) alongside A4; A5 (check 0.95) after both; then
+    A6 -> A7 alongside A8 -> A9; A10.  An attempt failing at A3 ends at A1 + A2 + A3.
+    """
+    t = [fit.subgenerator() for fit in fig34(cv).phase_types]
+    mean = FIG34_TIME
+    b = _series(t[1], t[2])
+    first = expected_max(b, t[3])
+    second = expected_max(_series(t[5], t[6]), _series(t[7], t[8]))
+    attempt = mean[0] + 0.03 * (mean[1] + mean[2]) + 0.97 * (first + mean[4])
+    attempt += 0.97 * 0.95 * (second + mean[9])
+    success = 0.97 * 0.95
+    return success / (attempt + (1 - success) * (6.0 + 1.0))
+
+
 def test_figure_3_4_reproduces_the_gap_quoted_for_exponential_and_cv_03() -> None:
     thesis = 0.10365
     exact = solve_chain(build_chain(fig34(1.0))).apr
     assert exact == pytest.approx(0.0862, abs=5e-5)
     assert (exact - thesis) / thesis == pytest.approx(-0.168, abs=0.001)
-    assert (solve_chain(build_chain(fig34(0.3))).apr - thesis) / thesis == pytest.approx(
-        -0.040, abs=0.001
+    # cv 0.3 is fitted exactly (a mixture of Erlang 11 and 12); the renewal oracle with
+    # Kronecker maxima gives the gap independently of the chain (and the CDF integration
+    # of the slow test below agrees).
+    at_03 = solve_chain(build_chain(fig34(0.3))).apr
+    assert at_03 == pytest.approx(fig34_by_integration(0.3, _expected_max_by_kronecker), rel=1e-10)
+    assert (at_03 - thesis) / thesis == pytest.approx(-0.040, abs=0.001)
+
+
+@pytest.mark.parametrize("cv", [1.0, 0.5, 0.81, 2.0])
+def test_figure_3_4_equals_the_kronecker_oracle(cv: float) -> None:
+    exact = solve_chain(build_chain(fig34(cv))).apr
+    assert exact == pytest.approx(fig34_by_integration(cv, _expected_max_by_kronecker), rel=1e-10)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("cv", [0.3, 2.0])
+def test_figure_3_4_equals_the_integration_of_the_cdfs(cv: float) -> None:
+    exact = solve_chain(build_chain(fig34(cv))).apr
+    assert exact == pytest.approx(fig34_by_integration(cv), rel=1e-9)
+
+
+def test_apr_is_continuous_across_the_former_rounding_boundary() -> None:
+    # k = round(1 / cv^2) jumped from 2 phases to 1 at cv = sqrt(2 / 3) = 0.8165 and
+    # moved Figure 3.4's APR by about 3 %; the exact fit changes the APR smoothly there
+    # and where the phase count now changes (cv = 1 / sqrt(2), and cv = 1).
+    grid = np.linspace(0.80, 0.83, 31)
+    aprs = np.array([solve_chain(build_chain(fig34(cv))).apr for cv in grid])
+    assert np.max(np.abs(np.diff(aprs))) / aprs[0] < 1e-3
+    for boundary in (math.sqrt(2 / 3), 1 / math.sqrt(2), 1.0):
+        below, above = (
+            solve_chain(build_chain(fig34(boundary * (1 + e)))).apr for e in (-1e-9, 1e-9)
+        )
+        assert below == pytest.approx(above, rel=1e-7)
+
+
+def test_a_single_action_takes_its_mean_whatever_its_fit() -> None:
+    for cv in (0.05, 0.3, 0.81, 1.0, 1.7, 4.0):
+        net = network_from_lists(["A"], [()], [2.5], [1], [False], [cv], 1.0, 1.0)
+        assert solve_chain(build_chain(net)).apr == pytest.approx(1 / 2.5, rel=1e-12)
+
+
+def test_a_zero_time_check_at_the_start_is_retried_after_every_product() -> None:
+    # S (check, r 0.9, zero time), then A (mean 1) || B (mean 2), exponential: an attempt
+    # that passes S takes E[max] = 7/3 and gives a product; each failure costs tR + t0 = 4
+    # and a new try of S, so APR = 0.9 / (0.9 * 7/3 + 0.1 * 4) = 0.36.
+    net = network_from_lists(
+        ["S", "A", "B"],
+        [(), (0,), (0,)],
+        [0.0, 1.0, 2.0],
+        [0.9, 1, 1],
+        [True, False, False],
+        [1, 1, 1],
+        1.0,
+        3.0,
     )
+    chain = build_chain(net)
+    renewal, explicit = solve_chain(chain), solve_chain_explicit(chain)
+    assert renewal.apr == pytest.approx(0.36, rel=1e-13)
+    assert explicit.apr == pytest.approx(0.36, rel=1e-12)
+    # S fails 0.1 / 0.9 times per product: phi = APR / 9.
+    assert renewal.failure_flows == pytest.approx([0.04], rel=1e-12)
+    assert np.allclose(renewal.stationary, explicit.stationary, rtol=1e-10, atol=1e-15)
+    never = network_from_lists(
+        ["S", "A"], [(), (0,)], [0.0, 1.0], [0.0, 1], [True, False], [1, 1], 1.0, 3.0
+    )
+    solved = solve_chain(build_chain(never))
+    assert solved.apr == 0.0 and solved.failure_flows == pytest.approx([0.25])
 
 
-@pytest.mark.parametrize("cv", [1.0, 0.5, 0.3, 0.12])
+def test_states_are_in_topological_order_for_mixed_fits() -> None:
+    # Coxian fits complete from several phases, so breadth-first order alone is not
+    # topological; the chain sorts by phases passed, which every transition raises.
+    net = network_from_lists(
+        FIG34,
+        FIG34_PREDS,
+        FIG34_TIME,
+        FIG34_R,
+        FIG34_DET,
+        [0.45, 2.0, 0.8, 3.0, 1.0, 0.6, 1.5, 0.35, 0.9, 0.7],
+        1.0,
+        6.0,
+    )
+    chain = build_chain(net)
+    rows, cols = chain.forward.nonzero()
+    assert rows.size and np.all(cols > rows)
+    renewal, explicit = solve_chain(chain), solve_chain_explicit(chain)
+    assert renewal.apr == pytest.approx(explicit.apr, rel=1e-11)
+    assert np.allclose(renewal.failure_flows, explicit.failure_flows, rtol=1e-9, atol=1e-15)
+
+
+@pytest.mark.parametrize("cv", [1.0, 0.5, 0.3, 0.12, 2.0])
 def test_renewal_solve_equals_solving_pi_q_from_the_generator(cv: float) -> None:
     chain = build_chain(fig34(cv))
     renewal, explicit = solve_chain(chain), solve_chain_explicit(chain)

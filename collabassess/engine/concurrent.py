@@ -37,6 +37,7 @@ __all__ = [
     "ConcurrentVariant",
     "EvaluationOptions",
     "action_cv",
+    "action_network",
     "concurrent_economics",
     "monte_carlo_variant",
     "solve_variant",
@@ -139,14 +140,13 @@ def _phase_notes(net: TimedNetwork, fits: tuple[Coxian, ...]) -> list[str]:
     return notes
 
 
-def solve_variant(net: TimedNetwork, max_states: int = DEFAULT_MAX_STATES) -> ConcurrentVariant:
-    """Build and solve the concurrent chain of one variant.
+def action_network(net: TimedNetwork) -> ActionNetwork:
+    """The variant's actions with their exact two-moment phase-type fits (no chain built).
 
     Raises
     ------
     ChainError
-        An action with cv 0 (deterministic: not phase-type), or more states than
-        ``max_states`` (:class:`~collabassess.markov.concurrent.StateSpaceTooLarge`).
+        An action that takes time with cv 0 (deterministic: not phase-type).
     """
     zero = [a for a, cv, t in zip(net.actions, net.cv, net.time, strict=True) if cv <= 0 and t > 0]
     if zero:
@@ -156,19 +156,32 @@ def solve_variant(net: TimedNetwork, max_states: int = DEFAULT_MAX_STATES) -> Co
             "the deterministic distribution"
         )
     positive = np.where(net.cv > 0, net.cv, 1.0)
-    fits = fit_many(np.where(net.time > 0, net.time, 0.0), positive)
-    network = ActionNetwork(
+    return ActionNetwork(
         net.actions,
         net.predecessors,
         net.time,
         net.success,
         net.detection,
-        fits,
+        fit_many(np.where(net.time > 0, net.time, 0.0), positive),
         net.setup_time,
         net.troubleshooting_time,
     )
+
+
+def solve_variant(net: TimedNetwork, max_states: int = DEFAULT_MAX_STATES) -> ConcurrentVariant:
+    """Build and solve the concurrent chain of one variant.
+
+    Raises
+    ------
+    ChainError
+        An action with cv 0 (deterministic: not phase-type), or more states than
+        ``max_states`` (:class:`~collabassess.markov.concurrent.StateSpaceTooLarge`).
+    """
+    network = action_network(net)
     chain = build_chain(network, max_states)
-    return ConcurrentVariant(network, chain, solve_chain(chain), _phase_notes(net, fits))
+    return ConcurrentVariant(
+        network, chain, solve_chain(chain), _phase_notes(net, network.phase_types)
+    )
 
 
 def variant_seed(seed: int, task_plan: str, variant: dict[str, bool]) -> np.random.SeedSequence:

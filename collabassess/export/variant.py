@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collabassess.engine.concurrent import EvaluationOptions, solve_variant
+from collabassess.engine.concurrent import EvaluationOptions, action_network, solve_variant
 from collabassess.engine.select import SelectedVariant
 from collabassess.exception import ExportError
 from collabassess.export import diagrams
@@ -66,9 +66,10 @@ def export_selected(
 def _export_concurrent(
     chosen: SelectedVariant, target: str, options: EvaluationOptions, title: str
 ) -> str:
-    chain = solve_variant(chosen.timed_network(options.cv), options.max_states).chain
-    if target == "prism":
-        return concurrent_prism_model(chain, title=title)
+    timed = chosen.timed_network(options.cv)
+    if target == "prism":  # structured: Storm builds the chain, so no state limit applies here
+        return concurrent_prism_model(action_network(timed), title=title)
+    chain = solve_variant(timed, options.max_states).chain
     if chain.state_count > diagrams.MAX_DIAGRAM_STATES:
         raise ExportError(
             f"the concurrent chain has {chain.state_count:,} states, too many to draw (at most "

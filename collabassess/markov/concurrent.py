@@ -534,49 +534,61 @@ class ChainSolution:
 def solve_chain(chain: ConcurrentChain) -> ChainSolution:
     """Stationary distribution and APR by renewal-reward over the attempt graph.
 
-    An attempt starts in the start distribution p0 and ends with a product
-    or a failure.  Its transitions form a DAG in state order, so the expected
-    visits v of the running states solve the lower-triangular system
+    An attempt starts once an episode's start (its zero-time checks without
+    predecessors, passed with probability s0 = sum of the start distribution)
+    has succeeded, in the running states p0 = start / s0, and ends with a
+    product or a failure.  Its transitions form a DAG in state order, so the
+    expected visits v of the running states solve the lower-triangular system
 
         (I - P^T) v = p0,   P = embedded within-attempt transition probabilities,
 
     by forward substitution, which only adds non-negative terms.  With
     lambda_s the exit rate of state s, an attempt spends v_s / lambda_s in
     s, yields a product with probability S = sum_s v_s c_s / lambda_s and
-    fails through detection action d with probability F_d; a cycle lasts
-    E = sum_s v_s / lambda_s + F (tR + t0) with F = sum_d F_d, so
+    fails through detection action d with probability F_d (after a product,
+    the restart's own checks may fail too: those failures are counted there).
+    After each failure the cell recovers (tR + t0) and retries the start
+    until it passes, 1 / s0 rounds on average, so a cycle lasts
+    E = sum_s v_s / lambda_s + F (tR + t0) / s0 with F = sum_d F_d, and
 
-        APR = S / E,  pi_s = v_s / (lambda_s E),  pi_setup = F t0 / E,  pi_trouble = F tR / E.
+        APR = S / E,  pi_s = v_s / (lambda_s E),  pi_setup = F t0 / (s0 E),
+        pi_trouble = F tR / (s0 E),  phi_d = (F_d + F f_d / s0) / E,
 
-    :func:`solve_chain_explicit` solves pi Q = 0 instead (the test oracle).
+    f_d the probability that start check d fails.  :func:`solve_chain_explicit`
+    solves pi Q = 0 instead (the test oracle).
     """
     from scipy import sparse
     from scipy.sparse.linalg import spsolve_triangular
 
     rate = chain.exit_rates
     running = slice(2, chain.state_count)
+    passed = float(chain.start[running].sum())
+    method = (
+        f"renewal-reward over the attempt graph of {chain.state_count} states "
+        "(sparse triangular solve)"
+    )
+    if passed == 0:  # every start fails: the cell only recovers
+        recovery = chain.troubleshooting_time + chain.setup_time
+        pi = np.zeros(chain.state_count)
+        pi[chain.setup_state] = chain.setup_time / recovery
+        pi[chain.troubleshooting_state] = chain.troubleshooting_time / recovery
+        return ChainSolution(pi, 0.0, chain.start_failure / recovery, method)
     probabilities = sparse.diags(1.0 / rate) @ chain.forward
     lower = (sparse.eye(chain.state_count) - probabilities.T).tocsr()[running, running]
     visits = np.zeros(chain.state_count)
-    if chain.state_count > 2:
-        visits[running] = spsolve_triangular(lower, chain.start[running], lower=True)
+    visits[running] = spsolve_triangular(lower, chain.start[running] / passed, lower=True)
     dwell = visits / rate
     dwell[:2] = 0.0
     success = float(dwell @ chain.completion)
     fail_by_action = np.asarray(chain.failures.T @ dwell, dtype=float).ravel()
-    fail_by_action = fail_by_action + chain.start_failure
     failure = float(fail_by_action.sum())
-    cycle = float(dwell.sum()) + failure * (chain.troubleshooting_time + chain.setup_time)
+    rounds = failure / passed  # recoveries per attempt
+    cycle = float(dwell.sum()) + rounds * (chain.troubleshooting_time + chain.setup_time)
     pi = dwell / cycle
-    pi[chain.setup_state] = failure * chain.setup_time / cycle
-    pi[chain.troubleshooting_state] = failure * chain.troubleshooting_time / cycle
-    return ChainSolution(
-        pi,
-        success / cycle,
-        fail_by_action / cycle,
-        f"renewal-reward over the attempt graph of {chain.state_count} states "
-        "(sparse triangular solve)",
-    )
+    pi[chain.setup_state] = rounds * chain.setup_time / cycle
+    pi[chain.troubleshooting_state] = rounds * chain.troubleshooting_time / cycle
+    flows = (fail_by_action + rounds * chain.start_failure) / cycle
+    return ChainSolution(pi, success / cycle, flows, method)
 
 
 def solve_chain_explicit(chain: ConcurrentChain) -> ChainSolution:
