@@ -41,6 +41,7 @@ __all__ = [
     "ConcurrentVariant",
     "EvaluationOptions",
     "action_cv",
+    "action_network",
     "concurrent_economics",
     "monte_carlo_variant",
     "phase_network",
@@ -165,13 +166,13 @@ def _phase_notes(net: TimedNetwork, fits: tuple[Coxian, ...]) -> list[str]:
     return notes
 
 
-def phase_network(net: TimedNetwork) -> tuple[ActionNetwork, list[str]]:
-    """The variant's action network with phase-type times, and notes on the phases.
+def action_network(net: TimedNetwork) -> ActionNetwork:
+    """The variant's actions with their exact two-moment phase-type fits (no chain built).
 
     Raises
     ------
     ChainError
-        An action with cv 0 (a deterministic time is not phase-type).
+        An action that takes time with cv 0 (deterministic: not phase-type).
     """
     zero = [a for a, cv, t in zip(net.actions, net.cv, net.time, strict=True) if cv <= 0 and t > 0]
     if zero:
@@ -181,22 +182,26 @@ def phase_network(net: TimedNetwork) -> tuple[ActionNetwork, list[str]]:
             "the deterministic distribution"
         )
     positive = np.where(net.cv > 0, net.cv, 1.0)
-    fits = fit_many(np.where(net.time > 0, net.time, 0.0), positive)
-    network = ActionNetwork(
+    return ActionNetwork(
         net.actions,
         net.predecessors,
         net.time,
         net.success,
         net.detection,
-        fits,
+        fit_many(np.where(net.time > 0, net.time, 0.0), positive),
         net.setup_time,
         net.troubleshooting_time,
     )
-    return network, _phase_notes(net, fits)
+
+
+def phase_network(net: TimedNetwork) -> tuple[ActionNetwork, list[str]]:
+    """:func:`action_network` and the notes on how each cv became phases."""
+    network = action_network(net)
+    return network, _phase_notes(net, network.phase_types)
 
 
 def solve_variant(net: TimedNetwork, max_states: int = DEFAULT_MAX_STATES) -> ConcurrentVariant:
-    """Build and solve the whole concurrent chain of one variant.
+    """Build and solve the concurrent chain of one variant.
 
     Raises
     ------
@@ -204,9 +209,11 @@ def solve_variant(net: TimedNetwork, max_states: int = DEFAULT_MAX_STATES) -> Co
         An action with cv 0 (deterministic: not phase-type), or more states than
         ``max_states`` (:class:`~collabassess.markov.concurrent.StateSpaceTooLarge`).
     """
-    network, notes = phase_network(net)
+    network = action_network(net)
     chain = build_chain(network, max_states)
-    return ConcurrentVariant(network, chain, solve_chain(chain), notes)
+    return ConcurrentVariant(
+        network, chain, solve_chain(chain), _phase_notes(net, network.phase_types)
+    )
 
 
 def variant_seed(seed: int, task_plan: str, variant: dict[str, bool]) -> np.random.SeedSequence:
