@@ -11,10 +11,16 @@ KeyPath = tuple[str | int, ...]
 
 
 class Severity(StrEnum):
-    """How bad a finding is: an error stops the use of the input, a warning does not."""
+    """How bad a finding is.
+
+    An error stops the use of the input; a warning does not (``--strict``
+    makes it exit 1); an info finding says what was assumed and never changes
+    an exit code, not even with ``--strict``.
+    """
 
     ERROR = "error"
     WARNING = "warning"
+    INFO = "info"
 
 
 @dataclass(frozen=True)

@@ -64,7 +64,9 @@ def _validate(
     sys.stdout.write(text)
     if outcome.unusable:
         return EXIT_UNUSABLE
-    if any(d.severity is Severity.ERROR for d in findings) or (strict and findings):
+    if any(d.severity is Severity.ERROR for d in findings) or (
+        strict and any(d.severity is Severity.WARNING for d in findings)
+    ):
         return EXIT_FINDINGS
     return EXIT_OK
 

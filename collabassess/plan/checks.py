@@ -32,7 +32,14 @@ from collabassess.plan.variants import (
 )
 from collabassess.taskspec.spec import Spec
 
-__all__ = ["StructureVariant", "check_lanes_end", "plan_findings", "structure_variants"]
+__all__ = [
+    "StructureVariant",
+    "check_lanes_end",
+    "level_rows",
+    "may_fail",
+    "plan_findings",
+    "structure_variants",
+]
 
 
 @dataclass(frozen=True)
@@ -101,8 +108,13 @@ def check_lanes_end(
             )
 
 
-def _rows(resolved: ResolvedPlan, free: Sequence[str], fixed: dict[str, bool]) -> NDArray[np.bool_]:
-    """Every on/off combination of ``free``; ``fixed`` as given; other factors off."""
+def level_rows(
+    resolved: ResolvedPlan, free: Sequence[str], fixed: dict[str, bool]
+) -> NDArray[np.bool_]:
+    """Every on/off combination of ``free``; ``fixed`` as given; other factors off.
+
+    One row per combination, one column per factor of ``resolved``.
+    """
     rows = np.zeros((1 << len(free), len(resolved.factors)), dtype=bool)
     column = {f: i for i, f in enumerate(resolved.factors)}
     for name, on in fixed.items():
@@ -121,7 +133,7 @@ def _information_bounds(spec: Spec, shape: StructureVariant) -> None:
     }
     can_be_zero: dict[str, bool] = {}
     for action, free in free_of.items():
-        rows = _rows(resolved, free, shape.levels)
+        rows = level_rows(resolved, free, shape.levels)
         times, _ = variant_information(
             model,
             resolved,
@@ -143,13 +155,27 @@ def _information_bounds(spec: Spec, shape: StructureVariant) -> None:
             _zero_subplan(spec, shape, j, free_of)
 
 
+def may_fail(spec: Spec, shape: StructureVariant, action: str) -> bool:
+    """Whether some variant with this shape gives ``action`` a success below 1.
+
+    The variants differ only in the factors whose change effects touch the
+    action (the structural ones are fixed by the shape), so those are all
+    that is enumerated, as for the information bounds.
+    """
+    model, resolved = spec.model, shape.resolved
+    free = tuple(f for f in factors_touching(model, resolved, [action]) if f not in shape.levels)
+    rows = level_rows(resolved, free, shape.levels)
+    _, succ = variant_information(model, resolved, [action], rows, with_setup=False)
+    return bool(np.any(succ[action] < 1))
+
+
 def _zero_subplan(
     spec: Spec, shape: StructureVariant, j: int, free_of: dict[str, tuple[str, ...]]
 ) -> None:
     resolved = shape.resolved
     segment = shape.reduction.segments[j]
     free = tuple(dict.fromkeys(f for a in segment.actions for f in free_of[a]))
-    rows = _rows(resolved, free, shape.levels)
+    rows = level_rows(resolved, free, shape.levels)
     times, _ = variant_information(spec.model, resolved, segment.actions, rows, with_setup=False)
     stacked = np.stack([times[a] for a in segment.actions], axis=1)
     zero = np.flatnonzero(segment.time(stacked) <= 0)

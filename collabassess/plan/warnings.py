@@ -1,20 +1,30 @@
 """Warnings about a valid spec whose numbers may not mean what its author expects.
 
-A warning never stops a command (exit 0; ``--strict`` makes it exit 1):
+A warning never stops a command (exit 0; ``--strict`` makes it exit 1); an
+info finding says what was assumed and never changes an exit code:
 
 ``detection-absorbed``
-    A detection action is not on a checkpoint (another lane runs alongside
-    it), so it is absorbed into its equivalent sub-plan: under the thesis
-    semantics its failure only takes effect when that sub-plan ends, and in
-    the last sub-plan never.
+    A detection action that can fail (success < 1 in some variant) is not on
+    a checkpoint (actions of another lane, neither before nor after it in the
+    variant's DAG, run alongside it: the message names them), so it is
+    absorbed into its equivalent sub-plan: under the thesis semantics its
+    failure only takes effect when that sub-plan ends, and in the last
+    sub-plan never.
 ``single-subplan``
     The whole plan is one equivalent sub-plan although it has detection
-    actions: its chain has one working state, APR = r / tau, and no failure
-    ever leads to troubleshooting.
+    actions that can fail: its chain has one working state, APR = r / tau,
+    and no failure ever leads to troubleshooting.
 ``unused-action``, ``unused-agent``, ``unused-strategy``
     Defined but used by no task plan.
 ``no-op-strategy``
-    A strategy that changes nothing in any plan that uses it.
+    A strategy that leaves the structure and the information of every variant
+    of every plan that uses it as they are without it (decided by building
+    both, not by its kinds of effect: an insert that a later effect removes
+    again is a no-op).
+``cv-assumed`` (info)
+    A plan with parallel lanes none of whose actions gives ``cv`` or
+    ``time_sd``, in a spec without ``defaults.cv``: exponential times (cv 1)
+    are assumed by the concurrent semantics and the semantics-gap check.
 
 The semantics gap (``semantics-gap``) needs the chains and is checked in
 :mod:`collabassess.engine.check`.
@@ -25,16 +35,35 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Iterator
 
+import networkx as nx
 import numpy as np
 
 from collabassess.diagnostics import Diagnostic, KeyPath, Severity
-from collabassess.plan.checks import StructureVariant, structure_variants
-from collabassess.plan.information import variant_information
-from collabassess.plan.variants import ResolvedPlan, is_structural, resolve_plan
-from collabassess.taskspec.models import ChangeEffect, InsertEffect, ReplaceEffect
+from collabassess.exception import StructureError
+from collabassess.plan.checks import StructureVariant, level_rows, may_fail, structure_variants
+from collabassess.plan.information import factors_touching, variant_information
+from collabassess.plan.variants import (
+    ResolvedPlan,
+    build_structure,
+    change_effects,
+    resolve_plan,
+)
+from collabassess.taskspec.models import (
+    ChangeEffect,
+    InsertEffect,
+    RemoveEffect,
+    ReplaceEffect,
+)
 from collabassess.taskspec.spec import Spec
 
-__all__ = ["ABSORBED_HINT", "PlanShapes", "model_warnings", "plan_shapes"]
+__all__ = [
+    "ABSORBED_HINT",
+    "CV_HINT",
+    "NO_OP_MAX_FACTORS",
+    "PlanShapes",
+    "model_warnings",
+    "plan_shapes",
+]
 
 ABSORBED_HINT = (
     "split the action of the other lane that spans the check into parts, with a "
@@ -43,10 +72,26 @@ ABSORBED_HINT = (
 )
 
 
-def _warning(spec: Spec, path: KeyPath, code: str, message: str, hint: str) -> Diagnostic:
-    return dataclasses.replace(
-        spec.diagnostic(path, code, message, hint), severity=Severity.WARNING
-    )
+CV_HINT = (
+    "give each action's cv or time_sd, or defaults.cv (docs/model.md, choosing a cv: "
+    "measured sd / mean)"
+)
+
+#: ``no-op-strategy`` compares a strategy's information with and without it over every
+#: on/off combination of the other factors touching its actions, up to this many factors
+#: (beyond, it is taken to change something and is not reported).
+NO_OP_MAX_FACTORS = 12
+
+
+def _warning(
+    spec: Spec,
+    path: KeyPath,
+    code: str,
+    message: str,
+    hint: str,
+    severity: Severity = Severity.WARNING,
+) -> Diagnostic:
+    return dataclasses.replace(spec.diagnostic(path, code, message, hint), severity=severity)
 
 
 #: Every task plan with its distinct structures.
@@ -76,17 +121,31 @@ def _with(shape: StructureVariant) -> str:
     return f" (with {', '.join(on)} on)" if on else ""
 
 
-def _absorbed(spec: Spec, resolved: ResolvedPlan, shape: StructureVariant) -> list[Diagnostic]:
-    out = []
-    detection = spec.model.actions
-    segments = shape.reduction.segments
-    for action, j in shape.reduction.absorbed(lambda a: detection[a].detection):
-        others = [lane for lane, seq in shape.structure.lanes if action not in seq]
-        alongside = (
-            f"lane {', '.join(others)} runs alongside it"
-            if others
-            else "a parallel branch runs alongside it"
+def _spanning(shape: StructureVariant, action: str) -> str:
+    """Which actions run alongside ``action``: those neither before nor after it, per lane."""
+    graph = shape.reduction.graph
+    ordered = nx.ancestors(graph, action) | nx.descendants(graph, action) | {action}
+    parts = []
+    for lane, sequence in shape.structure.lanes:
+        spans = [a for a in sequence if a not in ordered]
+        if spans:
+            shown = spans[0] if len(spans) == 1 else f"{spans[0]} ... {spans[-1]}"
+            parts.append(f"{shown} of lane {lane}")
+    if not parts:
+        return (
+            "no other action runs alongside it, but a path from the start of the plan "
+            "to its end bypasses it"
         )
+    verb = "runs" if len(parts) == 1 and " ... " not in parts[0] else "run"
+    return f"{' and '.join(parts)} {verb} alongside it"
+
+
+def _absorbed(
+    spec: Spec, resolved: ResolvedPlan, shape: StructureVariant, can_fail: set[str]
+) -> list[Diagnostic]:
+    out = []
+    segments = shape.reduction.segments
+    for action, j in shape.reduction.absorbed(lambda a: a in can_fail):
         consequence = (
             f"under the thesis semantics its failure only takes effect when SP{j + 1} ends"
         )
@@ -102,8 +161,9 @@ def _absorbed(spec: Spec, resolved: ResolvedPlan, shape: StructureVariant) -> li
                 _lane_position(resolved, action),
                 "detection-absorbed",
                 f"detection action {action!r} of task plan {resolved.plan_id!r}{_with(shape)} is "
-                f"not on a checkpoint ({alongside}), so it is absorbed into sub-plan SP{j + 1} "
-                f"({segments[j].actions[0]} ... {segments[j].actions[-1]}): {consequence}",
+                f"not on a checkpoint ({_spanning(shape, action)}), so it is absorbed into "
+                f"sub-plan SP{j + 1} ({segments[j].actions[0]} ... {segments[j].actions[-1]}): "
+                f"{consequence}",
                 ABSORBED_HINT,
             )
         )
@@ -111,10 +171,10 @@ def _absorbed(spec: Spec, resolved: ResolvedPlan, shape: StructureVariant) -> li
 
 
 def _single_subplan(
-    spec: Spec, resolved: ResolvedPlan, shape: StructureVariant
+    spec: Spec, resolved: ResolvedPlan, shape: StructureVariant, can_fail: set[str]
 ) -> list[Diagnostic]:
     segments = shape.reduction.segments
-    checks = [a for a in segments[0].actions if spec.model.actions[a].detection]
+    checks = [a for a in segments[0].actions if a in can_fail]
     if len(segments) != 1 or not checks:
         return []
     return [
@@ -128,6 +188,14 @@ def _single_subplan(
             ABSORBED_HINT,
         )
     ]
+
+
+def _can_fail(spec: Spec, shape: StructureVariant) -> set[str]:
+    """The detection actions of the shape that fail in some variant (success < 1)."""
+    actions = spec.model.actions
+    return {
+        a for a in shape.structure.actions() if actions[a].detection and may_fail(spec, shape, a)
+    }
 
 
 def _used(
@@ -194,53 +262,141 @@ def _unused(
     return out
 
 
-def _changes_something(
-    spec: Spec, resolved: ResolvedPlan, shape: StructureVariant, name: str
-) -> bool:
-    """Whether strategy ``name`` (information effects only) changes an action here."""
-    model = spec.model
-    actions = shape.structure.actions()
-    without = dataclasses.replace(
+def _without(resolved: ResolvedPlan, name: str) -> ResolvedPlan:
+    return dataclasses.replace(
         resolved,
         factors=tuple(f for f in resolved.factors if f != name),
         applied=tuple(f for f in resolved.applied if f != name),
     )
-    with_it = dataclasses.replace(
-        resolved, factors=(*without.factors, name), applied=without.applied
-    )
-    row = np.array([[shape.levels.get(f, False) for f in without.factors]], dtype=bool)
-    on = np.concatenate([row, np.ones((1, 1), dtype=bool)], axis=1)
-    base = variant_information(model, without, actions, row)
-    changed = variant_information(model, with_it, actions, on)
-    return any(not np.array_equal(base[i][a], changed[i][a]) for i in (0, 1) for a in base[0])
+
+
+def _information_changes(
+    spec: Spec, resolved: ResolvedPlan, shape: StructureVariant, name: str
+) -> bool:
+    """Whether ``name`` changes an action's information in some variant with this shape."""
+    model = spec.model
+    present = {*shape.structure.actions(), resolved.setup, resolved.troubleshooting}
+    targets = sorted({e.change for _, e in change_effects(model, name)} & present)
+    if not targets:
+        return False
+    free = [
+        f for f in factors_touching(model, resolved, targets) if f not in shape.levels and f != name
+    ]
+    if len(free) > NO_OP_MAX_FACTORS:
+        return True
+    fixed = dict(shape.levels) | ({name: True} if name in resolved.factors else {})
+    rows = level_rows(resolved, free, fixed)
+    without = _without(resolved, name)
+    kept = [i for i, f in enumerate(resolved.factors) if f != name]
+    try:
+        base = variant_information(model, without, targets, rows[:, kept], with_setup=False)
+    except StructureError:  # without it a time would be negative: it changes something
+        return True
+    changed = variant_information(model, resolved, targets, rows, with_setup=False)
+    return any(not np.array_equal(base[i][a], changed[i][a]) for i in (0, 1) for a in targets)
+
+
+def _changes_something(
+    spec: Spec, resolved: ResolvedPlan, shapes: list[StructureVariant], name: str
+) -> bool:
+    """Whether strategy ``name`` changes a structure or an information of this plan.
+
+    Each structure with the strategy on is built again without it and the two
+    compared; then the information of the actions it changes, with and without.
+    """
+    without = _without(resolved, name)
+    for shape in shapes:
+        if not shape.levels.get(name, True):
+            continue  # a structural factor that is off here: its "on" twin is compared
+        try:
+            structure = build_structure(
+                spec.model, without, tuple(s for s in shape.enabled if s != name)
+            )
+        except StructureError:  # other effects need what it inserts
+            return True
+        if structure != shape.structure or _information_changes(spec, resolved, shape, name):
+            return True
+    return False
+
+
+def _targets(spec: Spec, name: str) -> list[str]:
+    out: set[str] = set()
+    for effect in spec.model.strategies[name].effects:
+        if isinstance(effect, ChangeEffect):
+            out.add(effect.change)
+        elif isinstance(effect, InsertEffect):
+            out.add(effect.insert)
+        elif isinstance(effect, RemoveEffect):
+            out.add(effect.remove)
+        elif isinstance(effect, ReplaceEffect):
+            out |= {effect.replace, effect.with_}
+    return sorted(out)
 
 
 def _no_op(
     spec: Spec, shapes: list[tuple[ResolvedPlan, list[StructureVariant]]]
 ) -> list[Diagnostic]:
     out = []
-    for name, strategy in spec.model.strategies.items():
+    for name in spec.model.strategies:
         users = [(r, v) for r, v in shapes if name in r.strategy_order]
-        if not users or any(is_structural(e) for e in strategy.effects):
+        if not users or any(_changes_something(spec, r, v, name) for r, v in users):
             continue
-        if not any(_changes_something(spec, r, shape, name) for r, v in users for shape in v):
-            targets = sorted({e.change for e in strategy.effects if isinstance(e, ChangeEffect)})
-            out.append(
-                _warning(
-                    spec,
-                    ("strategies", name),
-                    "no-op-strategy",
-                    f"strategy {name!r} changes nothing in the task plans that use it "
-                    f"({', '.join(r.plan_id for r, _ in users)})",
-                    f"its effects touch {', '.join(targets) or 'no action'}: check the action ids "
-                    "and the values (a change to the value an action already has does nothing)",
-                )
+        out.append(
+            _warning(
+                spec,
+                ("strategies", name),
+                "no-op-strategy",
+                f"strategy {name!r} changes nothing in the task plans that use it "
+                f"({', '.join(r.plan_id for r, _ in users)}): every variant has the same "
+                "structure and information with it as without it",
+                f"its effects touch {', '.join(_targets(spec, name)) or 'no action'}: check the "
+                "action ids and the values (a change to the value an action already has, or an "
+                "insert that a later effect removes again, does nothing)",
             )
+        )
+    return out
+
+
+def _gives_cv(spec: Spec) -> set[str]:
+    return {
+        a
+        for a, info in spec.model.actions.items()
+        if info.cv is not None or info.time_sd is not None
+    }
+
+
+def _cv_assumed(
+    spec: Spec, shapes: list[tuple[ResolvedPlan, list[StructureVariant]]]
+) -> list[Diagnostic]:
+    """``cv-assumed`` (info) for each plan with parallel lanes and no cv anywhere."""
+    defaults = spec.model.defaults
+    if defaults is not None and "cv" in defaults.model_fields_set:
+        return []
+    given = _gives_cv(spec)
+    out = []
+    for resolved, variants in shapes:
+        lanes = max((len(v.structure.lanes) for v in variants), default=0)
+        used = {resolved.setup, resolved.troubleshooting}
+        used |= {a for v in variants for a in v.structure.actions()}
+        if lanes < 2 or used & given:
+            continue
+        out.append(
+            _warning(
+                spec,
+                ("task_plans", resolved.plan_id),
+                "cv-assumed",
+                f"task plan {resolved.plan_id!r} has {lanes} parallel lanes and none of its "
+                "actions gives cv or time_sd: exponential times (cv 1) assumed for the "
+                "concurrent semantics and the semantics-gap check",
+                CV_HINT,
+                Severity.INFO,
+            )
+        )
     return out
 
 
 def model_warnings(spec: Spec, shapes: PlanShapes | None = None) -> list[Diagnostic]:
-    """Every warning of this module for a spec whose checks found no error.
+    """Every warning (and info finding) of this module for a spec whose checks found no error.
 
     ``shapes`` are the spec's :func:`plan_shapes` when the caller has them already.
     """
@@ -249,11 +405,12 @@ def model_warnings(spec: Spec, shapes: PlanShapes | None = None) -> list[Diagnos
     seen: set[tuple[str, str]] = set()
     for resolved, variants in shapes:
         for shape in variants:
-            for finding in _absorbed(spec, resolved, shape) + _single_subplan(
-                spec, resolved, shape
+            can_fail = _can_fail(spec, shape)
+            for finding in _absorbed(spec, resolved, shape, can_fail) + _single_subplan(
+                spec, resolved, shape, can_fail
             ):
                 key = (finding.code, finding.dotted_path)
                 if key not in seen:
                     seen.add(key)
                     out.append(finding)
-    return out + _unused(spec, shapes) + _no_op(spec, shapes)
+    return out + _unused(spec, shapes) + _no_op(spec, shapes) + _cv_assumed(spec, shapes)

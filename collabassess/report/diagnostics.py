@@ -25,36 +25,40 @@ def diagnostic_dict(d: Diagnostic) -> dict[str, Any]:
     }
 
 
-def _counts(diagnostics: Sequence[Diagnostic]) -> tuple[int, int]:
-    errors = sum(d.severity is Severity.ERROR for d in diagnostics)
-    return errors, len(diagnostics) - errors
+def _counts(diagnostics: Sequence[Diagnostic]) -> tuple[int, int, int]:
+    """Errors, warnings and info findings."""
+    errors, warnings, infos = (
+        sum(d.severity is level for d in diagnostics)
+        for level in (Severity.ERROR, Severity.WARNING, Severity.INFO)
+    )
+    return errors, warnings, infos
 
 
 def render_text(diagnostics: Sequence[Diagnostic], checked: Sequence[str]) -> str:
-    """Findings one per line, then a summary line (errors and warnings counted apart)."""
+    """Findings one per line, then a summary line (errors, warnings, info counted apart)."""
     lines = [d.render() for d in diagnostics]
-    errors, warnings = _counts(diagnostics)
+    errors, warnings, infos = _counts(diagnostics)
+    counted = f"{warnings} warning(s)" + (f", {infos} info" if infos else "")
     files = len(checked)
     with_findings = len({d.file for d in diagnostics})
     if errors:
-        lines.append(
-            f"{errors} error(s), {warnings} warning(s) in {with_findings} of {files} file(s)"
-        )
-    elif warnings:
-        lines.append(f"ok: {files} file(s) valid; {warnings} warning(s) in {with_findings} file(s)")
+        lines.append(f"{errors} error(s), {counted} in {with_findings} of {files} file(s)")
+    elif warnings or infos:
+        lines.append(f"ok: {files} file(s) valid; {counted} in {with_findings} file(s)")
     else:
         lines.append(f"ok: {files} file(s) valid")
     return "\n".join(lines) + "\n"
 
 
 def render_json(diagnostics: Sequence[Diagnostic], checked: Sequence[str]) -> str:
-    """``{files, valid, errors, warnings, diagnostics}`` as JSON (valid: no error)."""
-    errors, warnings = _counts(diagnostics)
+    """``{files, valid, errors, warnings, infos, diagnostics}`` as JSON (valid: no error)."""
+    errors, warnings, infos = _counts(diagnostics)
     body = {
         "files": list(checked),
         "valid": errors == 0,
         "errors": errors,
         "warnings": warnings,
+        "infos": infos,
         "diagnostics": [diagnostic_dict(d) for d in diagnostics],
     }
     return json.dumps(body, indent=2) + "\n"
@@ -69,7 +73,10 @@ def _escape_property(text: str) -> str:
 
 
 def render_github(diagnostics: Sequence[Diagnostic], checked: Sequence[str]) -> str:
-    """One ``::error file=…,line=…,col=…,title=…::message`` line per finding."""
+    """One ``::error file=…,line=…,col=…,title=…::message`` line per finding.
+
+    The command is the severity (``error``, ``warning``), ``notice`` for info.
+    """
     lines = []
     for d in diagnostics:
         props = [f"file={_escape_property(d.file)}"]
@@ -80,7 +87,8 @@ def render_github(diagnostics: Sequence[Diagnostic], checked: Sequence[str]) -> 
         props.append(f"title={_escape_property(f'collabassess {d.code}')}")
         where = f"{d.dotted_path}: " if d.path else ""
         message = f"{where}{d.message}" + (f" (hint: {d.hint})" if d.hint else "")
-        lines.append(f"::{d.severity.value} {','.join(props)}::{_escape_data(message)}")
+        command = "notice" if d.severity is Severity.INFO else d.severity.value
+        lines.append(f"::{command} {','.join(props)}::{_escape_data(message)}")
     return "\n".join(lines) + ("\n" if lines else "")
 
 
