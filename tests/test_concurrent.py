@@ -382,8 +382,9 @@ def test_strict_makes_warnings_exit_1_and_ignore_silences_them(tmp_path: Path) -
     target = tmp_path / "r.csv"
     strict = run_cli("evaluate", spec, "--strict", "-f", "csv", "-o", str(target))
     assert strict.returncode == 1 and not target.exists()
-    github = run_cli("validate", spec, "-f", "github").stdout
-    assert github.startswith("::warning file=")
+    github = run_cli("validate", spec, "-f", "github").stdout.splitlines()
+    assert sorted(line.split(" ")[0] for line in github) == ["::notice", "::warning", "::warning"]
+    assert "title=collabassess cv-assumed" in next(x for x in github if x.startswith("::notice"))
 
 
 def test_spec_cv_findings_are_located() -> None:

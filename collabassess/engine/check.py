@@ -1,30 +1,42 @@
 """The whole check of a spec (schema, references, every plan's structure, warnings).
 
 Errors come first: a spec with an error gets no warnings.  Warnings (see
-:mod:`collabassess.plan.warnings`) are findings of severity ``warning``; the
-``semantics-gap`` warning compares, per distinct structure of each plan and
-with every information factor off, the thesis APR with the concurrent one
-(each action's cv): exactly where that chain has at most GAP_MAX_STATES
-states, else by a seeded Monte Carlo, warning only when the difference
-exceeds 2 % by more than the simulation's 95 % half-width.
+:mod:`collabassess.plan.warnings`) are findings of severity ``warning`` (and
+``info``).  The ``semantics-gap`` warning compares the thesis APR with the
+concurrent one (each action's cv; cv 0 is a deterministic time) for every
+structure with parallel lanes of each plan, each with every information
+factor off, with each information factor that touches its actions on alone,
+and with all of those on (k + 2 variants for k such factors, identical
+information evaluated once); it reports the structure's largest gap, where it
+exceeds 2 % by more than the estimate's 95 % half-width.  The concurrent APR
+is exact where that chain has at most GAP_MAX_STATES states, else a seeded
+Monte Carlo (gamma times): a first GAP_PILOT_EPISODES attempts settle the
+variants whose interval lies within 2 % of the thesis APR, GAP_EPISODES decide
+the others.  At most GAP_BUDGET concurrent evaluations are spent per spec
+(every structure with its information factors off first, then the other
+variants); a plan that the budget did not cover gets one ``semantics-gap-
+unchecked`` finding (info) saying how much was left out.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from collabassess.diagnostics import Diagnostic, Severity
 from collabassess.engine.concurrent import solve_variant, timed_network
 from collabassess.exception import ChainError, SpecInvalid
 from collabassess.levels import variant_words
 from collabassess.markov.chain import apr_closed_form
-from collabassess.markov.montecarlo import simulate_attempts
-from collabassess.plan.checks import StructureVariant, plan_findings
-from collabassess.plan.information import variant_information
+from collabassess.markov.montecarlo import TimedNetwork, simulate_attempts
+from collabassess.plan.checks import StructureVariant, level_rows, plan_findings
+from collabassess.plan.information import Information, factors_touching, variant_information
 from collabassess.plan.reduce import segment_information
 from collabassess.plan.variants import ResolvedPlan
 from collabassess.plan.warnings import PlanShapes, model_warnings, plan_shapes
@@ -33,10 +45,15 @@ from collabassess.taskspec.load import read_spec, read_spec_text, spec_from_data
 from collabassess.taskspec.spec import Spec
 
 __all__ = [
+    "GAP_BUDGET",
+    "GAP_EPISODES",
     "GAP_MAX_STATES",
+    "GAP_PILOT_EPISODES",
     "GAP_THRESHOLD",
+    "ConcurrentApr",
     "check_spec",
     "errors_of",
+    "exact_then_monte_carlo",
     "load_spec",
     "load_spec_data",
     "load_spec_text",
@@ -45,70 +62,210 @@ __all__ = [
 
 #: Relative difference of thesis and concurrent APR above which ``semantics-gap`` warns.
 GAP_THRESHOLD = 0.02
-#: The gap is checked where the concurrent chain has at most this many states.
+#: The concurrent APR is exact where its chain has at most this many states ...
 GAP_MAX_STATES = 20_000
-#: ... and for at most this many distinct structures per plan.
-GAP_MAX_SHAPES = 32
-#: Larger chains are simulated instead, with this many attempts and this seed.
+#: ... else simulated with this many attempts and this seed,
 GAP_EPISODES = 40_000
 GAP_SEED = 2026
+#: ... after a first simulation of this many that settles the clear cases.
+GAP_PILOT_EPISODES = 4_000
+#: Concurrent evaluations (one variant's network each) the check spends per spec.
+GAP_BUDGET = 64
+
+#: A concurrent APR: (APR 1/s, 95 % half-width (0 when exact), how it was computed).
+ConcurrentApr = Callable[[TimedNetwork], tuple[float, float, str]]
 
 
-def _gap(spec: Spec, resolved: ResolvedPlan, shape: StructureVariant) -> Diagnostic | None:
-    if len(shape.structure.lanes) == 1:
-        # One lane: the two semantics are the same chain (tested to 1e-12), so
-        # there is no gap to look for and no chain to build.
-        return None
+def _simulated(net: TimedNetwork, episodes: int) -> tuple[float, float, str]:
+    estimate = simulate_attempts(net, episodes, GAP_SEED, "gamma")
+    how = f"a Monte Carlo of the concurrent semantics ({episodes:,} attempts)"
+    return estimate.apr, (estimate.ci_high - estimate.ci_low) / 2, how
+
+
+def exact_then_monte_carlo(
+    net: TimedNetwork, episodes: int = GAP_EPISODES
+) -> tuple[float, float, str]:
+    """The concurrent APR: the exact chain up to GAP_MAX_STATES states, else a Monte Carlo.
+
+    The Monte Carlo draws gamma times with each action's cv (an action of cv 0
+    takes its mean time), ``episodes`` attempts seeded by GAP_SEED.
+    """
+    try:
+        return solve_variant(net, GAP_MAX_STATES).solution.apr, 0.0, "the concurrent semantics"
+    except ChainError:  # too many Erlang phases, or a deterministic time: simulate instead
+        return _simulated(net, episodes)
+
+
+def _within(thesis: float, concurrent: float, margin: float) -> bool:
+    """The two APRs agree: no gap beyond 2 % once the estimate's half-width is allowed."""
+    return thesis <= 0 or abs(concurrent - thesis) - margin <= GAP_THRESHOLD * thesis
+
+
+def _default_concurrent(net: TimedNetwork, thesis: float) -> tuple[float, float, str]:
+    """Exact, else a pilot simulation, else (when the pilot cannot tell) the full one."""
+    try:
+        return solve_variant(net, GAP_MAX_STATES).solution.apr, 0.0, "the concurrent semantics"
+    except ChainError:
+        pilot = _simulated(net, GAP_PILOT_EPISODES)
+    if thesis > 0 and abs(pilot[0] - thesis) + pilot[1] <= GAP_THRESHOLD * thesis:
+        return pilot  # its whole interval lies within 2 % of the thesis APR: no gap
+    return _simulated(net, GAP_EPISODES)
+
+
+@dataclass(frozen=True)
+class _Gap:
+    """One variant's two APRs."""
+
+    row: NDArray[np.bool_]
+    thesis: float
+    concurrent: float
+    margin: float
+    how: str
+
+
+@dataclass
+class _Structure:
+    """A structure with parallel lanes, its information variants and what was found."""
+
+    resolved: ResolvedPlan
+    shape: StructureVariant
+    rows: NDArray[np.bool_]  # (variants, factors); row 0: every information factor off
+    info: Information
+    thesis: NDArray[np.float64]
+    gaps: list[_Gap] = dataclasses.field(default_factory=list)
+    evaluated: int = 0  # variants computed (the budget may stop short of len(rows))
+
+
+def _information_rows(spec: Spec, resolved: ResolvedPlan, shape: StructureVariant) -> _Structure:
+    """Every information factor off, each touching one on alone, all of them on; deduplicated."""
     model = spec.model
-    row = np.array([[shape.levels.get(f, False) for f in resolved.factors]], dtype=bool)
-    times, succ = variant_information(model, resolved, shape.structure.actions(), row)
+    actions = [*shape.structure.actions(), resolved.setup, resolved.troubleshooting]
+    free = [f for f in factors_touching(model, resolved, actions) if f not in shape.levels]
+    base = level_rows(resolved, (), shape.levels)
+    rows = [base[0]]
+    column = {f: i for i, f in enumerate(resolved.factors)}
+    for group in [[f] for f in free] + ([free] if len(free) >= 2 else []):
+        row = base[0].copy()
+        row[[column[f] for f in group]] = True
+        rows.append(row)
+    matrix = np.array(rows, dtype=bool)
+    times, succ = variant_information(model, resolved, shape.structure.actions(), matrix)
+    seen: dict[bytes, int] = {}
+    for i in range(len(matrix)):
+        key = b"".join(v[i].tobytes() for d in (times, succ) for v in d.values())
+        seen.setdefault(key, i)
+    keep = sorted(seen.values())
+    times = {a: v[keep] for a, v in times.items()}
+    succ = {a: v[keep] for a, v in succ.items()}
     tau, r = segment_information(shape.reduction, times, succ)
-    thesis = float(
-        apr_closed_form(tau[0], r[0], times[resolved.setup][0], times[resolved.troubleshooting][0])
+    thesis = np.asarray(
+        apr_closed_form(tau, r, times[resolved.setup], times[resolved.troubleshooting]), float
     )
+    return _Structure(resolved, shape, matrix[keep], (times, succ), np.atleast_1d(thesis))
+
+
+def _evaluate(
+    spec: Spec,
+    item: _Structure,
+    i: int,
+    cv: float | None,
+    concurrent_apr: ConcurrentApr | None,
+) -> None:
+    """Compute variant ``i`` of a structure and keep it when the APRs differ."""
+    times, succ = item.info
+    resolved = item.resolved
     net = timed_network(
-        model,
-        shape.reduction,
-        {a: float(v[0]) for a, v in times.items()},
-        {a: float(v[0]) for a, v in succ.items()},
+        spec.model,
+        item.shape.reduction,
+        {a: float(v[i]) for a, v in times.items()},
+        {a: float(v[i]) for a, v in succ.items()},
         resolved.setup,
         resolved.troubleshooting,
+        cv,
     )
-    how = "the concurrent semantics"
-    try:
-        concurrent, margin = solve_variant(net, GAP_MAX_STATES).solution.apr, 0.0
-    except ChainError:  # too many Erlang phases, or a deterministic time: simulate instead
-        estimate = simulate_attempts(
-            net, GAP_EPISODES, GAP_SEED, "gamma" if np.all(net.cv > 0) else "deterministic"
-        )
-        concurrent, margin = estimate.apr, (estimate.ci_high - estimate.ci_low) / 2
-        how = f"a Monte Carlo of the concurrent semantics ({GAP_EPISODES:,} attempts)"
-    if thesis <= 0 or abs(concurrent - thesis) - margin <= GAP_THRESHOLD * thesis:
+    thesis = float(item.thesis[i])
+    if concurrent_apr is None:
+        concurrent, margin, how = _default_concurrent(net, thesis)
+    else:
+        concurrent, margin, how = concurrent_apr(net)
+    if not _within(thesis, concurrent, margin):
+        item.gaps.append(_Gap(item.rows[i], thesis, concurrent, margin, how))
+
+
+def _gap_finding(spec: Spec, item: _Structure) -> Diagnostic | None:
+    """The structure's largest gap, if any."""
+    if not item.gaps:
         return None
-    words = variant_words(dict(zip(resolved.factors, map(bool, row[0]), strict=True)))
+    worst = max(item.gaps, key=lambda g: abs(g.concurrent - g.thesis) / g.thesis)
+    resolved = item.resolved
+    words = variant_words(dict(zip(resolved.factors, map(bool, worst.row), strict=True)))
     where = f" in variant {words}" if words else ""
-    change = 100 * (concurrent - thesis) / thesis
+    change = 100 * (worst.concurrent - worst.thesis) / worst.thesis
     finding = spec.diagnostic(
         ("task_plans", resolved.plan_id),
         "semantics-gap",
-        f"task plan {resolved.plan_id!r}{where}: the thesis semantics gives APR {thesis:.6g} 1/s, "
-        f"{how} {concurrent:.6g} 1/s ({change:+.1f} %) with the actions' "
-        "time variability (cv): the thesis form takes parallel lanes at the critical path of "
-        "mean times and lets absorbed checks fail late",
+        f"task plan {resolved.plan_id!r}{where}: the thesis semantics gives APR "
+        f"{worst.thesis:.6g} 1/s, {worst.how} {worst.concurrent:.6g} 1/s ({change:+.1f} %) "
+        "with the actions' time variability (cv): the thesis form takes parallel lanes at "
+        "the critical path of mean times and lets absorbed checks fail late",
         "the thesis form is exact for deterministic times with every check on a checkpoint; "
         "otherwise evaluate with --semantics concurrent (and give each action's cv)",
     )
     return dataclasses.replace(finding, severity=Severity.WARNING)
 
 
-def semantics_gaps(spec: Spec, shapes: PlanShapes | None = None) -> list[Diagnostic]:
-    """``semantics-gap`` warnings, one per structure where the two APRs differ by > 2 %."""
-    out = []
-    for resolved, structures in plan_shapes(spec) if shapes is None else shapes:
-        for shape in structures[:GAP_MAX_SHAPES]:
-            finding = _gap(spec, resolved, shape)
-            if finding is not None:
-                out.append(finding)
+def _unchecked(spec: Spec, plan_id: str, items: list[_Structure]) -> list[Diagnostic]:
+    """One info finding when the budget left structures (or their variants) of a plan out."""
+    missed = sum(1 for item in items if item.evaluated == 0)
+    partly = sum(1 for item in items if 0 < item.evaluated < len(item.rows))
+    if not missed and not partly:
+        return []
+    told = []
+    if missed:
+        told.append(f"{missed} of its {len(items)} structures with parallel lanes were not checked")
+    if partly:
+        told.append(f"{partly} in only some of their information variants")
+    finding = spec.diagnostic(
+        ("task_plans", plan_id),
+        "semantics-gap-unchecked",
+        f"task plan {plan_id!r}: the semantics-gap check stopped at its budget of "
+        f"{GAP_BUDGET} concurrent evaluations per spec: " + ", and ".join(told),
+        "evaluate with --semantics concurrent, which computes every variant",
+    )
+    return [dataclasses.replace(finding, severity=Severity.INFO)]
+
+
+def semantics_gaps(
+    spec: Spec,
+    shapes: PlanShapes | None = None,
+    *,
+    cv: float | None = None,
+    concurrent_apr: ConcurrentApr | None = None,
+) -> list[Diagnostic]:
+    """``semantics-gap`` warnings (one per structure, its largest gap beyond 2 %).
+
+    ``cv`` replaces every action's cv (a run's ``--cv``); ``concurrent_apr``
+    computes a network's concurrent APR as (APR, 95 % half-width, how, in
+    words), by default :func:`exact_then_monte_carlo` after a pilot
+    simulation.  Also ``semantics-gap-unchecked`` (info) for the plans that
+    the budget of GAP_BUDGET evaluations did not cover.
+    """
+    items = [
+        _information_rows(spec, resolved, shape)
+        for resolved, structures in (plan_shapes(spec) if shapes is None else shapes)
+        for shape in structures
+        if len(shape.structure.lanes) > 1  # one lane: the two semantics are the same chain
+    ]
+    # First every structure with its information factors off, then the other variants.
+    order = [(item, 0) for item in items] + [
+        (item, i) for item in items for i in range(1, len(item.rows))
+    ]
+    for item, i in order[:GAP_BUDGET]:
+        _evaluate(spec, item, i, cv, concurrent_apr)
+        item.evaluated += 1
+    out = [f for item in items if (f := _gap_finding(spec, item)) is not None]
+    for plan_id in dict.fromkeys(item.resolved.plan_id for item in items):
+        out += _unchecked(spec, plan_id, [x for x in items if x.resolved.plan_id == plan_id])
     return out
 
 
