@@ -306,6 +306,10 @@ def _run(request: _Request) -> int:
     _refusals(request)
     options = request.options()
     spec = load_spec_or_bundled(request.spec)
+    if options.semantics == "concurrent":
+        from collabassess.engine.check import with_run_gaps
+
+        spec = with_run_gaps(spec, options)
     if report_warnings(spec.warnings, request.ignore, quiet=request.quiet) and request.strict:
         return EXIT_FINDINGS
     if request.data is not None:

@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from collabassess.diagnostics import Diagnostic, Severity
-from collabassess.engine.concurrent import solve_variant, timed_network
+from collabassess.engine.concurrent import EvaluationOptions, solve_variant, timed_network
 from collabassess.exception import ChainError, SpecInvalid
 from collabassess.levels import variant_words
 from collabassess.markov.chain import apr_closed_form
@@ -58,6 +58,7 @@ __all__ = [
     "load_spec_data",
     "load_spec_text",
     "semantics_gaps",
+    "with_run_gaps",
 ]
 
 #: Relative difference of thesis and concurrent APR above which ``semantics-gap`` warns.
@@ -267,6 +268,27 @@ def semantics_gaps(
     for plan_id in dict.fromkeys(item.resolved.plan_id for item in items):
         out += _unchecked(spec, plan_id, [x for x in items if x.resolved.plan_id == plan_id])
     return out
+
+
+#: The findings a run recomputes with its own cv and method.
+GAP_CODES = ("semantics-gap", "semantics-gap-unchecked")
+
+
+def with_run_gaps(spec: Spec, options: EvaluationOptions) -> Spec:
+    """The spec with its gap findings recomputed as a concurrent run computes its APR.
+
+    A spec's warnings are found at load time with each action's cv and the
+    default method; a run with ``--cv``, another ``--method`` or another
+    ``--distribution`` answers differently, so its gap is computed again
+    (the other findings are kept).  A thesis run keeps the load-time gaps.
+    """
+    from collabassess.engine.methods import gap_solver
+
+    if options.semantics != "concurrent":
+        return spec
+    kept = [d for d in spec.warnings if d.code not in GAP_CODES]
+    gaps = semantics_gaps(spec, cv=options.cv, concurrent_apr=gap_solver(options))
+    return dataclasses.replace(spec, warnings=tuple(sort_findings(kept + gaps)))
 
 
 def errors_of(findings: list[Diagnostic]) -> list[Diagnostic]:

@@ -45,15 +45,19 @@ from collabassess.markov.concurrent import build_chain, count_states, solve_chai
 from collabassess.markov.montecarlo import TimedNetwork
 
 __all__ = [
+    "GAP_PRECISION",
     "LISTED_STATES",
     "ConcurrentAnswer",
     "answer_variant",
+    "gap_solver",
     "network_seed",
     "time_model",
 ]
 
 #: Product chains up to this many states are solved whole, and list their states and pi.
 LISTED_STATES = 2_000
+#: A Monte Carlo that only decides a 2 % gap warning needs no more precision than this.
+GAP_PRECISION = 0.005
 
 
 @dataclass(frozen=True)
@@ -242,3 +246,24 @@ def answer_variant(
 def _sampled(model: str, options: EvaluationOptions) -> str:
     """The distribution a Monte Carlo draws for a time model (cv 0 stays deterministic)."""
     return "phase-type" if model in ("mixed", "phase-type") else options.distribution
+
+
+def gap_solver(options: EvaluationOptions) -> Callable[[TimedNetwork], tuple[float, float, str]]:
+    """The concurrent APR of a gap check made as the run makes it: (APR, half-width, how).
+
+    The run's method, distribution and seed; a Monte Carlo only to
+    GAP_PRECISION (or the run's precision, if coarser), which is enough to tell
+    a gap of more than 2 %.
+    """
+    import dataclasses
+
+    checking = dataclasses.replace(options, precision=max(options.precision, GAP_PRECISION))
+
+    def solve(net: TimedNetwork) -> tuple[float, float, str]:
+        answer = answer_variant(net, checking)
+        if answer.apr_ci is None:
+            return answer.apr, 0.0, f"the concurrent semantics ({answer.solver})"
+        low, high = answer.apr_ci
+        return answer.apr, (high - low) / 2, "a Monte Carlo of the concurrent semantics"
+
+    return solve
