@@ -10,6 +10,14 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
+from collabassess.cli.decision_options import (
+    DecisionFlags,
+    HorizonOption,
+    SharesOption,
+    StartOption,
+    TargetOption,
+    decision_sweep,
+)
 from collabassess.cli.errors import EXIT_FINDINGS, EXIT_OK, UsageProblem, run_command
 from collabassess.cli.options import (
     MAX_STATES,
@@ -153,6 +161,10 @@ def evaluate(
             "--draws", metavar="N", help="With --data: bootstrap draws (default 2000, >= 100)."
         ),
     ] = None,
+    horizon: HorizonOption = None,
+    start: StartOption = None,
+    target: TargetOption = None,
+    shares: SharesOption = False,
 ) -> None:
     """Evaluate every task plan and strategy variant of a spec, or measured experiments."""
     request = _Request(
@@ -180,6 +192,7 @@ def evaluate(
         ci_level,
         draws,
         save_draws,
+        DecisionFlags(horizon, start, target, shares),
     )
     raise typer.Exit(run_command(lambda: _run(request)))
 
@@ -210,6 +223,7 @@ class _Request:
     ci_level: float | None
     draws: int | None
     save_draws: Path | None
+    decision: DecisionFlags
 
     def options(self) -> EvaluationOptions:
         return evaluation_options(
@@ -285,6 +299,9 @@ def _refusals(request: _Request) -> None:
 
 def _run(request: _Request) -> int:
     _refusals(request)
+    decision = request.decision.request(
+        request.semantics.value, request.data, request.output_format
+    )
     options = request.options()
     spec = load_spec_or_bundled(request.spec)
     if report_warnings(spec.warnings, request.ignore, quiet=request.quiet) and request.strict:
@@ -304,6 +321,15 @@ def _run(request: _Request) -> int:
         top=request.top or DEFAULT_TOP,
         every_variant=request.every_variant,
     )
+    if decision is not None:
+        return decision_sweep(
+            sweep,
+            decision,
+            request.output_format,
+            request.output,
+            force=request.force,
+            quiet=request.quiet,
+        )
     return _sweep(request, sweep)
 
 

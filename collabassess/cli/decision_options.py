@@ -1,0 +1,169 @@
+"""``evaluate --horizon T [--from cold|steady] [--target N] [--shares]``: the decision figures.
+
+The flags are checked here (a bad value exits 2 with what to give instead),
+and an evaluation asked for them is swept in memory and rendered by
+:mod:`collabassess.report.decision`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import StrEnum
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated
+
+import typer
+
+from collabassess.cli.errors import EXIT_OK, UsageProblem
+
+if TYPE_CHECKING:
+    from collabassess.engine.decision import DecisionRequest
+    from collabassess.markov.transient import Start
+    from collabassess.report.streamed import SweepRequest
+
+__all__ = [
+    "DECISION_VARIANT_LIMIT",
+    "DecisionFlags",
+    "HorizonOption",
+    "HorizonStart",
+    "SharesOption",
+    "StartOption",
+    "TargetOption",
+    "decision_sweep",
+]
+
+#: Variants whose decision figures one run computes (each horizon takes up to a second).
+DECISION_VARIANT_LIMIT = 10_000
+
+
+class HorizonStart(StrEnum):
+    """Where a horizon starts."""
+
+    cold = "cold"
+    steady = "steady"
+
+
+HorizonOption = Annotated[
+    str | None,
+    typer.Option(
+        "--horizon",
+        metavar="DURATION",
+        help="Also give the good products N(T) in this horizon (8h, 90min, 3600s): E[N], sd, "
+        "P(N >= --target) and E[time to the first product]. Thesis semantics.",
+    ),
+]
+StartOption = Annotated[
+    HorizonStart | None,
+    typer.Option(
+        "--from",
+        help="With --horizon: start in setup (cold, the default) or in steady state.",
+    ),
+]
+TargetOption = Annotated[
+    int | None,
+    typer.Option("--target", metavar="N", help="With --horizon: also give P(N(T) >= N)."),
+]
+SharesOption = Annotated[
+    bool,
+    typer.Option(
+        "--shares",
+        help="Also give where the time goes: setup, troubleshooting, productive and wasted "
+        "shares, the OEE split and each agent's busy and idle share. Thesis semantics.",
+    ),
+]
+
+
+@dataclass(frozen=True)
+class DecisionFlags:
+    """The flags as typed, checked by :meth:`request`."""
+
+    horizon: str | None = None
+    start: HorizonStart | None = None
+    target: int | None = None
+    shares: bool = False
+
+    def request(
+        self, semantics: str, data: Path | None, output_format: str
+    ) -> DecisionRequest | None:
+        """The library's request (None when no flag asks for one).
+
+        Raises
+        ------
+        UsageProblem
+            A bad or lonely flag, the concurrent semantics, --data or Parquet.
+        """
+        from collabassess.engine.decision import DecisionRequest
+        from collabassess.units import parse_duration
+
+        if self.horizon is None:
+            for flag, given in (("--from", self.start), ("--target", self.target)):
+                if given is not None:
+                    raise UsageProblem(f"{flag} needs --horizon (e.g. --horizon 8h)")
+            if not self.shares:
+                return None
+        which = "--horizon" if self.horizon is not None else "--shares"
+        if semantics != "thesis":
+            raise UsageProblem(
+                f"{which} is computed for the thesis semantics only; drop --semantics concurrent"
+            )
+        if data is not None:
+            raise UsageProblem(f"{which} is for the spec's variants; it has no effect with --data")
+        if output_format == "parquet":
+            raise UsageProblem(f"{which} is not written to Parquet; use -f csv")
+        if self.target is not None and self.target < 0:
+            raise UsageProblem(f"--target must be a count >= 0, got {self.target}")
+        seconds = None
+        if self.horizon is not None:
+            try:
+                seconds = parse_duration(self.horizon)
+            except ValueError as exc:
+                raise UsageProblem(f"--horizon: {exc}") from None
+        start: Start = "steady" if self.start is HorizonStart.steady else "cold"
+        return DecisionRequest(seconds, start, self.target, self.shares)
+
+
+def decision_sweep(
+    sweep: SweepRequest,
+    decision: DecisionRequest,
+    output_format: str,
+    output: Path | None,
+    *,
+    force: bool,
+    quiet: bool,
+) -> int:
+    """Sweep in memory (every variant for CSV and --all) and write the output with the figures.
+
+    Raises
+    ------
+    LimitError
+        More than :data:`DECISION_VARIANT_LIMIT` variants would get the figures.
+    """
+    from dataclasses import replace
+
+    from collabassess.cli.output import emit
+    from collabassess.engine.sweep import sweep_spec
+    from collabassess.exception import LimitError
+    from collabassess.report.decision import render_decision
+
+    plans = sweep.plans()
+    total = sum(p.selection.count for p in plans)
+    every = sweep.every_variant or output_format == "csv"
+    shown = total if every else sum(min(sweep.top, p.selection.count) for p in plans)
+    if shown > DECISION_VARIANT_LIMIT:
+        raise LimitError(
+            f"the horizon and time shares of {shown:,} variants are too many for one run "
+            f"(at most {DECISION_VARIANT_LIMIT:,}); fix some factors with --where or --variant"
+        )
+    if every:
+        sweep = replace(sweep, top=max(total, 1))
+    evaluation = sweep_spec(
+        sweep.spec,
+        sweep.task_plans,
+        sweep.variant_filter,
+        sweep.options,
+        unnamed_off=sweep.unnamed_off,
+        top=sweep.top,
+    )
+    text = render_decision(evaluation, output_format, decision)
+    emit(text, output, force=force, quiet=quiet)
+    return EXIT_OK

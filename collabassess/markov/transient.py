@@ -1,0 +1,433 @@
+"""Products in a finite horizon: the transient count N(T) of the thesis chain.
+
+The chain of :mod:`collabassess.markov.chain` is augmented with a product
+counter n: every completion of Sm moves (Sm, n) to (S1, n + 1) at rate
+r_m / tau_m (a good product) and to (S1, n) at rate (1 - r_m) / tau_m (a bad
+one).  Two ways to read N(T) off it:
+
+**Exact: uniformisation.**  With Lambda = the largest exit rate and the
+uniformised step P = I + Q / Lambda split as P = P0 + z P1 (P1 the counting
+transitions), the distribution of (state, N(T)) is
+
+    v(T) = sum_k Poisson(k; Lambda T) v0 P^k.
+
+The Poisson sum is cut to [L, R] with P(K < L) <= eps/2 and P(K > R) <= eps/2
+(``scipy.stats.poisson.ppf`` / ``isf``, which invert the regularised
+incomplete gamma function in log space, so no weight under- or overflows:
+the job Fox and Glynn's recurrence does by hand), so the neglected mass is
+at most eps = 1e-12.  The counter is cut at N_max (counts above it are
+dropped; a count only grows, so every probability at n <= N_max is exact and
+the dropped mass is P(N(T) > N_max), measured and kept below eps).  v0 P^L is
+formed by binary powering of P as a matrix polynomial in z (products by FFT
+convolution, O(s^3 N log N) each, s = m + 2), then the R - L steps of the
+window one by one.
+
+**Large T: renewal.**  Products form a (delayed) renewal process: the time X
+between two products has mean mu = 1 / APR and variance sigma^2 (closed form
+in :func:`renewal_moments`), so
+
+    E[N(T)] = T / mu + E[X^2] / (2 mu^2) - mu_1 / mu + o(1),
+    Var N(T) = T sigma^2 / mu^3 + O(1),
+
+with mu_1 the mean time to the first product (from S0 when cold; from
+steady state mu_1 = E[X^2] / (2 mu) and E[N(T)] = T / mu exactly).  P(N >= n)
+is then the normal tail with a continuity correction.  It is used when the
+exact method would take more than :data:`EXACT_MAX_STEPS` steps.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from collabassess.exception import ChainError
+from collabassess.markov.chain import ChainParameters, stationary_closed_form
+from collabassess.results import PartsInHorizon
+
+__all__ = [
+    "DEFAULT_TRUNCATION",
+    "EXACT_MAX_CELLS",
+    "EXACT_MAX_STEPS",
+    "CountDistribution",
+    "PartsInHorizon",
+    "RenewalMoments",
+    "Start",
+    "count_distribution",
+    "first_passage_moments",
+    "first_product_time",
+    "parts_in_horizon",
+    "renewal_moments",
+    "step_matrices",
+]
+
+#: Bound on the probability mass that the exact method neglects.
+DEFAULT_TRUNCATION = 1e-12
+#: Above this many uniformisation steps (the right truncation point R) the renewal limit is used.
+EXACT_MAX_STEPS = 2_000_000
+#: Above this many counter-polynomial entries, (N_max + 1) s^2, the renewal limit is used.
+EXACT_MAX_CELLS = 20_000_000
+
+#: Where the horizon starts: in S0 before setup (``cold``) or in the stationary distribution.
+Start = Literal["cold", "steady"]
+
+
+@dataclass(frozen=True)
+class RenewalMoments:
+    """The time X between two products (s): mean mu, variance sigma^2, and the start delays.
+
+    ``first_cold`` is E[time to the first product] from S0 (setup first),
+    ``first_steady`` the same from the stationary distribution (E[X^2] / (2 mu)).
+    Infinite when no attempt can yield a good product.
+    """
+
+    mean: float
+    variance: float
+    first_cold: float
+    first_steady: float
+
+    def constant(self, start: Start) -> float:
+        """The renewal constant c of E[N(T)] = T / mu + c + o(1), products."""
+        if not math.isfinite(self.mean):
+            return 0.0
+        first = self.first_cold if start == "cold" else self.first_steady
+        return (self.variance + self.mean**2) / (2 * self.mean**2) - first / self.mean
+
+
+@dataclass(frozen=True)
+class CountDistribution:
+    """P(N(T) = n) for n = 0 ... len - 1 by uniformisation, and what it neglected.
+
+    ``steps`` is R, the last Poisson term summed (from ``left`` = L);
+    ``poisson_neglected`` the Poisson mass outside [L, R];
+    ``count_neglected`` the mass of counts above the last one kept.
+    """
+
+    probabilities: NDArray[np.float64]
+    steps: int
+    left: int
+    rate: float
+    poisson_neglected: float
+    count_neglected: float
+
+
+def step_matrices(params: ChainParameters) -> tuple[NDArray[np.float64], float, float]:
+    """P0 (no product), the product probability p1 of a step out of Sm, and Lambda (1/s).
+
+    The uniformised step is P = P0 + z P1 with P1 = p1 at (Sm, S1) only; rows of
+    P0 + P1 sum to 1.  Lambda is the largest exit rate.
+    """
+    m = len(params.tau)
+    s = m + 2
+    exit_rates = np.concatenate(
+        [[1 / params.setup_time], 1 / params.tau, [1 / params.troubleshooting_time]]
+    )
+    lam = float(exit_rates.max())
+    p0 = np.diag(1 - exit_rates / lam)
+    p0[0, 1] += exit_rates[0] / lam
+    p0[s - 1, 0] += exit_rates[s - 1] / lam
+    for j in range(1, m):
+        p0[j, j + 1] += params.r[j - 1] * exit_rates[j] / lam
+        p0[j, s - 1] += (1 - params.r[j - 1]) * exit_rates[j] / lam
+    p0[m, 1] += (1 - params.r[m - 1]) * exit_rates[m] / lam
+    p1 = float(params.r[m - 1] * exit_rates[m] / lam)
+    # Each row's self-loop completes it to 1 exactly, so no mass drifts over many steps.
+    np.fill_diagonal(p0, 0.0)
+    diagonal = 1 - p0.sum(axis=1)
+    diagonal[m] -= p1
+    np.fill_diagonal(p0, diagonal)
+    return p0, p1, lam
+
+
+def first_passage_moments(
+    params: ChainParameters,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """E[T_i] and E[T_i^2] of the time T_i to the next good product from each state (s, s^2).
+
+    With exit rate q_i and jump probabilities p_ij (self-loops kept; the product
+    is the jump out of Sm with probability r_m), the sojourn S_i ~ Exp(q_i) is
+    independent of the jump, so
+
+        h_i = 1 / q_i + sum_j p_ij h_j,
+        s_i = 2 / q_i^2 + (2 / q_i) sum_j p_ij h_j + sum_j p_ij s_j,
+
+    two (m + 2)-dimensional linear solves.  Infinite when no product can come.
+    """
+    p0, p1, lam = step_matrices(params)
+    s = p0.shape[0]
+    exit_rates = np.concatenate(
+        [[1 / params.setup_time], 1 / params.tau, [1 / params.troubleshooting_time]]
+    )
+    if p1 == 0 or np.any(params.r[:-1] == 0):
+        return np.full(s, math.inf), np.full(s, math.inf)
+    # Jump chain without the product jump: rows of P0 scaled by Lambda / q_i, less self-loops.
+    jump = (p0 - np.diag(1 - exit_rates / lam)) * (lam / exit_rates)[:, None]
+    a = np.eye(s) - jump
+    h = np.asarray(np.linalg.solve(a, 1 / exit_rates), dtype=np.float64)
+    second = np.asarray(
+        np.linalg.solve(a, 2 / exit_rates**2 + (2 / exit_rates) * (jump @ h)), dtype=np.float64
+    )
+    return h, second
+
+
+def first_product_time(params: ChainParameters, start: Start = "cold") -> float:
+    """E[time to the first good product] (s) from S0 (``cold``) or from pi (``steady``)."""
+    h, _ = first_passage_moments(params)
+    if start == "cold":
+        return float(h[0])
+    if not math.isfinite(float(h[0])):
+        return math.inf
+    return float(stationary_closed_form(params) @ h)
+
+
+def renewal_moments(params: ChainParameters) -> RenewalMoments:
+    """Closed-form moments of the time X between two good products (s, s^2).
+
+    X is a run of attempts up to the first good one: X = A + 1{A fails} X' with
+    A one attempt and X' an independent copy, so with R = P_m r_m
+
+        mu = E[A] / R,    E[X^2] = (E[A^2] + 2 E[A 1{fail}] mu) / R.
+
+    An attempt that fails in sub-plan j < m (probability P_j (1 - r_j)) lasts
+    D_j + U + W (D_j the sum of the first j sub-plan times, U ~ tR, W ~ t0, all
+    exponential); one that reaches the end (P_m) lasts D_m, and fails with
+    1 - r_m.  With c_j = sum_{i<=j} tau_i and v_j = sum_{i<=j} tau_i^2:
+
+        E[A 1{fail}] = sum_{j<m} P_j (1 - r_j)(c_j + tR + t0) + P_m (1 - r_m) c_m,
+        E[A^2] = sum_{j<m} P_j (1 - r_j)(v_j + tR^2 + t0^2 + (c_j + tR + t0)^2)
+                 + P_m (v_m + c_m^2).
+    """
+    tau, r = params.tau, params.r
+    t0, t_r = params.setup_time, params.troubleshooting_time
+    reach = np.concatenate([[1.0], np.cumprod(r[:-1])])
+    good = float(reach[-1] * r[-1])
+    h, _ = first_passage_moments(params)
+    if good == 0:
+        return RenewalMoments(math.inf, math.inf, math.inf, math.inf)
+    c, v = np.cumsum(tau), np.cumsum(tau**2)
+    fail = reach[:-1] * (1 - r[:-1])
+    loop = c[:-1] + t_r + t0
+    bad_end = reach[-1] * (1 - r[-1]) * c[-1]
+    first_moment = float(fail @ loop + reach[-1] * c[-1])
+    fail_moment = float(fail @ loop + bad_end)
+    second_moment = float(
+        fail @ (v[:-1] + t_r**2 + t0**2 + loop**2) + reach[-1] * (v[-1] + c[-1] ** 2)
+    )
+    mean = first_moment / good
+    second = (second_moment + 2 * fail_moment * mean) / good
+    return RenewalMoments(mean, second - mean**2, float(h[0]), second / (2 * mean))
+
+
+def _poisson_window(rate: float, eps: float) -> tuple[int, int, NDArray[np.float64], float]:
+    """(L, R, Poisson weights on L..R, mass outside) with P(K < L), P(K > R) <= eps / 2.
+
+    L and R by ``scipy.stats.poisson.ppf`` / ``isf`` (checked against ``cdf`` / ``sf``,
+    which are accurate for tiny tails).  The weights follow Fox and Glynn: w_k / w_{k-1}
+    = rate / k from the mode outwards (one rounding per step; no factorial or power is
+    formed, so nothing under- or overflows), scaled to sum to 1 - outside.  Taking
+    ``poisson.pmf`` instead leaves a relative error near 1e-11 at rate 1e4.
+    """
+    from scipy.stats import poisson
+
+    left = int(poisson.ppf(eps / 2, rate)) if rate > 0 else 0
+    while left > 0 and poisson.cdf(left - 1, rate) > eps / 2:
+        left -= 1
+    right = int(poisson.isf(eps / 2, rate)) if rate > 0 else 0
+    while poisson.sf(right, rate) > eps / 2:
+        right += 1
+    outside = float((poisson.cdf(left - 1, rate) if left > 0 else 0.0) + poisson.sf(right, rate))
+    mode = min(max(int(rate), left), right)
+    k = np.arange(left, right + 1, dtype=float)
+    ratios = np.ones(len(k))
+    up, down = slice(mode - left + 1, None), slice(None, mode - left)
+    ratios[up] = rate / k[up]
+    ratios[down] = k[mode - left : 0 : -1][::-1] / rate  # w_{k} / w_{k+1} = (k + 1) / rate
+    weights = np.empty(len(k))
+    weights[mode - left :] = np.cumprod(ratios[mode - left :])
+    weights[: mode - left] = np.cumprod(ratios[down][::-1])[::-1]
+    return left, right, weights * ((1.0 - outside) / weights.sum()), outside
+
+
+def _polynomial_product(
+    a: NDArray[np.float64], b: NDArray[np.float64], keep: int
+) -> NDArray[np.float64]:
+    """The product of two matrix polynomials (axis 0 = degree), degree ``keep`` a bucket.
+
+    ``a`` (da, r, s) and ``b`` (db, s, s); coefficients of degree >= keep are summed
+    into coefficient ``keep`` (the overflow of the counter: a count only grows, so
+    whatever reaches it stays).  By real FFT: absolute error ~ 1e-16 per
+    coefficient, negative round-off clipped.
+    """
+    from scipy.fft import irfft, next_fast_len, rfft
+
+    full = len(a) + len(b) - 1
+    size = next_fast_len(full, real=True)
+    product = np.matmul(rfft(a, size, axis=0), rfft(b, size, axis=0))
+    out = np.clip(irfft(product, size, axis=0)[:full], 0.0, None)
+    if full > keep + 1:
+        out[keep] = out[keep:].sum(axis=0)
+        out = out[: keep + 1]
+    return np.asarray(out, dtype=float)
+
+
+def _power_times(
+    vector: NDArray[np.float64], p0: NDArray[np.float64], p1: float, m: int, power: int, keep: int
+) -> NDArray[np.float64]:
+    """Row vector v P^power, P = P0 + z P1 in z, by binary powering (degree keep: overflow)."""
+    s = p0.shape[0]
+    base = np.zeros((2, s, s))
+    base[0] = p0
+    base[1, m, 1] = p1
+    out = vector
+    while power:
+        if power & 1:
+            out = _polynomial_product(out, base, keep)
+        power >>= 1
+        if power:
+            base = _polynomial_product(base, base, keep)
+    return out
+
+
+def _window_sum(
+    v: NDArray[np.float64], p0: NDArray[np.float64], p1: float, m: int, weights: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """sum_k w_k v P^k over the Poisson window, v of shape (keep + 1, s), the last row overflow."""
+    total: NDArray[np.float64] = weights[0] * v
+    for w in weights[1:]:
+        nxt = v @ p0
+        nxt[1:, 1] += v[:-1, m] * p1
+        nxt[-1, 1] += v[-1, m] * p1
+        v = nxt
+        total += w * v
+    return total
+
+
+def count_distribution(
+    params: ChainParameters,
+    seconds: float,
+    start: Start = "cold",
+    *,
+    eps: float = DEFAULT_TRUNCATION,
+    max_count: int | None = None,
+) -> CountDistribution:
+    """P(N(T) = n) by uniformisation of the counter-augmented chain (see the module text).
+
+    ``max_count`` is the largest count kept (default: from the renewal limit, mean plus
+    ten standard deviations, doubled until the mass above it is below ``eps``).
+    """
+    p0, p1, lam = step_matrices(params)
+    m, s = len(params.tau), p0.shape[0]
+    left, right, weights, outside = _poisson_window(lam * seconds, eps)
+    cap = 1 + right // m
+    if max_count is None:
+        moments = renewal_moments(params)
+        guess = 0.0
+        if math.isfinite(moments.mean):
+            guess = seconds / moments.mean + 10 * math.sqrt(
+                seconds * moments.variance / moments.mean**3 + 1
+            )
+        max_count = int(min(cap, guess + 20))
+    start_vector = np.zeros((1, 1, s))
+    start_vector[0, 0] = stationary_closed_form(params) if start == "steady" else np.eye(s)[0]
+    while True:
+        keep = max_count + 1
+        v = _power_times(start_vector, p0, p1, m, left, keep)[:, 0]
+        v = np.concatenate([v, np.zeros((keep + 1 - len(v), s))])
+        total = _window_sum(v, p0, p1, m, weights)
+        probabilities = total[:keep].sum(axis=1)
+        dropped = float(total[keep].sum())
+        if dropped <= eps or max_count >= cap:
+            return CountDistribution(probabilities, right, left, lam, outside, dropped)
+        max_count = min(cap, 2 * max_count)
+
+
+def _method_choice(params: ChainParameters, seconds: float, eps: float) -> str | None:
+    """Why the exact method is not used (None: it is)."""
+    from scipy.stats import poisson
+
+    _, p1, lam = step_matrices(params)
+    right = int(poisson.isf(eps / 2, lam * seconds)) if lam * seconds > 0 else 0
+    if right > EXACT_MAX_STEPS:
+        return f"uniformisation would need {right:,} steps > {EXACT_MAX_STEPS:,}"
+    moments = renewal_moments(params)
+    if math.isfinite(moments.mean) and p1 > 0:
+        counts = seconds / moments.mean + 10 * math.sqrt(
+            seconds * moments.variance / moments.mean**3
+        )
+        cells = (counts + 21) * (len(params.tau) + 2) ** 2
+        if cells > EXACT_MAX_CELLS:
+            return f"the product counter would need {cells:,.0f} cells > {EXACT_MAX_CELLS:,}"
+    return None
+
+
+def parts_in_horizon(
+    params: ChainParameters,
+    seconds: float,
+    start: Start = "cold",
+    target: int | None = None,
+    *,
+    eps: float = DEFAULT_TRUNCATION,
+    method: Literal["auto", "exact", "renewal"] = "auto",
+) -> PartsInHorizon:
+    """E[N(T)], sd, P(N(T) >= target) and E[time to first product] for a horizon T (s).
+
+    ``method`` ``auto`` takes the exact uniformisation unless it would need more than
+    :data:`EXACT_MAX_STEPS` steps or :data:`EXACT_MAX_CELLS` counter cells, then the
+    renewal limit (whose E[N(T)] error decays exponentially in T and whose variance
+    is off by O(1), i.e. O(1/T) relative).
+
+    Raises
+    ------
+    ChainError
+        ``seconds`` not finite and > 0, ``start`` unknown or ``target`` negative.
+    """
+    if not (math.isfinite(seconds) and seconds > 0):
+        raise ChainError(f"the horizon must be a finite time > 0 s, got {seconds!r}")
+    if start not in ("cold", "steady"):
+        raise ChainError(f"the start must be 'cold' or 'steady', got {start!r}")
+    if target is not None and target < 0:
+        raise ChainError(f"the target must be a count >= 0, got {target}")
+    moments = renewal_moments(params)
+    first = moments.first_cold if start == "cold" else moments.first_steady
+    renewal_mean, renewal_sd = _renewal_mean_sd(moments, seconds, start)
+    reason = _method_choice(params, seconds, eps) if method == "auto" else None
+    if method == "renewal" or reason is not None:
+        p_renewal = None if target is None else _normal_at_least(target, renewal_mean, renewal_sd)
+        text = "renewal limit (CLT)" + (f": {reason}" if reason else "")
+        return PartsInHorizon(
+            seconds, start, renewal_mean, renewal_sd, target, p_renewal, first, text, 0,
+            math.nan, renewal_mean, renewal_sd,
+        )  # fmt: skip
+    dist = count_distribution(params, seconds, start, eps=eps)
+    n = np.arange(len(dist.probabilities))
+    mean = float(n @ dist.probabilities)
+    sd = math.sqrt(max(0.0, float(((n - mean) ** 2) @ dist.probabilities)))
+    p_at_least = None if target is None else min(1.0, float(dist.probabilities[target:].sum()))
+    neglected = dist.poisson_neglected + dist.count_neglected
+    text = f"uniformisation ({dist.steps:,} steps, truncation {eps:.0e})"
+    return PartsInHorizon(
+        seconds, start, mean, sd, target, p_at_least, first, text, dist.steps, neglected,
+        renewal_mean, renewal_sd,
+    )  # fmt: skip
+
+
+def _renewal_mean_sd(moments: RenewalMoments, seconds: float, start: Start) -> tuple[float, float]:
+    """T / mu + c and sqrt(T sigma^2 / mu^3) (0 and 0 when no product can come)."""
+    if not math.isfinite(moments.mean):
+        return 0.0, 0.0
+    mean = seconds / moments.mean + moments.constant(start)
+    return max(0.0, mean), math.sqrt(seconds * moments.variance / moments.mean**3)
+
+
+def _normal_at_least(target: int, mean: float, sd: float) -> float:
+    """P(N >= target) by the normal limit with a continuity correction."""
+    if target <= 0:
+        return 1.0
+    if sd == 0:
+        return 1.0 if mean >= target else 0.0
+    from scipy.stats import norm
+
+    return float(norm.sf((target - 0.5 - mean) / sd))

@@ -1,0 +1,216 @@
+"""Parts in a horizon and where the time goes, added to an evaluation's outputs.
+
+Each renderer takes the evaluation's own output (text, JSON, CSV, Markdown)
+and adds the decision figures of every variant it lists, in the same order:
+JSON keys ``horizon``, ``time_shares``, ``oee`` and ``agents`` per result;
+CSV columns after the evaluation's; a table in text and Markdown.
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Callable
+from typing import Any
+
+from collabassess.engine.decision import DecisionRequest, evaluation_decisions
+from collabassess.engine.evaluate import Evaluation
+from collabassess.report.evaluation import render_csv, render_markdown, render_table
+from collabassess.report.jsonout import json_text
+from collabassess.report.serialize import evaluation_document
+from collabassess.results import VariantDecision
+
+__all__ = [
+    "DECISION_RENDERERS",
+    "decision_csv",
+    "decision_dict",
+    "decision_json",
+    "decision_markdown",
+    "decision_table",
+    "render_decision",
+]
+
+
+def decision_dict(decision: VariantDecision) -> dict[str, Any]:
+    """The keys a variant's JSON result gains (only those asked for)."""
+    out: dict[str, Any] = {}
+    h = decision.horizon
+    if h is not None:
+        out["horizon"] = {
+            "seconds": h.seconds,
+            "from": h.start,
+            "expected": h.expected,
+            "sd": h.sd,
+            "p_at_least": None if h.target is None else {"n": h.target, "p": h.p_at_least},
+            "first_product_time": h.first_product_time,
+            "method": h.method,
+            "steps": h.steps,
+            "neglected": h.neglected,
+            "renewal": {"expected": h.renewal_expected, "sd": h.renewal_sd},
+        }
+    if decision.time_shares is not None and decision.oee is not None:
+        s, o = decision.time_shares, decision.oee
+        out["time_shares"] = {
+            "setup": s.setup,
+            "troubleshooting": s.troubleshooting,
+            "productive": s.productive,
+            "wasted": s.wasted,
+        }
+        out["oee"] = {
+            "availability": o.availability,
+            "performance": o.performance,
+            "quality": o.quality,
+            "oee": o.oee,
+            "ideal_rate": o.ideal_rate,
+        }
+        out["agents"] = {
+            name: {"busy": a.busy, "idle": a.idle} for name, a in (decision.agents or {}).items()
+        }
+    return out
+
+
+def decision_json(evaluation: Evaluation, request: DecisionRequest) -> str:
+    """The evaluation's JSON document with each result's decision keys."""
+    document = evaluation_document(evaluation, with_generator=True)
+    for result, decision in zip(
+        document["results"], evaluation_decisions(evaluation, request), strict=True
+    ):
+        result.update(decision_dict(decision))
+    document["decision"] = _request_dict(request)
+    return json_text(document)
+
+
+def _request_dict(request: DecisionRequest) -> dict[str, Any]:
+    return {
+        "horizon_seconds": request.horizon,
+        "from": request.start if request.horizon is not None else None,
+        "target": request.target,
+        "shares": request.shares,
+        "truncation": request.truncation,
+    }
+
+
+def _columns(
+    decisions: list[VariantDecision], request: DecisionRequest
+) -> tuple[list[str], list[list[float | None]]]:
+    """CSV column names and one list of values per variant (None: not applicable)."""
+    agents = list(dict.fromkeys(n for d in decisions for n in (d.agents or {})))
+    names: list[str] = []
+    if request.horizon is not None:
+        names += ["horizon_expected", "horizon_sd"]
+        names += ["horizon_p_at_least"] if request.target is not None else []
+        names += ["first_product_time"]
+    if request.shares:
+        names += ["share_setup", "share_troubleshooting", "share_productive", "share_wasted"]
+        names += ["availability", "performance", "quality", "oee"]
+        names += [f"busy_{a}" for a in agents]
+    rows = []
+    for d in decisions:
+        row: list[float | None] = []
+        if d.horizon is not None:
+            h = d.horizon
+            row += [h.expected, h.sd] + ([h.p_at_least] if h.target is not None else [])
+            row.append(h.first_product_time)
+        if d.time_shares is not None and d.oee is not None:
+            s, o = d.time_shares, d.oee
+            row += [s.setup, s.troubleshooting, s.productive, s.wasted]
+            row += [o.availability, o.performance, o.quality, o.oee]
+            own = d.agents or {}
+            row += [own[a].busy if a in own else None for a in agents]
+        rows.append(row)
+    return names, rows
+
+
+def _field(value: float | None) -> str:
+    if value is None or value != value or value in (float("inf"), float("-inf")):
+        return ""
+    return repr(float(value))
+
+
+def decision_csv(evaluation: Evaluation, request: DecisionRequest) -> str:
+    """The evaluation's CSV with the decision columns appended to every row."""
+    lines = render_csv(evaluation).splitlines()
+    names, rows = _columns(list(evaluation_decisions(evaluation, request)), request)
+    out = [lines[0] + "," + ",".join(names)]
+    out += [
+        line + "," + ",".join(map(_field, row)) for line, row in zip(lines[1:], rows, strict=True)
+    ]
+    return "\n".join(out) + "\n"
+
+
+def _percent(value: float) -> str:
+    return f"{100 * value:.2f}"
+
+
+def _tables(decisions: list[VariantDecision]) -> list[tuple[str, list[str], list[list[str]]]]:
+    """(title, header, rows) of the horizon table and of the shares table, those asked for."""
+    tables = []
+    first = decisions[0] if decisions else None
+    if first is not None and first.horizon is not None:
+        h = first.horizon
+        header = ["variant", "E[N]", "sd"]
+        header += [f"P(N >= {h.target})"] if h.target is not None else []
+        header += ["first product (s)"]
+        rows = []
+        for d in decisions:
+            assert d.horizon is not None
+            x = d.horizon
+            row = [d.label, f"{x.expected:.2f}", f"{x.sd:.2f}"]
+            row += [f"{x.p_at_least:.4f}"] if x.p_at_least is not None else []
+            rows.append([*row, f"{x.first_product_time:.4g}"])
+        title = f"Parts in {h.seconds / 3600:.4g} h from {h.start} ({h.method})"
+        tables.append((title, header, rows))
+    if first is not None and first.time_shares is not None:
+        header = ["variant", "setup %", "trouble %", "productive %", "wasted %"]
+        header += ["availability", "performance", "quality", "OEE", "busy % (agent)"]
+        rows = []
+        for d in decisions:
+            assert d.time_shares is not None and d.oee is not None
+            s, o = d.time_shares, d.oee
+            row = [d.label, *map(_percent, (s.setup, s.troubleshooting, s.productive, s.wasted))]
+            row += [f"{v:.4f}" for v in (o.availability, o.performance, o.quality, o.oee)]
+            agents = d.agents or {}
+            rows.append([*row, ", ".join(f"{n} {_percent(a.busy)}" for n, a in agents.items())])
+        tables.append(("Where the time goes (long-run shares)", header, rows))
+    return tables
+
+
+def decision_table(evaluation: Evaluation, request: DecisionRequest) -> str:
+    """The evaluation's terminal tables, then the decision tables."""
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console(file=io.StringIO(), width=160, color_system=None, force_terminal=False)
+    for title, header, rows in _tables(list(evaluation_decisions(evaluation, request))):
+        table = Table(title=title, title_justify="left")
+        for i, name in enumerate(header):
+            table.add_column(name, justify="left" if i in (0, 9) else "right", no_wrap=i == 0)
+        for row in rows:
+            table.add_row(*row)
+        console.print(table)
+    file = console.file
+    assert isinstance(file, io.StringIO)
+    return render_table(evaluation) + file.getvalue()
+
+
+def decision_markdown(evaluation: Evaluation, request: DecisionRequest) -> str:
+    """The evaluation's Markdown, then a section per decision table."""
+    lines = []
+    for title, header, rows in _tables(list(evaluation_decisions(evaluation, request))):
+        lines += ["", f"## {title}", ""]
+        lines += ["| " + " | ".join(header) + " |", "|---" + "|---:" * (len(header) - 1) + "|"]
+        lines += ["| " + " | ".join(row) + " |" for row in rows]
+    return render_markdown(evaluation).rstrip("\n") + "\n" + "\n".join(lines) + "\n"
+
+
+DECISION_RENDERERS: dict[str, Callable[[Evaluation, DecisionRequest], str]] = {
+    "text": decision_table,
+    "table": decision_table,
+    "json": decision_json,
+    "csv": decision_csv,
+    "markdown": decision_markdown,
+}
+
+
+def render_decision(evaluation: Evaluation, output_format: str, request: DecisionRequest) -> str:
+    """The evaluation in ``output_format`` with the decision figures of ``request``."""
+    return DECISION_RENDERERS[output_format](evaluation, request)
