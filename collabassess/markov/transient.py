@@ -147,28 +147,36 @@ def first_passage_moments(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """E[T_i] and E[T_i^2] of the time T_i to the next good product from each state (s, s^2).
 
-    With exit rate q_i and jump probabilities p_ij (self-loops kept; the product
-    is the jump out of Sm with probability r_m), the sojourn S_i ~ Exp(q_i) is
-    independent of the jump, so
+    With q_i the rate of leaving state i for another state or with a product (a
+    bad completion of S1 when m = 1 is a self-loop: it only stretches the
+    exponential sojourn, to rate r_1 / tau_1) and p_ij the jump probabilities
+    (the good product, out of Sm with rate r_m / tau_m, absorbs), the sojourn
+    S_i ~ Exp(q_i) is independent of the jump, so
 
         h_i = 1 / q_i + sum_j p_ij h_j,
         s_i = 2 / q_i^2 + (2 / q_i) sum_j p_ij h_j + sum_j p_ij s_j,
 
     two (m + 2)-dimensional linear solves.  Infinite when no product can come.
     """
-    p0, p1, lam = step_matrices(params)
-    s = p0.shape[0]
-    exit_rates = np.concatenate(
-        [[1 / params.setup_time], 1 / params.tau, [1 / params.troubleshooting_time]]
-    )
-    if p1 == 0 or np.any(params.r[:-1] == 0):
+    m = len(params.tau)
+    s = m + 2
+    if params.r[-1] == 0 or np.any(params.r[:-1] == 0):
         return np.full(s, math.inf), np.full(s, math.inf)
-    # Jump chain without the product jump: rows of P0 scaled by Lambda / q_i, less self-loops.
-    jump = (p0 - np.diag(1 - exit_rates / lam)) * (lam / exit_rates)[:, None]
+    rates = np.zeros((s, s))
+    rates[0, 1] = 1 / params.setup_time
+    rates[s - 1, 0] = 1 / params.troubleshooting_time
+    for j in range(1, m):
+        rates[j, j + 1] = params.r[j - 1] / params.tau[j - 1]
+        rates[j, s - 1] = (1 - params.r[j - 1]) / params.tau[j - 1]
+    if m > 1:
+        rates[m, 1] = (1 - params.r[-1]) / params.tau[-1]
+    leave = rates.sum(axis=1)
+    leave[m] += params.r[-1] / params.tau[-1]
+    jump = rates / leave[:, None]
     a = np.eye(s) - jump
-    h = np.asarray(np.linalg.solve(a, 1 / exit_rates), dtype=np.float64)
+    h = np.asarray(np.linalg.solve(a, 1 / leave), dtype=np.float64)
     second = np.asarray(
-        np.linalg.solve(a, 2 / exit_rates**2 + (2 / exit_rates) * (jump @ h)), dtype=np.float64
+        np.linalg.solve(a, 2 / leave**2 + (2 / leave) * (jump @ h)), dtype=np.float64
     )
     return h, second
 
@@ -392,6 +400,12 @@ def parts_in_horizon(
         raise ChainError(f"the target must be a count >= 0, got {target}")
     moments = renewal_moments(params)
     first = moments.first_cold if start == "cold" else moments.first_steady
+    if not math.isfinite(moments.mean):
+        p_none = None if target is None else float(target == 0)
+        return PartsInHorizon(
+            seconds, start, 0.0, 0.0, target, p_none, math.inf,
+            "no good product can come (a success rate is 0)", 0, 0.0, 0.0, 0.0,
+        )  # fmt: skip
     renewal_mean, renewal_sd = _renewal_mean_sd(moments, seconds, start)
     reason = _method_choice(params, seconds, eps) if method == "auto" else None
     if method == "renewal" or reason is not None:
