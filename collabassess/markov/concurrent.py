@@ -48,8 +48,10 @@ if TYPE_CHECKING:  # scipy is imported where a chain is built (0.3 s the thesis 
 __all__ = [
     "DEFAULT_MAX_STATES",
     "ActionNetwork",
+    "AttemptStatistics",
     "ConcurrentChain",
     "StateSpaceTooLarge",
+    "attempt_statistics",
     "build_chain",
     "count_states",
     "phases_for",
@@ -497,6 +499,23 @@ def solve_chain(chain: ConcurrentChain) -> ChainSolution:
 
     :func:`solve_chain_explicit` solves pi Q = 0 instead (the test oracle).
     """
+    dwell, success, fail_by_action = _attempt(chain)
+    failure = float(fail_by_action.sum())
+    cycle = float(dwell.sum()) + failure * (chain.troubleshooting_time + chain.setup_time)
+    pi = dwell / cycle
+    pi[chain.setup_state] = failure * chain.setup_time / cycle
+    pi[chain.troubleshooting_state] = failure * chain.troubleshooting_time / cycle
+    return ChainSolution(
+        pi,
+        success / cycle,
+        fail_by_action / cycle,
+        f"renewal-reward over the attempt graph of {chain.state_count} states "
+        "(sparse triangular solve)",
+    )
+
+
+def _attempt(chain: ConcurrentChain) -> tuple[NDArray[np.float64], float, NDArray[np.float64]]:
+    """Expected time in each state during one attempt (s), P(product), P(abort at each check)."""
     from scipy import sparse
     from scipy.sparse.linalg import spsolve_triangular
 
@@ -511,19 +530,26 @@ def solve_chain(chain: ConcurrentChain) -> ChainSolution:
     dwell[:2] = 0.0
     success = float(dwell @ chain.completion)
     fail_by_action = np.asarray(chain.failures.T @ dwell, dtype=float).ravel()
-    fail_by_action = fail_by_action + chain.start_failure
-    failure = float(fail_by_action.sum())
-    cycle = float(dwell.sum()) + failure * (chain.troubleshooting_time + chain.setup_time)
-    pi = dwell / cycle
-    pi[chain.setup_state] = failure * chain.setup_time / cycle
-    pi[chain.troubleshooting_state] = failure * chain.troubleshooting_time / cycle
-    return ChainSolution(
-        pi,
-        success / cycle,
-        fail_by_action / cycle,
-        f"renewal-reward over the attempt graph of {chain.state_count} states "
-        "(sparse triangular solve)",
-    )
+    return dwell, success, fail_by_action + chain.start_failure
+
+
+@dataclass(frozen=True)
+class AttemptStatistics:
+    """One attempt of a concurrent chain: E[duration] (s), P(product), P(abort at each check)."""
+
+    attempt_time: float
+    success: float
+    abort_probabilities: NDArray[np.float64]
+
+
+def attempt_statistics(chain: ConcurrentChain) -> AttemptStatistics:
+    """E[attempt] = sum_s v_s / lambda_s, S and F_d from the renewal solve of :func:`solve_chain`.
+
+    The attempt lasts until its product or its first failure (troubleshooting
+    and setup excluded); ``abort_probabilities`` follow ``chain.detection_actions``.
+    """
+    dwell, success, aborts = _attempt(chain)
+    return AttemptStatistics(float(dwell.sum()), success, aborts)
 
 
 def solve_chain_explicit(chain: ConcurrentChain) -> ChainSolution:
