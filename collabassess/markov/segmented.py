@@ -94,13 +94,13 @@ from collabassess.markov.concurrent import (
     build_chain,
     count_states,
 )
+from collabassess.markov.phasetype import Coxian
 
 __all__ = [
     "EPS_BAND",
     "EPS_STEPS",
     "Block",
     "BlockSolution",
-    "Coxian",
     "SegmentedSolution",
     "StateSpaceTooLarge",
     "segment_blocks",
@@ -119,25 +119,9 @@ MAX_STEPS = 50_000_000
 SINGLE, CHAINS, PRODUCT = "single", "chains", "product-chain"
 
 
-@dataclass(frozen=True)
-class Coxian:
-    """A Coxian time: phase j at ``rates[j]``, then j + 1 w.p. ``continue_probability[j]``.
-
-    A stand-in with the fields of :mod:`collabassess.markov.phasetype`'s Coxian.
-    """
-
-    rates: NDArray[np.float64]
-    continue_probability: NDArray[np.float64]
-
-
 def _phase_type(net: ActionNetwork, i: int) -> Coxian:
-    """Action i's phase-type time (the network's own, else Erlang of ``phases`` phases)."""
-    types = getattr(net, "phase_types", None)
-    if types is not None:
-        found: Coxian = types[i]
-        return found
-    k = int(net.phases[i])
-    return Coxian(np.full(k, k / float(net.time[i])), np.ones(k - 1))
+    """Action i's Coxian time (i takes time)."""
+    return net.phase_types[i]
 
 
 # --- blocks -------------------------------------------------------------------------------
