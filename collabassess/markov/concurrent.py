@@ -52,8 +52,10 @@ if TYPE_CHECKING:  # scipy is imported where a chain is built (0.3 s the thesis 
 __all__ = [
     "DEFAULT_MAX_STATES",
     "ActionNetwork",
+    "AttemptStatistics",
     "ConcurrentChain",
     "StateSpaceTooLarge",
+    "attempt_statistics",
     "build_chain",
     "count_states",
     "network_from_lists",
@@ -585,6 +587,51 @@ def solve_chain(chain: ConcurrentChain) -> ChainSolution:
     pi[chain.troubleshooting_state] = rounds * chain.troubleshooting_time / cycle
     flows = (fail_by_action + rounds * chain.start_failure) / cycle
     return ChainSolution(pi, success / cycle, flows, method)
+
+
+@dataclass(frozen=True)
+class AttemptStatistics:
+    """One attempt of a concurrent chain, its start included.
+
+    E[duration] (s), P(product) and P(the attempt aborts at each detection
+    action), in ``chain.detection_actions`` order.
+    """
+
+    attempt_time: float
+    success: float
+    abort_probabilities: NDArray[np.float64]
+
+
+def attempt_statistics(chain: ConcurrentChain) -> AttemptStatistics:
+    """E[attempt], S and P(abort at d) of one attempt, from the start (troubleshooting excluded).
+
+    With the unnormalised start distribution p0 (mass s0 = sum p0: the start's
+    zero-time checks passed), (I - P^T) v = p0 as in :func:`solve_chain`, and
+
+        E[attempt] = sum_s v_s / lambda_s,   S = sum_s v_s c_s / lambda_s,
+        P(abort at d) = f_d + sum_s v_s phi_{s,d} / lambda_s - S f_d,
+
+    f_d the chance that start check d fails: the failure rates phi of a state
+    that completes a product include the next attempt's start failures
+    (S f_d of them), which belong to the next attempt.  With no start check
+    that can fail (f = 0) nothing is subtracted.
+    """
+    from scipy import sparse
+    from scipy.sparse.linalg import spsolve_triangular
+
+    rate = chain.exit_rates
+    running = slice(2, chain.state_count)
+    visits = np.zeros(chain.state_count)
+    if float(chain.start[running].sum()) > 0:
+        probabilities = sparse.diags(1.0 / rate) @ chain.forward
+        lower = (sparse.eye(chain.state_count) - probabilities.T).tocsr()[running, running]
+        visits[running] = spsolve_triangular(lower, chain.start[running], lower=True)
+    dwell = visits / rate
+    dwell[:2] = 0.0
+    success = float(dwell @ chain.completion)
+    within = np.asarray(chain.failures.T @ dwell, dtype=float).ravel()
+    aborts = chain.start_failure + np.maximum(within - success * chain.start_failure, 0.0)
+    return AttemptStatistics(float(dwell.sum()), success, aborts)
 
 
 def solve_chain_explicit(chain: ConcurrentChain) -> ChainSolution:
