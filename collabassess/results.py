@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 __all__ = [
+    "ActionCv",
     "AnovaResult",
     "AnovaTerm",
     "BestVariant",
@@ -301,6 +302,20 @@ class MeasuredSubPlan:
 
 
 @dataclass(frozen=True)
+class ActionCv:
+    """The coefficient of variation an experiment's concurrent chain used for one action.
+
+    ``source`` is "measured" (sample sd / mean of its ``observations`` times in
+    the experiment), "spec" (fewer than 2 observations, or a mean of 0: the
+    spec's cv) or "override" (``--cv``).
+    """
+
+    cv: float
+    source: str
+    observations: int
+
+
+@dataclass(frozen=True)
 class ExperimentResult:
     """The measured information and APR of one experiment.
 
@@ -338,6 +353,8 @@ class ExperimentResult:
     #: The bootstrap draws themselves (joint with other experiments' draw k only by index).
     apr_draws: Any = field(default=None, repr=False, compare=False)
     semantics: str = "thesis"
+    #: Under the concurrent semantics, the cv each action's time had (empty under the thesis).
+    action_cv: dict[str, ActionCv] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

@@ -65,7 +65,8 @@ def test_bootstrap_draws_follow_the_chosen_semantics(tmp_path: Path) -> None:
     path = _identical_episodes(tmp_path / "runs.csv", 50)
     chosen = Uncertainty(level=0.9, draws=200, seed=3)
     (thesis,) = measure_experiments(spec, path, uncertainty=chosen).experiments
-    options = EvaluationOptions(semantics="concurrent")
+    # Identical episodes measure every cv as 0 (refused): fix them at the spec's 1.
+    options = EvaluationOptions(semantics="concurrent", cv=1.0)
     (concurrent,) = measure_experiments(spec, path, options=options, uncertainty=chosen).experiments
     assert thesis.apr > 1.1 * concurrent.apr  # E[max] > max E for the parallel arms
     for result in (thesis, concurrent):

@@ -5,6 +5,12 @@ action's mean time is the mean over its attempts, a detection action's success
 rate is successes / attempts (an episode stops at its first failed detection
 action).  The structure of the variant turns them into equivalent sub-plans and
 the same CTMC path as ``evaluate`` gives the APR.
+
+Under the concurrent semantics each action's cv is measured too: the sample
+sd (n - 1) of its times in the experiment over their mean, where it ran at
+least twice with a mean above 0 (else the spec's cv); ``options.cv`` (``--cv``)
+replaces them all.  A measured cv of 0 (every time equal) is a deterministic
+time, which the concurrent chain cannot hold: a ``measured-cv-zero`` error.
 """
 
 from __future__ import annotations
@@ -17,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from collabassess.data.table import (
     LINE,
@@ -27,7 +34,12 @@ from collabassess.data.table import (
     read_table,
     source_of,
 )
-from collabassess.engine.concurrent import EvaluationOptions, solve_variant, timed_network
+from collabassess.engine.concurrent import (
+    EvaluationOptions,
+    action_cv,
+    solve_variant,
+    timed_network,
+)
 from collabassess.engine.select import VariantModel, variant_model
 from collabassess.engine.uncertainty import (
     DEFAULT_CI_LEVEL,
@@ -37,7 +49,7 @@ from collabassess.engine.uncertainty import (
     experiment_generator,
     percentile_interval,
 )
-from collabassess.exception import SelectionError
+from collabassess.exception import DataError, SelectionError
 from collabassess.levels import parse_level, variant_words
 from collabassess.markov.chain import (
     EXPLICIT_SOLVE_MAX_STATES,
@@ -50,6 +62,7 @@ from collabassess.markov.chain import (
 from collabassess.parallel import LocalRunner, Runner
 from collabassess.plan.reduce import Reduction, depends_on, segment_information
 from collabassess.results import (
+    ActionCv,
     EpisodeSubPlanTime,
     ExperimentResult,
     MeasuredStudy,
@@ -240,8 +253,11 @@ class _Tally:
     observed: float = 0.0
     #: Per episode: action -> [time summed, attempts, successes] (for the bootstrap).
     per_episode: list[dict[str, list[float]]] = field(default_factory=list)
+    #: Per action: (time, line) of every row, in file order (for its cv).
+    observations: dict[str, list[tuple[float, int]]] = field(default_factory=dict)
 
-    def count(self, action: str, time: float, ok: bool) -> None:
+    def count(self, action: str, time: float, ok: bool, line: int = 0) -> None:
+        self.observations.setdefault(action, []).append((time, line))
         self.sums[action] = self.sums.get(action, 0.0) + time
         self.attempts[action] = self.attempts.get(action, 0) + 1
         self.successes[action] = self.successes.get(action, 0) + int(ok)
@@ -375,7 +391,7 @@ def _walk_episode(
             ran[action] = exp.times[i]
         else:
             tally.observed += exp.times[i]  # setup and troubleshooting run alone
-        tally.count(action, exp.times[i], ok)
+        tally.count(action, exp.times[i], ok, exp.line(i))
     manipulation = 0.0
     for j, elapsed, complete in _segment_times(reduction, ran):
         manipulation += elapsed
@@ -409,7 +425,8 @@ def _one_experiment(
     episodes = _episodes_of(spec, exp)
     for replicate, members in episodes.items():
         _walk_episode(spec, exp, replicate, members, tally)
-    result = _result(spec, exp, tally, len(episodes), options)
+    cvs = _action_cvs(spec, exp, tally, options) if options.semantics == "concurrent" else {}
+    result = _result(spec, exp, tally, len(episodes), options, cvs)
     return _with_interval(spec, exp, tally, result, options, uncertainty), tally.subplan_times
 
 
@@ -469,6 +486,7 @@ def _with_interval(
         draws=uncertainty.draws,
         rng=experiment_generator(uncertainty.seed, exp.name),
         options=options,
+        cvs=_solved_cvs(result.action_cv, options),
     )
     return dataclasses.replace(
         result,
@@ -478,8 +496,87 @@ def _with_interval(
     )
 
 
+def _action_cvs(
+    spec: Spec, exp: _Experiment, tally: _Tally, options: EvaluationOptions
+) -> dict[str, ActionCv]:
+    """Each action's cv for the concurrent chain: ``--cv``, else measured, else the spec's.
+
+    Raises
+    ------
+    DataError
+        ``measured-cv-zero``: an action of the network ran at least twice, always
+        for the same time > 0.
+    """
+    chosen = exp.chosen
+    network = set(chosen.structure.actions())
+    out = {}
+    for a in [*chosen.structure.actions(), chosen.resolved.setup, chosen.resolved.troubleshooting]:
+        seen = tally.observations.get(a, [])
+        times = np.array([t for t, _ in seen])
+        if options.cv is not None:
+            out[a] = ActionCv(float(options.cv), "override", len(seen))
+        elif len(times) >= 2 and times.mean() > 0:
+            cv = float(times.std(ddof=1) / times.mean())
+            if cv == 0 and a in network:
+                raise _zero_cv(exp, a, float(times[0]), len(times), seen[0][1])
+            out[a] = ActionCv(cv, "measured", len(seen))
+        else:
+            out[a] = ActionCv(action_cv(spec.model, a), "spec", len(seen))
+    return out
+
+
+def _zero_cv(exp: _Experiment, action: str, time: float, n: int, line: int) -> DataError:
+    return data_error(
+        exp.file,
+        line,
+        "time",
+        "measured-cv-zero",
+        f"action {action!r} took {time:g} s in each of its {n} runs in experiment "
+        f"{exp.name!r}: its measured cv is 0, a deterministic time, which the concurrent "
+        "chain cannot hold",
+        "fix every cv with --cv, record the times at their real resolution, or evaluate "
+        "with --semantics thesis",
+    )
+
+
+def _solved_cvs(cvs: dict[str, ActionCv], options: EvaluationOptions) -> dict[str, float] | None:
+    """The per-action cvs the concurrent chain takes (none: ``--cv`` applies to all)."""
+    return None if options.cv is not None else {a: c.cv for a, c in cvs.items()}
+
+
+def _concurrent(
+    spec: Spec,
+    exp: _Experiment,
+    info: tuple[dict[str, Any], dict[str, Any]],
+    options: EvaluationOptions,
+    cvs: dict[str, ActionCv],
+) -> tuple[float, list[str], NDArray[np.float64]]:
+    """APR, states (when few enough to list) and stationary distribution of the chain."""
+    chosen = exp.chosen
+    mean_t, rate = info
+    net = timed_network(
+        spec.model,
+        chosen.reduction,
+        {a: float(v[0]) for a, v in mean_t.items()},
+        {a: float(v[0]) for a, v in rate.items()},
+        chosen.resolved.setup,
+        chosen.resolved.troubleshooting,
+        options.cv,
+        cvs=_solved_cvs(cvs, options),
+    )
+    solved = solve_variant(net, options.max_states)
+    listed = solved.chain.state_count <= EXPLICIT_SOLVE_MAX_STATES
+    states = list(solved.chain.states) if listed else []
+    return solved.solution.apr, states, solved.solution.stationary if listed else np.array([])
+
+
 def _result(
-    spec: Spec, exp: _Experiment, tally: _Tally, episodes: int, options: EvaluationOptions
+    spec: Spec,
+    exp: _Experiment,
+    tally: _Tally,
+    episodes: int,
+    options: EvaluationOptions,
+    cvs: dict[str, ActionCv],
 ) -> ExperimentResult:
     """Measured information -> equivalent sub-plans -> chain -> APR.
 
@@ -526,21 +623,8 @@ def _result(
     )
     apr = float(apr_closed_form(tau, r, t0, t_r))
     if options.semantics == "concurrent":
-        net = timed_network(
-            spec.model,
-            chosen.reduction,
-            {a: float(v[0]) for a, v in mean_t.items()},
-            {a: float(v[0]) for a, v in rate.items()},
-            chosen.resolved.setup,
-            chosen.resolved.troubleshooting,
-            options.cv,
-        )
-        solved = solve_variant(net, options.max_states)
-        apr = solved.solution.apr
-        listed = solved.chain.state_count <= EXPLICIT_SOLVE_MAX_STATES
-        states = list(solved.chain.states) if listed else []
+        apr, states, pi = _concurrent(spec, exp, (mean_t, rate), options, cvs)
         meanings = list(states)
-        pi = solved.solution.stationary if listed else np.array([])
     subplans = [
         MeasuredSubPlan(ids[j], list(seg.actions), float(tau[j]), float(r[j]))
         for j, seg in enumerate(chosen.reduction.segments)
@@ -572,6 +656,7 @@ def _result(
         episode_good=tally.episode_good,
         episode_time=tally.episode_time,
         semantics=options.semantics,
+        action_cv=cvs,
     )
 
 

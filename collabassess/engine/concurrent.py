@@ -7,12 +7,15 @@ network both need, with each action's coefficient of variation:
 
     cv = the action's cv, else time_sd / time, else the spec's defaults.cv, else 1
 
-(``cv_override`` replaces all of them, setup and troubleshooting included).
+(``cv_override`` replaces all of them, setup and troubleshooting included;
+:func:`timed_network` also takes per-action cvs, such as ones measured in an
+experiment, that replace the spec's for the actions they name).
 """
 
 from __future__ import annotations
 
 import zlib
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -96,20 +99,31 @@ def timed_network(
     setup: str,
     troubleshooting: str,
     cv_override: float | None = None,
+    *,
+    cvs: Mapping[str, float] | None = None,
 ) -> TimedNetwork:
-    """The variant's actions in topological order with their information and cvs."""
+    """The variant's actions in topological order with their information and cvs.
+
+    An action named in ``cvs`` takes that cv; every other one :func:`action_cv`.
+    """
+
+    def cv(action: str) -> float:
+        if cvs is not None and action in cvs:
+            return float(cvs[action])
+        return action_cv(model, action, cv_override)
+
     actions, preds = action_order(reduction)
     return TimedNetwork(
         actions,
         preds,
         np.array([times[a] for a in actions]),
-        np.array([action_cv(model, a, cv_override) for a in actions]),
+        np.array([cv(a) for a in actions]),
         np.array([successes[a] for a in actions]),
         np.array([model.actions[a].detection for a in actions], dtype=bool),
         times[setup],
         times[troubleshooting],
-        action_cv(model, setup, cv_override),
-        action_cv(model, troubleshooting, cv_override),
+        cv(setup),
+        cv(troubleshooting),
     )
 
 

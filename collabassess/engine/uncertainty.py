@@ -118,10 +118,13 @@ def apr_draws(
     draws: int = DEFAULT_DRAWS,
     rng: np.random.Generator,
     options: EvaluationOptions | None = None,
+    cvs: Mapping[str, float] | None = None,
 ) -> NDArray[np.float64]:
     """``draws`` APRs (1/s) of one experiment's variant under the bootstrap above.
 
     Actions the experiment never ran keep their nominal values in every draw.
+    Under the concurrent semantics, ``cvs`` (per action, e.g. measured) replace
+    the spec's cvs in every draw.
     """
     if draws < 100:
         raise AnalysisError(f"at least 100 bootstrap draws make an interval, got {draws}")
@@ -142,6 +145,7 @@ def apr_draws(
             setup,
             troubleshooting,
             options.cv,
+            cvs=cvs,
         )
         out[k] = solve_variant(net, options.max_states).solution.apr
     return out

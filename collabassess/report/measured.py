@@ -39,8 +39,13 @@ def measured_json(study: MeasuredStudy, spec_file: str) -> str:
 
 
 def measured_csv(study: MeasuredStudy) -> str:
-    """experiment, metadata columns, total_time, success, apr, per sub-plan time and success."""
+    """experiment, metadata columns, total_time, success, apr, per sub-plan time and success.
+
+    Under the concurrent semantics, then ``<action>_cv`` and ``<action>_cv_source``
+    for every action of any experiment (empty where an experiment lacks it).
+    """
     m = max((len(e.subplans) for e in study.experiments), default=0)
+    cv_actions = list(dict.fromkeys(a for e in study.experiments for a in e.action_cv))
     header = [
         "experiment",
         *study.metadata_columns,
@@ -54,7 +59,9 @@ def measured_csv(study: MeasuredStudy) -> str:
     ]
     for j in range(m):
         header += [f"SP{j + 1}_time", f"SP{j + 1}_success"]
-    lines = [",".join(header)]
+    for a in cv_actions:
+        header += [f"{a}_cv", f"{a}_cv_source"]
+    lines = [",".join(_quote(c) for c in header)]
     for e in study.experiments:
         row = [
             e.experiment,
@@ -73,6 +80,9 @@ def measured_csv(study: MeasuredStudy) -> str:
                 if j < len(e.subplans)
                 else ["", ""]
             )
+        for a in cv_actions:
+            cv = e.action_cv.get(a)
+            row += [repr(cv.cv), cv.source] if cv is not None else ["", ""]
         lines.append(",".join(_quote(c) for c in row))
     return "\n".join(lines) + "\n"
 

@@ -6,7 +6,7 @@ every function lists its keys explicitly.
 
 from __future__ import annotations
 
-from dataclasses import asdict
+from dataclasses import asdict, is_dataclass
 from typing import TYPE_CHECKING, Any
 
 from collabassess.engine.evaluate import Evaluation
@@ -292,6 +292,7 @@ _EXPERIMENT_KEYS = (
     "apr_per_hour",
     "throughput",
     "semantics",
+    "action_cv",
 )
 
 
@@ -318,4 +319,6 @@ def study_document(study: StudyAssessment) -> dict[str, Any]:
 def _plain(value: Any) -> Any:
     if isinstance(value, list) and value and hasattr(value[0], "__dataclass_fields__"):
         return [asdict(v) for v in value]
+    if isinstance(value, dict) and value and is_dataclass(next(iter(value.values()))):
+        return {k: asdict(v) for k, v in value.items()}
     return value
