@@ -398,3 +398,39 @@ def test_variants_with_the_same_information_are_evaluated_once() -> None:
 def test_pih_has_no_gap_and_its_check_stays_cheap() -> None:
     spec = load_spec(SPECS / "pih.yaml")
     assert [w.code for w in spec.warnings] == []
+
+
+def test_the_pilot_settles_clear_variants_and_the_full_run_decides_the_rest(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    spec = load_spec(SPECS / "pih.yaml")  # cv 0.03: chains too large, every variant simulated
+    runs: list[tuple[int, float, float]] = []
+    simulate = check._simulated
+
+    def recorded(net: TimedNetwork, episodes: int) -> tuple[float, float, str]:
+        result = simulate(net, episodes)
+        runs.append((episodes, result[0], result[1]))
+        return result
+
+    monkeypatch.setattr(check, "_simulated", recorded)
+    assert semantics_gaps(spec) == []
+    pilots = [r for r in runs if r[0] == check.GAP_PILOT_EPISODES]
+    # RD-T1 and RD-T2: two structures each (SA), with SB, SC touching their actions:
+    # off, SB, SC, both = 4 variants per structure, 16 in all, each piloted first.
+    assert len(pilots) == 16 and {r[0] for r in runs} <= {4_000, 40_000}
+    full = len(runs) - len(pilots)
+    assert 0 < full < 16  # only the variants the pilot could not settle ran 40,000 attempts
+
+
+def test_the_documented_gap_settings_are_the_code_s() -> None:
+    text = (SPECS.parent / "docs" / "model.md").read_text()
+    assert (check.GAP_BUDGET, check.GAP_PILOT_EPISODES, check.GAP_EPISODES) == (64, 4_000, 40_000)
+    assert check.GAP_MAX_STATES == 20_000 and check.GAP_THRESHOLD == 0.02
+    for phrase in (
+        "At most 64 concurrent evaluations are spent per spec",
+        "4,000 attempts first",
+        "40,000 attempts for the others",
+        "at most 20,000 states",
+        "more than 2 %",
+    ):
+        assert phrase in text, phrase

@@ -14,8 +14,8 @@ Monte Carlo (gamma times): a first GAP_PILOT_EPISODES attempts settle the
 variants whose interval lies within 2 % of the thesis APR, GAP_EPISODES decide
 the others.  At most GAP_BUDGET concurrent evaluations are spent per spec
 (every structure with its information factors off first, then the other
-variants); a plan that the budget did not cover gets one ``semantics-gap-
-unchecked`` finding (info) saying how much was left out.
+variants); a plan that the budget did not cover gets one
+``semantics-gap-unchecked`` finding (info) saying how much was left out.
 """
 
 from __future__ import annotations
