@@ -1054,10 +1054,13 @@ def test_whatif_concurrent_uses_the_options_of_the_call() -> None:
     # Without options the spec's cv 0.5 (Erlang 4) applies: E[max] is smaller, APR larger.
     default = whatif_concurrent(chosen, 0)
     assert 1 / 3 > default.apr_base > 0.3
+    # A state limit below the product chain's size does not refuse: the plan is solved by
+    # parts, and its fork of two parallel chains needs no product chain at all.
+    by_parts = EvaluationOptions(semantics="concurrent", max_states=3, method="exact")
+    small = whatif_concurrent(chosen, 0, options=by_parts)
+    assert small.apr_base == pytest.approx(default.apr_base, rel=1e-10)
     with pytest.raises(ChainError, match="states"):
-        whatif_concurrent(
-            chosen, 0, options=EvaluationOptions(semantics="concurrent", max_states=3)
-        )
+        EvaluationOptions(semantics="concurrent", max_states=2)
 
 
 def test_whatif_concurrent_on_a_sub_plan_that_never_succeeds() -> None:

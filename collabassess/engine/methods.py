@@ -142,7 +142,7 @@ def _phase_type(net: TimedNetwork, options: EvaluationOptions) -> ConcurrentAnsw
     network, notes = phase_network(net)
     names, success = _detections(net)
     count = count_states(network, LISTED_STATES)
-    if count <= LISTED_STATES:
+    if count <= min(LISTED_STATES, options.max_states):
         chain = build_chain(network, LISTED_STATES)
         solution = solve_chain(chain)
         return ConcurrentAnswer(
@@ -158,9 +158,12 @@ def _phase_type(net: TimedNetwork, options: EvaluationOptions) -> ConcurrentAnsw
     parts = solve_segmented(network, options.max_states)
     return ConcurrentAnswer(
         parts.apr, "exact", "segmented", parts.method, names, success,
-        np.asarray(parts.failure_flows, dtype=np.float64),
-        state_count=count_states(network, options.max_states), phase_notes=tuple(notes),
-        extra={"size": float(parts.size)},
+        np.asarray(parts.failure_flows, dtype=np.float64), phase_notes=tuple(notes),
+        extra={
+            "size": float(parts.size),
+            "neglected_time": parts.neglected_time,
+            "neglected_probability": parts.neglected_probability,
+        },
     )  # fmt: skip
 
 
