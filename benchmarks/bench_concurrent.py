@@ -2,8 +2,10 @@
 
 The thesis Figure 3.4 plan (specs/rrc-internal.yaml) with every action at
 cv 1 ... 0.05 (up to about 10^6 states): build and renewal-reward solve
-against the sparse LU solve of pi Q = 0 on the same chain; and the Monte
-Carlo's simulated action completions per second on one core.
+against the sparse LU solve of pi Q = 0 on the same chain; Storm's build
+and LRA solve of the structured PRISM export of a 93,498-state plan against
+our build and solve of the same chain; and the Monte Carlo's simulated
+action completions per second on one core.
 """
 
 from __future__ import annotations
@@ -12,7 +14,9 @@ import time
 
 import numpy as np
 from _common import median_seconds
+from _storm import storm_available
 
+from collabassess.export.prism import LRA_PROPERTY, concurrent_prism_model
 from collabassess.markov.concurrent import (
     build_chain,
     network_from_lists,
@@ -42,6 +46,45 @@ def chains() -> None:
             f"  {cv:>5} {chain.state_count:>9,} {build:>8.3f} {renewal:>10.4f} {lu:>8.3f} "
             f"{lu / renewal:>7.0f}x"
         )
+
+
+def _storm_lra(path: str) -> tuple[float, int]:
+    import stormpy
+    import stormpy.environments
+
+    program = stormpy.parse_prism_program(path, prism_compatibility=True)
+    properties = stormpy.parse_properties(LRA_PROPERTY, program)
+    model = stormpy.build_model(program, properties)
+    env = stormpy.environments.Environment()
+    env.solver().native().precision = stormpy.Rational("1/1000000000000000")
+    result = stormpy.model_checking(model, properties[0], environment=env)
+    return float(result.get_value(model.initial_states[0])), int(model.nr_states)
+
+
+def storm_export() -> None:
+    if not storm_available():
+        print("Storm: stormpy is not installed, skipped")
+        return
+    import tempfile
+    from pathlib import Path
+
+    net = network_from_lists(ACTIONS, PREDS, TIME, R, DET, [0.09] * 10, 1.0, 6.0)
+    export = median_seconds(lambda: concurrent_prism_model(net), 3)
+    text = concurrent_prism_model(net)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "model.prism"
+        path.write_text(text)
+        lra, states = _storm_lra(str(path))
+        storm = median_seconds(lambda: _storm_lra(str(path)), 3)
+    ours = median_seconds(lambda: solve_chain(build_chain(net)), 3)
+    apr = solve_chain(build_chain(net)).apr
+    print(f"Figure 3.4 at cv 0.09 ({states:,} states), structured PRISM export:")
+    print(f"  export: {len(text.splitlines())} lines, {export * 1e3:.1f} ms")
+    print(f"  Storm parse + build + LRA: {storm:.2f} s (LRA {lra:.12g})")
+    print(f"  build_chain + solve_chain: {ours:.2f} s (APR {apr:.12g})")
+    print(
+        f"  ratio Storm / ours: {storm / ours:.2f}; relative difference {abs(lra - apr) / apr:.1e}"
+    )
 
 
 def monte_carlo() -> None:
@@ -74,4 +117,5 @@ def monte_carlo() -> None:
 
 if __name__ == "__main__":
     chains()
+    storm_export()
     monte_carlo()

@@ -69,8 +69,8 @@ class VariantResult:
     like ``RD-T1[SA,SC]``.  Under the concurrent semantics ``states`` are the
     reachable states by name (listed up to 2,000 of them; ``state_count`` is
     always given), ``failure_flows`` the failures per second of each
-    detection action, and ``phase_notes`` say where a cv was rounded to a
-    whole number of Erlang phases.
+    detection action, and ``phase_notes`` say which phase-type fit holds an
+    action's mean and cv where it is not plain Erlang (the fits are exact).
     """
 
     task_plan: str

@@ -26,7 +26,7 @@ from collabassess.markov.concurrent import (
     solve_chain_explicit,
 )
 from collabassess.markov.montecarlo import TimedNetwork, simulate_attempts
-from tests.conftest import SPECS, run_cli
+from tests.conftest import ROOT, SPECS, run_cli
 
 CONCURRENT = EvaluationOptions(semantics="concurrent")
 
@@ -185,9 +185,12 @@ def test_figure_3_4_equals_the_integration_of_the_cdfs(cv: float) -> None:
 
 
 def test_apr_is_continuous_across_the_former_rounding_boundary() -> None:
-    # k = round(1 / cv^2) jumped from 2 phases to 1 at cv = sqrt(2 / 3) = 0.8165 and
-    # moved Figure 3.4's APR by about 3 %; the exact fit changes the APR smoothly there
-    # and where the phase count now changes (cv = 1 / sqrt(2), and cv = 1).
+    # k = round(1 / cv^2) jumped from 2 phases to 1 at cv = sqrt(2 / 3) = 0.8165, from
+    # Erlang 2 (cv 0.707) to exponential (cv 1), and moved Figure 3.4's APR by 5.6 %; the
+    # exact fit changes the APR smoothly there and where the phase count now changes
+    # (cv = 1 / sqrt(2), and cv = 1).
+    old_below, old_above = (solve_chain(build_chain(fig34(cv))).apr for cv in (0.5**0.5, 1.0))
+    assert (old_below - old_above) / old_above == pytest.approx(0.056, abs=0.001)
     grid = np.linspace(0.80, 0.83, 31)
     aprs = np.array([solve_chain(build_chain(fig34(cv))).apr for cv in grid])
     assert np.max(np.abs(np.diff(aprs))) / aprs[0] < 1e-3
@@ -196,6 +199,30 @@ def test_apr_is_continuous_across_the_former_rounding_boundary() -> None:
             solve_chain(build_chain(fig34(boundary * (1 + e)))).apr for e in (-1e-9, 1e-9)
         )
         assert below == pytest.approx(above, rel=1e-7)
+
+
+def test_the_side_by_side_table_of_the_docs_is_current() -> None:
+    # docs/model.md, "Side by side": the concurrent columns at cv 1 and cv 0.3.
+    expected = {
+        ("rrc-internal.yaml", "R2", 0): (0.08619, 0.09953),
+        ("hrc-screwing.yaml", "single-arm", 0): (0.02534, 0.02566),
+        ("hrc-screwing.yaml", "single-arm", 1): (0.02432, 0.02466),
+        ("hrc-screwing.yaml", "dual-arm", 0): (0.03693, 0.04176),
+        ("hrc-screwing.yaml", "dual-arm", 1): (0.03308, 0.03690),
+    }
+    found = {}
+    for name in ("rrc-internal.yaml", "hrc-screwing.yaml"):
+        spec = load_spec(SPECS / name)
+        for column, cv in enumerate((1.0, 0.3)):
+            options = EvaluationOptions(semantics="concurrent", cv=cv)
+            for plan in evaluate_spec(spec, options=options).plans:
+                for row in range(len(plan.apr)):
+                    key = (name, plan.plan_id, row)
+                    found.setdefault(key, [0.0, 0.0])[column] = round(float(plan.apr[row]), 5)
+    assert {k: tuple(v) for k, v in found.items()} == expected
+    text = (ROOT / "docs" / "model.md").read_text()
+    for cv1, cv03 in expected.values():
+        assert f"| {cv1:.5f}" in text and f"| {cv03:.5f}" in text
 
 
 def test_a_single_action_takes_its_mean_whatever_its_fit() -> None:

@@ -163,3 +163,97 @@ def test_a_coxian_is_read_only() -> None:
     fit = fit_two_moments(1.0, 0.5)
     with pytest.raises(ValueError, match="read-only"):
         fit.rates[0] = 3.0
+
+
+#: The coefficients of variation of the docs table "phase-type, gamma and lognormal".
+TABLE_CVS = (0.1, 0.3, 0.5, 0.8, 1.0, 2.0)
+TABLE_MARKER = "<!-- table: fit-vs-gamma-lognormal -->"
+
+
+def _fit_cdf(fit: Coxian, t: np.ndarray) -> np.ndarray:
+    """The fit's CDF in closed form: an Erlang mixture (common rate) or a Coxian of 2."""
+    from scipy.stats import gamma
+
+    rates = fit.rates
+    if np.all(rates == rates[0]):
+        ending = fit.reach() * (1 - np.append(fit.continue_probability, 0.0))
+        return np.asarray(
+            sum(w * gamma.cdf(t, a=j + 1, scale=1 / rates[0]) for j, w in enumerate(ending) if w)
+        )
+    first, second = rates
+    q = fit.continue_probability[0]
+    both = 1 - (second * np.exp(-first * t) - first * np.exp(-second * t)) / (second - first)
+    return np.asarray((1 - q) * (1 - np.exp(-first * t)) + q * both)
+
+
+def _distances(cv: float) -> tuple[int, float, float, float, float]:
+    """Phases, fit's skewness, sup |F_fit - F_gamma|, sup |F_fit - F_lognormal| (mean 1)."""
+    from scipy import stats
+
+    fit = fit_two_moments(1.0, cv)
+    m1, m2, m3 = fit.moments(3)
+    var = m2 - m1**2
+    skew = (m3 - 3 * m1 * var - m1**3) / var**1.5
+    gamma = stats.gamma(a=1 / cv**2, scale=cv**2)
+    s2 = math.log(1 + cv**2)
+    lognormal = stats.lognorm(s=math.sqrt(s2), scale=math.exp(-s2 / 2))
+    high = max(gamma.ppf(1 - 1e-9), lognormal.ppf(1 - 1e-9))
+    t = np.concatenate([np.linspace(0, high, 200_001)[1:], np.geomspace(1e-6, high, 20_000)])
+    f = _fit_cdf(fit, t)
+    return (
+        fit.phase_count,
+        float(skew),
+        float(np.max(np.abs(f - gamma.cdf(t)))),
+        float(np.max(np.abs(f - lognormal.cdf(t)))),
+        float(2 * cv),
+    )
+
+
+def _sup(x: float) -> str:
+    return "0" if x < 1e-12 else f"{x:.2g}"
+
+
+def fit_table_rows() -> list[str]:
+    """The rows of the docs table, recomputed (exact chain; Monte Carlo of 10^6 attempts)."""
+    from collabassess.engine.check import load_spec
+    from collabassess.engine.concurrent import EvaluationOptions
+    from collabassess.engine.evaluate import evaluate_spec
+    from tests.conftest import SPECS
+
+    spec = load_spec(SPECS / "rrc-internal.yaml")
+    rows = []
+    for cv in TABLE_CVS:
+        phases, skew, to_gamma, to_lognormal, gamma_skew = _distances(cv)
+        options = EvaluationOptions(semantics="concurrent", cv=cv)
+        exact = float(evaluate_spec(spec, options=options).plans[0].apr[0])
+        cells = [f"{cv:g}", str(phases), f"{skew:.3f} / {gamma_skew:.3f} / {3 * cv + cv**3:.3f}"]
+        cells += [_sup(to_gamma), _sup(to_lognormal), f"{exact:.5f}"]
+        for distribution in ("gamma", "lognormal"):
+            simulated = EvaluationOptions(
+                semantics="concurrent",
+                cv=cv,
+                monte_carlo=1_000_000,
+                seed=2026,
+                distribution=distribution,
+            )
+            results = evaluate_spec(spec, options=simulated).plans[0].monte_carlo
+            assert results is not None
+            mc = results[0]
+            assert (mc.ci_high - mc.ci_low) / 2 < 1e-3 * mc.apr  # the docs: half-width < 0.1 %
+            cells.append(f"{mc.apr:.5f} ({100 * (mc.apr - exact) / exact:+.2f} %)")
+        rows.append("| " + " | ".join(cells) + " |")
+    return rows
+
+
+@pytest.mark.slow
+def test_the_docs_table_of_phase_type_gamma_and_lognormal_is_current() -> None:
+    from tests.conftest import ROOT
+
+    text = (ROOT / "docs" / "model.md").read_text()
+    lines = text[text.index(TABLE_MARKER) :].splitlines()
+    documented = [line for line in lines[1:12] if line[:3] in ("| 0", "| 1", "| 2")]
+    assert documented == fit_table_rows()
+
+
+if __name__ == "__main__":  # print the docs table: python -m tests.test_phasetype
+    print("\n".join(fit_table_rows()))

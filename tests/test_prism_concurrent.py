@@ -13,6 +13,7 @@ from collabassess.exception import ExportError
 from collabassess.export.prism import MAX_SPLIT_CHECKS, concurrent_prism_model
 from collabassess.markov.concurrent import (
     ActionNetwork,
+    StateSpaceTooLarge,
     build_chain,
     count_states,
     network_from_lists,
@@ -138,6 +139,45 @@ def test_storm_builds_and_solves_a_10_to_the_5_state_export_quickly(tmp_path: Pa
     assert states == 93_498
     exact = solve_chain(build_chain(net)).apr
     started = time.perf_counter()
-    lra, built = storm_lra(concurrent_prism_model(net), tmp_path)
+    text = concurrent_prism_model(net)
+    assert len(text.splitlines()) == 72  # the docs quote it
+    lra, built = storm_lra(text, tmp_path)
     assert time.perf_counter() - started < 30.0
     assert built == states and lra == pytest.approx(exact, rel=1e-9)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("cv", [None, 0.6, 2.0])
+def test_storm_equals_the_apr_of_every_bundled_multilane_plan(tmp_path: Path, cv: float) -> None:
+    # cv None: each action's own cv from the spec (defaults.cv, time_sd), else 0.6 or 2.0.
+    import collabassess
+    from collabassess.engine.check import load_spec
+    from collabassess.engine.concurrent import EvaluationOptions
+    from collabassess.engine.evaluate import evaluate_spec
+    from tests.conftest import SPECS
+
+    options = EvaluationOptions(semantics="concurrent", cv=cv)
+    checked, too_large = 0, []
+    for path in sorted(SPECS.glob("*.yaml")):
+        spec = load_spec(path)
+        try:
+            plans = evaluate_spec(spec, options=options).plans
+        except StateSpaceTooLarge:
+            too_large.append(path.name)
+            continue
+        for plan in plans:
+            net = plan.concurrent[0].network
+            if len(set(net.predecessors)) == len(net.predecessors) and all(
+                len(p) <= 1 for p in net.predecessors
+            ):
+                continue  # a single lane: the thesis chain's territory
+            text = collabassess.export_variant(
+                spec, "prism", task_plan=plan.plan_id, variant=plan.variant_dict(0), options=options
+            )
+            lra, states = storm_lra(text, tmp_path)
+            assert lra == pytest.approx(float(plan.apr[0]), rel=1e-9), (path.name, plan.plan_id)
+            assert states == count_states(net) - (0 if can_fail(net) else 1)
+            checked += 1
+    assert checked >= 5
+    # pih.yaml's own cv 0.03 needs 1,112 phases per action: no in-memory chain to compare.
+    assert too_large == ([] if cv else ["pih.yaml"])

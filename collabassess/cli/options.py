@@ -163,7 +163,7 @@ SemanticsOption = Annotated[
     typer.Option(
         "--semantics",
         help="thesis: the chain of equivalent sub-plans (reproduces the thesis); concurrent: "
-        "every action a node, Erlang times, abort at a failing check.",
+        "every action a node, phase-type times, abort at a failing check.",
     ),
 ]
 CvOption = Annotated[

@@ -77,7 +77,7 @@ def _gap(spec: Spec, resolved: ResolvedPlan, shape: StructureVariant) -> Diagnos
     how = "the concurrent semantics"
     try:
         concurrent, margin = solve_variant(net, GAP_MAX_STATES).solution.apr, 0.0
-    except ChainError:  # too many Erlang phases, or a deterministic time: simulate instead
+    except ChainError:  # too many phases, or a deterministic time: simulate instead
         estimate = simulate_attempts(
             net, GAP_EPISODES, GAP_SEED, "gamma" if np.all(net.cv > 0) else "deterministic"
         )

@@ -114,7 +114,7 @@ def _legend(study: StudyAssessment) -> list[str]:
         return [
             "States of the concurrent chains: `done{...}` are the completed actions, "
             "`running{...}` the actions under way (`A 2/3`: in the second of its three "
-            "Erlang phases); setup and troubleshooting run alone.",
+            "phases); setup and troubleshooting run alone.",
             "",
         ]
     return [
@@ -227,7 +227,7 @@ def study_markdown(
     lines += ["", f"Spec: `{study.spec.file}`", ""]
     if study.options.semantics == "concurrent":
         lines += [
-            "Semantics: concurrent (every action a node of the plan's DAG, Erlang times, "
+            "Semantics: concurrent (every action a node of the plan's DAG, phase-type times, "
             "abort at a failing check); the sub-plans below describe the structure.",
             "",
         ]
