@@ -75,7 +75,8 @@ class VariantResult:
     like ``RD-T1[SA,SC]``.  Under the concurrent semantics ``states`` are the
     reachable states by name (listed up to 2,000 of them; ``state_count`` is
     always given), ``failure_flows`` the failures per second of each
-    detection action, and ``phase_notes`` say how the cvs became phases.
+    detection action, and ``phase_notes`` say which phase-type fit holds an
+    action's mean and cv where it is not plain Erlang (the fits are exact).
     ``method`` is how the APR was found, "exact" or "monte-carlo" (in words:
     ``method_detail``); a Monte Carlo APR has its 95 % interval ``apr_ci``.
     """
