@@ -78,6 +78,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
+from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -678,11 +679,11 @@ def _combined(a: _Lane, b: _Lane, rows: NDArray[np.float64]) -> _Lane:
 class BlockSolution:
     """One block, solved given the attempt reached it.
 
-    ``time`` is its expected duration (s, zero after an abort), ``aborts``
-    the chance that each of its checks is the attempt's first failure;
-    ``sizes`` the lane-chain phases per branch (or the product chain's state
-    count); ``neglected_time`` (s) and ``neglected_probability`` bound what
-    truncation left out.
+    ``time`` is its expected duration (s, up to its end or an abort),
+    ``aborts`` the chance that each of its checks (by action index) is the
+    attempt's first failure; ``sizes`` the lane-chain phases per branch (or
+    the product chain's state count); ``neglected_time`` (s) and
+    ``neglected_probability`` bound what truncation left out.
     """
 
     members: tuple[int, ...]
@@ -695,45 +696,44 @@ class BlockSolution:
     neglected_probability: float
 
 
+@dataclass(frozen=True)
+class _Solved:
+    """A block's solution with its checks by position in the block (what is cached)."""
+
+    sizes: tuple[int, ...]
+    time: float
+    aborts: dict[int, float]
+    neglected_time: float
+    neglected_probability: float
+
+
+#: Solved blocks by content: variants of a sweep share most of their blocks.
+_CACHE: OrderedDict[tuple[Any, ...], _Solved] = OrderedDict()
+CACHE_BLOCKS = 256
+
+
 def _phases(net: ActionNetwork, branch: Sequence[int]) -> int:
-    return sum(len(_phase_type(net, a).rates) for a in branch if net.time[a] > 0)
+    return sum(_phase_type(net, a).phase_count for a in branch if net.time[a] > 0)
 
 
-def _solve_single(net: ActionNetwork, block: Block) -> BlockSolution:
-    (i,) = block.members
-    failure = _failure(net, i)
-    aborts = {i: failure} if failure > 0 else {}
-    sizes = (_phases(net, [i]),)
-    return BlockSolution(
-        block.members, (net.actions[i],), SINGLE, sizes, float(net.time[i]), aborts, 0.0, 0.0
-    )
-
-
-def _solve_chains(net: ActionNetwork, block: Block) -> BlockSolution:
-    """Parallel chains: zero-time starts, then the lane chains combined two at a time."""
-    instant = _instant_start(net, block.members)
-    rest = [tuple(a for a in br if a not in instant.completed) for br in block.branches]
-    rest = [br for br in rest if br]
-    names = tuple(net.actions[i] for i in block.members)
-    sizes = tuple(_phases(net, br) for br in block.branches)
-    aborts = dict(instant.aborts)
-    if instant.passed == 0 or not rest:
-        return BlockSolution(block.members, names, CHAINS, sizes, 0.0, aborts, 0.0, 0.0)
-    lanes = [_branch_lane(net, br) for br in rest]
+def _chains_after_start(
+    net: ActionNetwork, branches: Sequence[Sequence[int]]
+) -> tuple[float, dict[int, float], float, float]:
+    """Parallel chains that all start with a timed action: E, aborts, neglected time and mass."""
+    lanes = [_branch_lane(net, br) for br in branches]
     combined = lanes[0]
     for lane in lanes[1:]:
         combined = _combine(combined, lane)
-    for d, flow in zip(combined.checks, combined.flows, strict=True):
-        aborts[d] = aborts.get(d, 0.0) + instant.passed * float(np.sum(flow))
-    time = instant.passed * float(np.sum(combined.run)) / combined.rate
+    aborts = {
+        d: float(np.sum(flow)) for d, flow in zip(combined.checks, combined.flows, strict=True)
+    }
+    time = float(np.sum(combined.run)) / combined.rate
     neglected = combined.residual_time + combined.residual_mass * combined.mean_time
-    return BlockSolution(
-        block.members, names, CHAINS, sizes, time, aborts, neglected, combined.residual_mass
-    )
+    return time, aborts, neglected, combined.residual_mass
 
 
 def _sub_network(net: ActionNetwork, members: Sequence[int]) -> ActionNetwork:
-    """The block's actions alone: every per-action field cut down, predecessors renumbered."""
+    """The given actions alone: every per-action field cut down, predecessors renumbered."""
     n, where = len(net.actions), {a: k for k, a in enumerate(members)}
     changes: dict[str, Any] = {}
     for field in dataclasses.fields(net):
@@ -749,30 +749,92 @@ def _sub_network(net: ActionNetwork, members: Sequence[int]) -> ActionNetwork:
     return dataclasses.replace(net, **changes)
 
 
-def _solve_product(net: ActionNetwork, block: Block, max_states: int) -> BlockSolution:
-    """Any other block: the product chain of the block alone (refused above ``max_states``)."""
-    names = tuple(net.actions[i] for i in block.members)
-    if not any(net.time[i] > 0 for i in block.members):
-        instant = _instant_start(net, block.members)
-        return BlockSolution(
-            block.members, names, PRODUCT, (0,), 0.0, dict(instant.aborts), 0.0, 0.0
-        )
-    sub = _sub_network(net, block.members)
+def _product_after_start(
+    net: ActionNetwork, members: Sequence[int], max_states: int
+) -> tuple[float, dict[int, float], int]:
+    """The product chain of the actions left after the block's first instant: E, aborts, states.
+
+    Raises
+    ------
+    StateSpaceTooLarge
+        More than ``max_states`` states.
+    """
+    names = ", ".join(net.actions[i] for i in members)
+    sub = _sub_network(net, members)
     states = count_states(sub, max_states)
     if states > max_states:
         raise StateSpaceTooLarge(
-            f"the block of actions {', '.join(names)} has more than {max_states:,} states "
-            f"(counted {states:,} before stopping); raise max_states, or estimate the APR by "
-            "Monte Carlo, which has no state limit"
+            f"the block of actions {names} has more than {max_states:,} states (counted "
+            f"{states:,} before stopping); raise max_states, or estimate the APR by Monte Carlo, "
+            "which has no state limit"
         )
     chain = build_chain(sub, max_states)
     stats = attempt_statistics(chain)
-    detections = [i for i in block.members if net.detection[i]]
-    aborts = {
-        i: float(p) for i, p in zip(detections, stats.abort_probabilities, strict=True) if p > 0
-    }
+    detections = [i for i in members if net.detection[i]]
+    aborts = dict(zip(detections, stats.abort_probabilities.tolist(), strict=True))
+    return stats.attempt_time, aborts, chain.state_count
+
+
+def _solve_block(net: ActionNetwork, block: Block, max_states: int) -> _Solved:
+    """A block: its first instant (zero-time actions), then what runs after it."""
+    instant = _instant_start(net, block.members)
+    rest = [i for i in block.members if i not in instant.completed]
+    sizes = tuple(_phases(net, br) for br in block.branches)
+    time, after, neglected, mass = 0.0, {}, 0.0, 0.0
+    if instant.passed > 0 and rest:
+        if block.kind == SINGLE:
+            (i,) = rest
+            time, after = float(net.time[i]), {i: _failure(net, i)}
+        elif block.kind == CHAINS:
+            branches = [[a for a in br if a in rest] for br in block.branches]
+            found = _chains_after_start(net, [br for br in branches if br])
+            time, after, neglected, mass = found
+        else:
+            time, after, states = _product_after_start(net, rest, max_states)
+            sizes = (states,)
+    aborts = dict(instant.aborts)
+    for d, p in after.items():
+        aborts[d] = aborts.get(d, 0.0) + instant.passed * p
+    where = {a: k for k, a in enumerate(block.members)}
+    relative = {where[d]: p for d, p in aborts.items() if p > 0}
+    return _Solved(sizes, instant.passed * time, relative, neglected, mass)
+
+
+def _block_key(net: ActionNetwork, block: Block, max_states: int) -> tuple[Any, ...]:
+    """Everything a block's solution depends on, with actions by position in the block."""
+    where = {a: k for k, a in enumerate(block.members)}
+    actions = (
+        (
+            tuple(where[p] for p in net.predecessors[a] if p in where),
+            float(net.time[a]),
+            float(net.success[a]) if net.detection[a] else 1.0,
+            net.phase_types[a].rates.tobytes(),
+            net.phase_types[a].continue_probability.tobytes(),
+        )
+        for a in block.members
+    )
+    return (block.kind, max_states if block.kind == PRODUCT else 0, *actions)
+
+
+def _solved(net: ActionNetwork, block: Block, max_states: int) -> BlockSolution:
+    """A block's solution, from the cache of solved blocks when one like it was solved."""
+    key = _block_key(net, block, max_states)
+    found = _CACHE.get(key)
+    if found is None:
+        found = _CACHE[key] = _solve_block(net, block, max_states)
+        while len(_CACHE) > CACHE_BLOCKS:
+            _CACHE.popitem(last=False)
+    else:
+        _CACHE.move_to_end(key)
     return BlockSolution(
-        block.members, names, PRODUCT, (chain.state_count,), stats.attempt_time, aborts, 0.0, 0.0
+        block.members,
+        tuple(net.actions[i] for i in block.members),
+        block.kind,
+        found.sizes,
+        found.time,
+        {block.members[k]: p for k, p in found.aborts.items()},
+        found.neglected_time,
+        found.neglected_probability,
     )
 
 
@@ -834,14 +896,7 @@ def solve_segmented(net: ActionNetwork, max_states: int = DEFAULT_MAX_STATES) ->
     ChainError
         The actions are not in topological order.
     """
-    solved: list[BlockSolution] = []
-    for block in segment_blocks(net):
-        if block.kind == SINGLE:
-            solved.append(_solve_single(net, block))
-        elif block.kind == CHAINS:
-            solved.append(_solve_chains(net, block))
-        else:
-            solved.append(_solve_product(net, block, max_states))
+    solved = [_solved(net, block, max_states) for block in segment_blocks(net)]
     return _assemble(net, solved)
 
 
@@ -849,9 +904,11 @@ def _assemble(net: ActionNetwork, solved: Sequence[BlockSolution]) -> SegmentedS
     """Renewal-reward over the blocks in order."""
     detections = [i for i in range(len(net.actions)) if net.detection[i]]
     aborts = dict.fromkeys(detections, 0.0)
-    reach, attempt, failed = 1.0, 0.0, 0.0
+    reach, attempt, failed, neglected_time, neglected_mass = 1.0, 0.0, 0.0, 0.0, 0.0
     for block in solved:
         attempt += reach * block.time
+        neglected_time += reach * block.neglected_time
+        neglected_mass += reach * block.neglected_probability
         for d, p in block.aborts.items():
             aborts[d] += reach * p
         for i in (j for j in block.members if net.detection[j]):
@@ -871,6 +928,6 @@ def _assemble(net: ActionNetwork, solved: Sequence[BlockSolution]) -> SegmentedS
         tuple(solved),
         _method(solved, size),
         size,
-        sum(b.neglected_time for b in solved),
-        sum(b.neglected_probability for b in solved),
+        neglected_time,
+        neglected_mass,
     )
