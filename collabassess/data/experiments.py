@@ -37,9 +37,9 @@ from collabassess.data.table import (
 from collabassess.engine.concurrent import (
     EvaluationOptions,
     action_cv,
-    solve_variant,
     timed_network,
 )
+from collabassess.engine.methods import answer_variant
 from collabassess.engine.select import VariantModel, variant_model
 from collabassess.engine.uncertainty import (
     DEFAULT_CI_LEVEL,
@@ -564,10 +564,10 @@ def _concurrent(
         options.cv,
         cvs=_solved_cvs(cvs, options),
     )
-    solved = solve_variant(net, options.max_states)
-    listed = solved.chain.state_count <= EXPLICIT_SOLVE_MAX_STATES
-    states = list(solved.chain.states) if listed else []
-    return solved.solution.apr, states, solved.solution.stationary if listed else np.array([])
+    answer = answer_variant(net, options, where=f"experiment {exp.name!r}")
+    if answer.states is None or answer.stationary is None:
+        return answer.apr, [], np.array([])
+    return answer.apr, list(answer.states), answer.stationary
 
 
 def _result(
