@@ -420,6 +420,8 @@ def _branch_lane(net: ActionNetwork, branch: Sequence[int]) -> _Lane:
     R(L) of probability.
     """
     chain = _lane_chain(net, branch)
+    if not np.any(chain.stay) and not len(chain.leading):
+        return _walk_lane(chain)
     remaining = chain.expected_steps()
     size = len(remaining)
     state = np.zeros(size)
@@ -446,15 +448,31 @@ def _branch_lane(net: ActionNetwork, branch: Sequence[int]) -> _Lane:
     return _lane_from_sequences(*sequences, chain.rate, chain.checks)
 
 
+def _walk_lane(chain: _LaneChain) -> _Lane:
+    """One timed action whose phases all run at the lane's rate: each step passes one phase.
+
+    After n steps the lane is in phase n with the chance c_0 ... c_{n-1} of
+    getting that far, so run(n) is that product, the outflow of step n its
+    exits from phase n, and R(n) = sum_{j >= n} run(j) exactly (no truncation).
+    """
+    reach = np.concatenate([[1.0], np.cumprod(chain.carry[:-1])])
+    size = len(reach)
+    run = np.append(reach, 0.0)
+    outflow = np.vstack([reach[:, None] * chain.exits, np.zeros((1, chain.exits.shape[1]))])
+    left = np.cumsum(run[::-1])[::-1]
+    return _lane_from_sequences(run, outflow, left, chain.rate, chain.checks, last=size)
+
+
 def _lane_from_sequences(
     run: NDArray[np.float64],
     outflow: NDArray[np.float64],
     left: NDArray[np.float64],
     rate: float,
     checks: tuple[int, ...],
+    last: int | None = None,
 ) -> _Lane:
     """A lane chain's lane from its running mass, outflows and R per step, cut at R <= EPS_STEPS."""
-    last = int(np.argmax(left <= EPS_STEPS))
+    last = int(np.argmax(left <= EPS_STEPS)) if last is None else last
     run, outflow, left = run[: last + 1], outflow[: last + 1], left[: last + 1]
     done = np.concatenate([[0.0], np.cumsum(outflow[:-1, 0])])
     return _Lane(
@@ -561,28 +579,27 @@ def _weights(
     pmf(n - 1) / pmf(n) = n q / ((N - n + 1) p) left of it, so every weight is
     a product of correctly rounded factors (no subtraction, no log-exp).
     """
-    rows = len(steps)
-    n = np.arange(low, low + width, dtype=float)
-    big = steps[:, None].astype(float)
     mode = np.minimum(np.floor((steps + 1) * p), steps).astype(np.int64)
-    centre = mode[:, None].astype(float)
-    mask = work.get("mask", (rows, width), bool)
-    right, left = work.get("right", (rows, width)), work.get("left", (rows, width))
-    np.subtract(big, n, out=right)
-    right *= p / (1.0 - p) / (n + 1.0)
-    np.copyto(right, 1.0, where=np.less(n, centre, out=mask))
-    np.cumprod(right, axis=1, out=right)  # right[j] = prod of the ratios for mode <= n_i <= n_j
-    np.subtract(big + 1.0, n, out=left)
+    first, last = int(mode[0]) - low, int(mode[-1]) - low  # the modes' columns (non-decreasing)
+    n = np.arange(low, low + width, dtype=float)
+    big, centre = steps[:, None].astype(float), mode[:, None].astype(float)
+    shape = (len(steps), width - first)  # right of the first mode
+    mask, right = work.get("mask", shape, bool), work.get("right", shape)
+    np.subtract(big, n[first:], out=right)
+    right *= p / (1.0 - p) / (n[first:] + 1.0)
+    np.copyto(right, 1.0, where=np.less(n[first:], centre, out=mask))
+    np.cumprod(right, axis=1, out=right)  # prod of the ratios for mode <= n_i <= n_j
+    shape = (len(steps), last + 1)  # left of the last mode
+    mask, left = work.get("mask", shape, bool), work.get("left", shape)
+    np.subtract(big + 1.0, n[: last + 1], out=left)
     with np.errstate(divide="ignore"):  # at n = N + 1, right of every mode: masked next
-        np.divide(n * ((1.0 - p) / p), left, out=left)
-    np.copyto(left, 1.0, where=np.greater(n, centre, out=mask))
+        np.divide(n[: last + 1] * ((1.0 - p) / p), left, out=left)
+    np.copyto(left, 1.0, where=np.greater(n[: last + 1], centre, out=mask))
     np.cumprod(left[:, ::-1], axis=1, out=left[:, ::-1])  # prod for n_j <= n_i <= mode
-    weights = work.get("weights", (rows, width))
-    if width > 1:  # weights[j] = right[j - 1] left[j + 1]
-        np.multiply(right[:, :-2], left[:, 2:], out=weights[:, 1:-1])
-        weights[:, 0], weights[:, -1] = left[:, 1], right[:, -2]
-    else:
-        weights[:, 0] = 1.0
+    weights = work.get("weights", (len(steps), width))
+    weights.fill(1.0)  # weights[j] = right[j - 1] left[j + 1], each 1 where not computed
+    weights[:, first + 1 :] = right[:, :-1]
+    weights[:, :last] *= left[:, 1:]
     return weights, np.exp(_log_pmf(mode, steps, p))
 
 
