@@ -4,22 +4,44 @@ The thesis Figure 3.4 plan (specs/rrc-internal.yaml) with every action at
 cv 1 ... 0.05 (up to about 10^6 states): build and renewal-reward solve
 against the sparse LU solve of pi Q = 0 on the same chain; and the Monte
 Carlo's simulated action completions per second on one core.
+
+``python bench_concurrent.py segmented`` runs only the last section: the
+segmented exact solver (collabassess.markov.segmented) against the full
+product chain on pih.yaml (all 24 variants), hrc-screwing.yaml's dual-arm
+plan, a three-lane cell and a 10^5-state four-lane cell, with CPU and wall
+seconds (medians), the work's size and the solver's peak memory (tracemalloc).
 """
 
 from __future__ import annotations
 
+import resource
+import statistics
+import sys
 import time
+import tracemalloc
+from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 from _common import median_seconds
 
+from collabassess.engine.check import load_spec
+from collabassess.engine.concurrent import action_network
+from collabassess.engine.evaluate import evaluate_spec
+from collabassess.engine.select import select_variant
+from collabassess.markov import segmented
 from collabassess.markov.concurrent import (
+    ActionNetwork,
     build_chain,
+    count_states,
     network_from_lists,
     solve_chain,
     solve_chain_explicit,
 )
 from collabassess.markov.montecarlo import TimedNetwork, simulate_attempts
+from collabassess.markov.segmented import solve_segmented
+
+SPECS = Path(__file__).resolve().parents[1] / "specs"
 
 ACTIONS = ["A1", "A2", "A3", "A4", "A5", "A6", "A7", "A8", "A9", "A10"]
 PREDS = [(), (0,), (1,), (0,), (2, 3), (4,), (5,), (4,), (7,), (6, 8)]
@@ -72,6 +94,146 @@ def monte_carlo() -> None:
         )
 
 
+def spec_networks(name: str, plans: tuple[str, ...] = (), cv: float | None = None) -> list:
+    """Every variant of a bundled spec's plans as an action network (at the spec's cvs)."""
+    spec = load_spec(SPECS / name)
+    found = []
+    for plan in evaluate_spec(spec).plans:
+        if plans and plan.plan_id not in plans:
+            continue
+        for row in range(len(plan.variants)):
+            chosen = select_variant(spec, plan.plan_id, plan.variant_dict(row))
+            found.append(action_network(chosen.timed_network(cv)))
+    return found
+
+
+def three_lane_cell(cv: float) -> ActionNetwork:
+    """R1: pick1 place1 home1; R2: pick2 check2* place2 home2; H: prep hold inspect* pass;
+    coordination [[home1, home2, hold]]: inspect waits for all three lanes."""
+    names = ["pick1", "place1", "home1", "pick2", "check2", "place2", "home2", "prep", "hold"]
+    names += ["inspect", "pass"]
+    preds = [(), (0,), (1,), (), (3,), (4,), (5,), (), (7,), (2, 6, 8), (9,)]
+    time_ = [2.0, 1.5, 1.2, 2.2, 0.8, 1.6, 1.2, 3.0, 1.5, 1.0, 0.8]
+    det = [False, False, False, False, True, False, False, False, False, True, False]
+    success = [1, 1, 1, 1, 0.95, 1, 1, 1, 1, 0.9, 1]
+    return network_from_lists(names, preds, time_, success, det, [cv] * 11, 2.0, 12.0)
+
+
+def four_lane_cell(cv: float, lengths: tuple[int, ...] = (5, 4, 4, 4)) -> ActionNetwork:
+    """Four lanes (every third action a check, r 0.97) meeting at a joint action and a check."""
+    rng = np.random.default_rng(5)
+    names, preds, time_, det, success, ends = [], [], [], [], [], []
+    for lane, n in enumerate(lengths):
+        for k in range(n):
+            names.append(f"L{lane}_{k}")
+            preds.append((len(names) - 2,) if k else ())
+            time_.append(float(np.round(rng.uniform(0.8, 3.0), 2)))
+            det.append((k + 1) % 3 == 0)
+            success.append(0.97 if det[-1] else 1.0)
+        ends.append(len(names) - 1)
+    names += ["join", "final_check"]
+    preds += [tuple(ends), (len(names) - 2,)]
+    time_ += [1.0, 0.5]
+    det += [False, True]
+    success += [1.0, 0.95]
+    return network_from_lists(names, preds, time_, success, det, [cv] * len(names), 2.0, 15.0)
+
+
+def _cpu_and_wall(fn: Callable[[], object], repeats: int) -> tuple[float, float]:
+    cpu, wall = [], []
+    for _ in range(repeats):
+        c, w = time.process_time(), time.perf_counter()
+        fn()
+        cpu.append(time.process_time() - c)
+        wall.append(time.perf_counter() - w)
+    return statistics.median(cpu), statistics.median(wall)
+
+
+def _peak_mb(fn: Callable[[], object]) -> float:
+    tracemalloc.start()
+    fn()
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    return peak / 2**20
+
+
+def _cold(nets: list) -> Callable[[], None]:
+    def run() -> None:
+        for net in nets:
+            segmented._CACHE.clear()  # every variant solves every block itself
+            solve_segmented(net)
+
+    return run
+
+
+def _sweep(nets: list) -> Callable[[], None]:
+    def run() -> None:
+        segmented._CACHE.clear()  # once: variants share the blocks they have in common
+        for net in nets:
+            solve_segmented(net)
+
+    return run
+
+
+def _full(nets: list, limit: int = 10**6) -> Callable[[], None]:
+    def run() -> None:
+        for net in nets:
+            if count_states(net, limit) <= limit:
+                solve_chain(build_chain(net, limit))
+
+    return run
+
+
+def segmented_solver() -> None:
+    print("Segmented exact solver vs the full product chain (medians; CPU s / wall s):")
+    cases = [
+        ("pih.yaml, 24 variants, cv 0.03", spec_networks("pih.yaml"), 3, 1),
+        ("pih.yaml, 24 variants, cv 0.3", spec_networks("pih.yaml", cv=0.3), 5, 3),
+        ("three-lane cell, cv 0.1", [three_lane_cell(0.1)], 5, 0),
+        ("three-lane cell, cv 0.2", [three_lane_cell(0.2)], 5, 1),
+        (
+            "hrc-screwing dual-arm (2 variants)",
+            spec_networks("hrc-screwing.yaml", ("dual-arm",)),
+            5,
+            1,
+        ),
+        ("four-lane cell, cv 0.5", [four_lane_cell(0.5)], 5, 1),
+    ]
+    for label, nets, repeats, full_repeats in cases:
+        states = [count_states(net, 10**8) for net in nets]
+        refused = sum(c > 10**6 for c in states)
+        cold = _cpu_and_wall(_cold(nets), repeats)
+        sweep = _cpu_and_wall(_sweep(nets), repeats)
+        peak = _peak_mb(_cold(nets))
+        size = max(solve_segmented(net).size for net in nets)
+        print(
+            f"  {label}: full chain {max(states):,} states (largest)"
+            + (f", {refused} of {len(nets)} refused (> 10^6)" if refused else "")
+        )
+        line = f"    segmented: {cold[0]:.3f} / {cold[1]:.3f} s cold, {sweep[0]:.3f} / "
+        line += f"{sweep[1]:.3f} s as a sweep (shared blocks cached); size {size:,}; "
+        line += f"peak {peak:.0f} MB"
+        print(line)
+        if full_repeats and not refused:
+            full = _cpu_and_wall(_full(nets), full_repeats)
+            print(
+                f"    full chain: {full[0]:.3f} / {full[1]:.3f} s -> {full[0] / cold[0]:.0f}x "
+                "(CPU, cold)"
+            )
+        elif full_repeats:
+            solvable = [n for n, c in zip(nets, states, strict=True) if c <= 10**6]
+            full = _cpu_and_wall(_full(solvable), full_repeats)
+            print(
+                f"    full chain: {full[0]:.3f} / {full[1]:.3f} s for the {len(solvable)} it solves"
+            )
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"  process peak RSS (full chains included): {rss:.0f} MB")
+
+
 if __name__ == "__main__":
-    chains()
-    monte_carlo()
+    if sys.argv[1:] == ["segmented"]:
+        segmented_solver()
+    else:
+        chains()
+        monte_carlo()
+        segmented_solver()

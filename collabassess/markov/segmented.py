@@ -58,9 +58,21 @@ R(N) of probability and changes E by at most R(N) (1 / L + sum_b E[T_b]) s
 have been a failure).  Binomial weights are summed over the Bernstein band
 |n - Np| <= l/3 + sqrt(l^2/9 + 2 l N p q), l = ln(2 / EPS_BAND), outside which
 their mass is below EPS_BAND per step.  Each block reports both bounds (s and
-probability); with the constants here they are near 1e-15 relative.  Binomial
-weights are exp(log pmf(mode) + a cumulative sum of log ratios taken outward
-from the mode), so the weights that matter are accurate to ~1e-15 relative.
+probability); with the constants here they are near 1e-15 relative.  A
+binomial weight is pmf(mode) (Loader's saddle-point form, a few ulps) times
+a cumulative product of the ratios pmf(n +- 1) / pmf(n) taken outward from
+the mode: positive factors only, so the weights that matter are good to
+~1e-15 relative.  The sums run over one rectangle of n per chunk of N, so
+a(n) is shared by the rows and b(N - n) is a Hankel view: nothing is copied.
+A lane of one timed action whose phases all run at its rate passes one phase
+per step, and is written down in closed form.
+
+**Why this and not the product chain.**  The product chain of a block of B
+lanes of k phases has ~k^B states (two arms of 1112 phases: 1.2 M per
+block); here the work is the lanes' phases times their steps, plus, per
+combination, its steps times the band 2H ~ 20 sd (two such arms: ~1.5 M
+multiply-adds, no state space, no linear solve).  Blocks of the same
+content (variants of a sweep) are solved once (``_CACHE``).
 
 **Other blocks** (an inner barrier among some of the lanes, N-shaped plans)
 are solved by the product chain of :mod:`collabassess.markov.concurrent` on
