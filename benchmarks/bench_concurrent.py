@@ -4,22 +4,34 @@ The thesis Figure 3.4 plan (specs/rrc-internal.yaml) with every action at
 cv 1 ... 0.05 (up to about 10^6 states): build and renewal-reward solve
 against the sparse LU solve of pi Q = 0 on the same chain; and the Monte
 Carlo's simulated action completions per second on one core.
+
+Then the Monte Carlo kernel's attempts per second (both estimators) on
+specs/pih.yaml's RD-T1 plan and on a 3-lane plan at cv 0.03, and the time to
+reach a relative half-width of 1e-3 on every one of pih's 24 variants (cv 0.03,
+the spec's default): one process, and the 24 variants over two processes.
 """
 
 from __future__ import annotations
 
+import statistics
 import time
+from pathlib import Path
 
 import numpy as np
 from _common import median_seconds
 
+from collabassess.engine.check import load_spec
+from collabassess.engine.evaluate import evaluate_spec
+from collabassess.engine.select import select_variant
 from collabassess.markov.concurrent import (
     build_chain,
     network_from_lists,
     solve_chain,
     solve_chain_explicit,
 )
-from collabassess.markov.montecarlo import TimedNetwork, simulate_attempts
+from collabassess.markov.montecarlo import MonteCarloResult, TimedNetwork, simulate_attempts
+from collabassess.markov.sequential import simulate_to_precision
+from collabassess.parallel import LocalRunner
 
 ACTIONS = ["A1", "A2", "A3", "A4", "A5", "A6", "A7", "A8", "A9", "A10"]
 PREDS = [(), (0,), (1,), (0,), (2, 3), (4,), (5,), (4,), (7,), (6, 8)]
@@ -72,6 +84,95 @@ def monte_carlo() -> None:
         )
 
 
+PIH = Path(__file__).resolve().parent.parent / "specs" / "pih.yaml"
+PRECISION = 1e-3
+
+
+def pih_networks() -> list[tuple[str, TimedNetwork]]:
+    """The 24 variants of specs/pih.yaml as networks (cv 0.03 from the spec's defaults)."""
+    spec = load_spec(PIH)
+    out = []
+    for plan in evaluate_spec(spec).plans:
+        for row in range(len(plan.variants)):
+            variant = plan.variant_dict(row)
+            words = ",".join(f for f, on in variant.items() if on) or "-"
+            net = select_variant(spec, plan.plan_id, variant).timed_network()
+            out.append((f"{plan.plan_id} {words}", net))
+    return out
+
+
+def three_lanes(cv: float) -> TimedNetwork:
+    """Three lanes of four actions (one check each) after a joint start, then a joint end."""
+    preds: list[tuple[int, ...]] = [()]
+    for _ in range(3):
+        first = len(preds)
+        preds += [(0,), (first,), (first + 1,), (first + 2,)]
+    preds.append((4, 8, 12))
+    n = len(preds)
+    detection = np.zeros(n, bool)
+    detection[[3, 6, 11]] = True
+    return TimedNetwork(
+        tuple(f"A{i}" for i in range(n)),
+        tuple(preds),
+        np.linspace(0.5, 3.0, n),
+        np.full(n, cv),
+        np.where(detection, 0.95, 1.0),
+        detection,
+        0.5,
+        5.0,
+    )
+
+
+def kernel() -> None:
+    print("Monte Carlo kernel, one core, attempts/s (median of 3 runs of 1,000,000):")
+    nets = [("pih RD-T1", dict(pih_networks())["RD-T1 -"]), ("3 lanes", three_lanes(0.03))]
+    for name, net in nets:
+        for distribution in ("gamma", "lognormal", "deterministic"):
+            rates = []
+            for estimator in ("crude", "conditional"):
+                seconds = median_seconds(
+                    lambda n=net, d=distribution, e=estimator: simulate_attempts(
+                        n, 1_000_000, 1, d, estimator=e
+                    ),
+                    3,
+                )
+                rates.append(1_000_000 / seconds)
+            print(
+                f"  {name:<10} {len(net.actions):>2} actions {distribution:>13}: crude "
+                f"{rates[0] / 1e6:5.2f} M/s, conditional {rates[1] / 1e6:5.2f} M/s"
+            )
+
+
+def to_precision(task: tuple[TimedNetwork, str]) -> MonteCarloResult:
+    net, estimator = task
+    return simulate_to_precision(net, PRECISION, 2026, estimator=estimator)
+
+
+def pih_precision() -> None:
+    print(f"pih, 24 variants at cv 0.03 to a relative half-width of {PRECISION:g}:")
+    variants = pih_networks()
+    for estimator in ("conditional", "crude"):
+        start = time.perf_counter()
+        results = [to_precision((net, estimator)) for _, net in variants]
+        one = time.perf_counter() - start
+        episodes = [r.episodes for r in results]
+        runner = LocalRunner(2)
+        start = time.perf_counter()
+        twice = list(runner.map(to_precision, [(net, estimator) for _, net in variants]))
+        two = time.perf_counter() - start
+        assert twice == results  # the same attempts whatever the schedule
+        print(
+            f"  {estimator:<11}: {one:6.2f} s in one process, {two:6.2f} s over two "
+            f"(pool start included); {sum(episodes):,} attempts, per variant median "
+            f"{statistics.median(episodes):,.0f}, max {max(episodes):,}; all stopped by "
+            f"{sorted({r.stopped_by for r in results})}"
+        )
+        worst = max(zip(episodes, (name for name, _ in variants), strict=True))
+        print(f"  {'':<11}  most attempts: {worst[1]} ({worst[0]:,})")
+
+
 if __name__ == "__main__":
     chains()
     monte_carlo()
+    kernel()
+    pih_precision()

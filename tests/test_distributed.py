@@ -89,3 +89,21 @@ def test_the_cli_sweeps_on_the_cluster(scheduler, tmp_path: Path) -> None:
         "evaluate", spec, "--data", runs, "-f", "json", "--draws", "300", "--scheduler", scheduler
     )
     assert remote.returncode == 0 and remote.stdout == local.stdout
+
+
+def test_a_run_to_precision_on_the_cluster_equals_the_local_one(scheduler) -> None:
+    from collabassess.markov.sequential import simulate_to_precision
+    from tests.test_montecarlo import fig34
+
+    runner = connect_runner(scheduler)
+    try:
+        for estimator in ("crude", "conditional"):
+            local = simulate_to_precision(
+                fig34(0.5), 4e-3, seed=5, estimator=estimator, chunk_episodes=4096
+            )
+            remote = simulate_to_precision(
+                fig34(0.5), 4e-3, seed=5, estimator=estimator, chunk_episodes=4096, runner=runner
+            )
+            assert remote == local and local.chunks > 2
+    finally:
+        runner.close()

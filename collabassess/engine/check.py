@@ -78,9 +78,8 @@ def _gap(spec: Spec, resolved: ResolvedPlan, shape: StructureVariant) -> Diagnos
     try:
         concurrent, margin = solve_variant(net, GAP_MAX_STATES).solution.apr, 0.0
     except ChainError:  # too many Erlang phases, or a deterministic time: simulate instead
-        estimate = simulate_attempts(
-            net, GAP_EPISODES, GAP_SEED, "gamma" if np.all(net.cv > 0) else "deterministic"
-        )
+        # Each action by its own cv: those with cv 0 keep their mean, the others are gamma.
+        estimate = simulate_attempts(net, GAP_EPISODES, GAP_SEED, "gamma")
         concurrent, margin = estimate.apr, (estimate.ci_high - estimate.ci_low) / 2
         how = f"a Monte Carlo of the concurrent semantics ({GAP_EPISODES:,} attempts)"
     if thesis <= 0 or abs(concurrent - thesis) - margin <= GAP_THRESHOLD * thesis:

@@ -13,7 +13,7 @@ network both need, with each action's coefficient of variation:
 from __future__ import annotations
 
 import zlib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -183,15 +183,7 @@ def monte_carlo_variant(
         variant_seed(options.seed, task_plan, variant),
         options.distribution,
     )
-    return MonteCarloResult(
-        result.distribution,
-        result.episodes,
-        result.apr,
-        result.ci_low,
-        result.ci_high,
-        result.good,
-        options.seed,
-    )
+    return replace(result, seed=options.seed)
 
 
 def concurrent_economics(

@@ -8,13 +8,15 @@ the run stops at the first round after which
     h / APR <= precision   and   n >= min_episodes,
 
 h the interval's half-width, n the attempts so far.  The rounds: the first
-has ceil(min_episodes / chunk) chunks; each later one adds what the current
-estimate says is still needed, n ((h / APR) / precision)^2 - n, plus 5 %, but
-at least one chunk and at most as many as were done (so the total at most
-doubles).  Stopping when an estimated variance is small enough biases the
-coverage of the final interval a little (Chow & Robbins: it tends to the
-nominal level as precision -> 0); the fixed minimum and the few looks that
-geometric rounds take keep it close to 95 % (checked by the tests).
+has ceil(min_episodes / chunk) chunks; each later one aims 20 % past what the
+current estimate says is needed in all, n_need = n ((h / APR) / precision)^2,
+but adds at least a quarter of the chunks done and at most all of them (the
+total grows by a factor between 1.25 and 2).  Stopping when an estimated
+variance is small enough biases the coverage of the final interval (Chow &
+Robbins: it tends to the nominal level as precision -> 0), the more the more
+often one looks near the boundary; the fixed minimum and the few, geometric
+looks keep it at 95 % within what 400-1000 repetitions can tell (the tests
+check it against the exact APR of a two-lane plan).
 
 The run also stops at ``max_episodes`` and, if given, once ``time_budget``
 seconds of wall-clock time are spent.  Stops on precision and max_episodes
@@ -58,8 +60,11 @@ PRECISION_CHUNK_EPISODES = 16_384
 DEFAULT_MIN_EPISODES = 16_384
 DEFAULT_MAX_EPISODES = 100_000_000
 STOPS = ("precision", "max_episodes", "time_budget", "episodes")
-#: The next round aims this much past the estimated need, so most runs stop after it.
-OVERSHOOT = 1.05
+#: The next round aims this much past the estimated need, so most runs stop after it
+#: with a margin (a stop that only just crosses the boundary selects a small variance).
+OVERSHOOT = 1.2
+#: Each round adds at least this share of the attempts so far (few looks near the boundary).
+MIN_GROWTH = 0.25
 
 
 @dataclass
@@ -98,7 +103,8 @@ def _round_size(
         need = run.episodes * (run.reached / precision) ** 2 * OVERSHOOT - run.episodes
     else:
         need = run.episodes
-    chunks = min(max(math.ceil(need / chunk), 1), run.chunks)
+    least = max(math.ceil(run.chunks * MIN_GROWTH), 1)
+    chunks = min(max(math.ceil(need / chunk), least), run.chunks)
     if budget_left is not None and spent > 0:
         # What fits in the time left at the speed so far (at least one chunk).
         chunks = min(chunks, max(int(budget_left / spent * run.chunks), 1))
