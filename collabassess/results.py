@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 __all__ = [
+    "ActionCv",
+    "AgentShare",
     "AnovaResult",
     "AnovaTerm",
     "BestVariant",
@@ -26,10 +28,14 @@ __all__ = [
     "MeasuredStudy",
     "MeasuredSubPlan",
     "MonteCarloSummary",
+    "OeeSplit",
+    "PartsInHorizon",
     "PlanSummary",
     "RankedVariant",
     "SubPlanResult",
     "TTestResult",
+    "TimeShares",
+    "VariantDecision",
     "VariantResult",
     "WhatIf",
 ]
@@ -69,8 +75,10 @@ class VariantResult:
     like ``RD-T1[SA,SC]``.  Under the concurrent semantics ``states`` are the
     reachable states by name (listed up to 2,000 of them; ``state_count`` is
     always given), ``failure_flows`` the failures per second of each
-    detection action, and ``phase_notes`` say where a cv was rounded to a
-    whole number of Erlang phases.
+    detection action, and ``phase_notes`` say which phase-type fit holds an
+    action's mean and cv where it is not plain Erlang (the fits are exact).
+    ``method`` is how the APR was found, "exact" or "monte-carlo" (in words:
+    ``method_detail``); a Monte Carlo APR has its 95 % interval ``apr_ci``.
     """
 
     task_plan: str
@@ -97,6 +105,9 @@ class VariantResult:
     phase_notes: list[str] = field(default_factory=list)
     failure_flows: dict[str, float] | None = None
     monte_carlo: MonteCarloSummary | None = None
+    method: str = "exact"
+    method_detail: str = ""
+    apr_ci: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -301,6 +312,20 @@ class MeasuredSubPlan:
 
 
 @dataclass(frozen=True)
+class ActionCv:
+    """The coefficient of variation an experiment's concurrent chain used for one action.
+
+    ``source`` is "measured" (sample sd / mean of its ``observations`` times in
+    the experiment), "spec" (fewer than 2 observations, or a mean of 0: the
+    spec's cv) or "override" (``--cv``).
+    """
+
+    cv: float
+    source: str
+    observations: int
+
+
+@dataclass(frozen=True)
 class ExperimentResult:
     """The measured information and APR of one experiment.
 
@@ -338,6 +363,8 @@ class ExperimentResult:
     #: The bootstrap draws themselves (joint with other experiments' draw k only by index).
     apr_draws: Any = field(default=None, repr=False, compare=False)
     semantics: str = "thesis"
+    #: Under the concurrent semantics, the cv each action's time had (empty under the thesis).
+    action_cv: dict[str, ActionCv] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -358,3 +385,84 @@ class MeasuredStudy:
     metadata_columns: list[str]
     experiments: list[ExperimentResult]
     subplan_times: list[EpisodeSubPlanTime]
+
+
+@dataclass(frozen=True)
+class PartsInHorizon:
+    """N(T), the good products in a horizon of ``seconds`` (s), from a ``start``.
+
+    ``start`` is ``cold`` (in S0, setup first) or ``steady`` (the stationary
+    distribution).  ``expected`` and ``sd`` are E[N(T)] and its standard deviation
+    (products); ``p_at_least`` P(N(T) >= target) (None without a target);
+    ``first_product_time`` E[time to the first good product] (s, inf when none can
+    come).  ``method`` says how it was computed; ``steps`` the uniformisation steps
+    (0 for the renewal limit) and ``neglected`` the probability mass the exact method
+    left out (NaN for the renewal limit).  ``renewal_expected`` and ``renewal_sd`` are
+    the large-T limits T / mu + c and sqrt(T sigma^2 / mu^3), for comparison.
+    """
+
+    seconds: float
+    start: str
+    expected: float
+    sd: float
+    target: int | None
+    p_at_least: float | None
+    first_product_time: float
+    method: str
+    steps: int
+    neglected: float
+    renewal_expected: float
+    renewal_sd: float
+
+
+@dataclass(frozen=True)
+class TimeShares:
+    """Long-run shares of time (sum 1): setup, troubleshooting, and work on attempts.
+
+    ``productive`` is work on attempts that end in a good product, ``wasted`` work on
+    attempts that fail (or end in a bad product).
+    """
+
+    setup: float
+    troubleshooting: float
+    productive: float
+    wasted: float
+
+
+@dataclass(frozen=True)
+class OeeSplit:
+    """APR against the ideal rate 1 / sum(tau): availability x performance x quality.
+
+    ``ideal_rate`` in products per s; ``oee`` = APR / ideal_rate.
+    """
+
+    availability: float
+    performance: float
+    quality: float
+    oee: float
+    ideal_rate: float
+
+
+@dataclass(frozen=True)
+class AgentShare:
+    """Long-run share of time an agent (or one manipulator) is busy, and idle = 1 - busy."""
+
+    busy: float
+    idle: float
+
+
+@dataclass(frozen=True)
+class VariantDecision:
+    """What a variant means for a shift: parts in a horizon, where the time goes, who waits.
+
+    ``agents`` is keyed by lane executor (``agent.manipulator`` or ``agent``) and by the
+    people that robot actions are bonded to.
+    """
+
+    task_plan: str
+    variant: dict[str, bool]
+    label: str
+    horizon: PartsInHorizon | None = None
+    time_shares: TimeShares | None = None
+    oee: OeeSplit | None = None
+    agents: dict[str, AgentShare] | None = None

@@ -10,15 +10,28 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
+from collabassess.cli.decision_options import (
+    DecisionFlags,
+    HorizonOption,
+    SharesOption,
+    StartOption,
+    TargetOption,
+    decision_sweep,
+)
 from collabassess.cli.errors import EXIT_FINDINGS, EXIT_OK, UsageProblem, run_command
 from collabassess.cli.options import (
     MAX_STATES,
+    BudgetOption,
     CvOption,
     Distribution,
+    DistributionOption,
     ForceOption,
     IgnoreOption,
     MaxStatesOption,
+    Method,
+    MethodOption,
     OutputFileOption,
+    PrecisionOption,
     QuietOption,
     SchedulerOption,
     Semantics,
@@ -111,10 +124,10 @@ def evaluate(
     seed: Annotated[
         int, typer.Option("--seed", help="Seed of the Monte Carlo and of the APR bootstrap.")
     ] = 2026,
-    distribution: Annotated[
-        Distribution,
-        typer.Option("--distribution", help="Time distribution of the Monte Carlo."),
-    ] = Distribution.gamma,
+    distribution: DistributionOption = Distribution.phase_type,
+    method: MethodOption = Method.auto,
+    precision: PrecisionOption = 1e-3,
+    budget: BudgetOption = None,
     strict: StrictOption = False,
     ignore: IgnoreOption = None,
     top: Annotated[
@@ -153,6 +166,10 @@ def evaluate(
             "--draws", metavar="N", help="With --data: bootstrap draws (default 2000, >= 100)."
         ),
     ] = None,
+    horizon: HorizonOption = None,
+    start: StartOption = None,
+    target: TargetOption = None,
+    shares: SharesOption = False,
 ) -> None:
     """Evaluate every task plan and strategy variant of a spec, or measured experiments."""
     request = _Request(
@@ -172,6 +189,9 @@ def evaluate(
         monte_carlo,
         seed,
         distribution,
+        method,
+        precision,
+        budget,
         strict,
         ignore or [],
         top,
@@ -180,6 +200,7 @@ def evaluate(
         ci_level,
         draws,
         save_draws,
+        DecisionFlags(horizon, start, target, shares),
     )
     raise typer.Exit(run_command(lambda: _run(request)))
 
@@ -202,6 +223,9 @@ class _Request:
     monte_carlo: int | None
     seed: int
     distribution: Distribution
+    method: Method
+    precision: float
+    budget: float | None
     strict: bool
     ignore: list[str]
     top: int | None
@@ -210,10 +234,19 @@ class _Request:
     ci_level: float | None
     draws: int | None
     save_draws: Path | None
+    decision: DecisionFlags
 
     def options(self) -> EvaluationOptions:
         return evaluation_options(
-            self.semantics, self.cv, self.max_states, self.monte_carlo, self.seed, self.distribution
+            self.semantics,
+            self.cv,
+            self.max_states,
+            self.monte_carlo,
+            self.seed,
+            self.distribution,
+            self.method,
+            self.precision,
+            self.budget,
         )
 
 
@@ -285,8 +318,15 @@ def _refusals(request: _Request) -> None:
 
 def _run(request: _Request) -> int:
     _refusals(request)
+    decision = request.decision.request(
+        request.semantics.value, request.data, request.output_format
+    )
     options = request.options()
     spec = load_spec_or_bundled(request.spec)
+    if options.semantics == "concurrent":
+        from collabassess.engine.check import with_run_gaps
+
+        spec = with_run_gaps(spec, options)
     if report_warnings(spec.warnings, request.ignore, quiet=request.quiet) and request.strict:
         return EXIT_FINDINGS
     if request.data is not None:
@@ -304,6 +344,15 @@ def _run(request: _Request) -> int:
         top=request.top or DEFAULT_TOP,
         every_variant=request.every_variant,
     )
+    if decision is not None:
+        return decision_sweep(
+            sweep,
+            decision,
+            request.output_format,
+            request.output,
+            force=request.force,
+            quiet=request.quiet,
+        )
     return _sweep(request, sweep)
 
 

@@ -7,13 +7,17 @@ network both need, with each action's coefficient of variation:
 
     cv = the action's cv, else time_sd / time, else the spec's defaults.cv, else 1
 
-(``cv_override`` replaces all of them, setup and troubleshooting included).
+(``cv_override`` replaces all of them, setup and troubleshooting included;
+:func:`timed_network` also takes per-action cvs, such as ones measured in an
+experiment, that replace the spec's for the actions they name).
 """
 
 from __future__ import annotations
 
 import zlib
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -26,25 +30,31 @@ from collabassess.markov.concurrent import (
     ChainSolution,
     ConcurrentChain,
     build_chain,
-    phases_for,
     solve_chain,
 )
 from collabassess.markov.montecarlo import MonteCarloResult, TimedNetwork, simulate_attempts
+from collabassess.markov.phasetype import Coxian, fit_many
 from collabassess.plan.reduce import Reduction, action_order
 from collabassess.taskspec.models import SpecModel
 
 __all__ = [
+    "METHODS",
     "SEMANTICS",
+    "AnsweredVariant",
     "ConcurrentVariant",
     "EvaluationOptions",
     "action_cv",
+    "action_network",
     "concurrent_economics",
     "monte_carlo_variant",
+    "phase_network",
     "solve_variant",
     "timed_network",
 ]
 
 SEMANTICS = ("thesis", "concurrent")
+#: How a variant is answered under the concurrent semantics.
+METHODS = ("auto", "exact", "monte-carlo")
 
 
 @dataclass(frozen=True)
@@ -52,10 +62,16 @@ class EvaluationOptions:
     """How variants are evaluated.
 
     ``semantics`` "thesis" (the chain of equivalent sub-plans) or "concurrent"
-    (every action, Erlang times); ``cv`` replaces every action's coefficient
-    of variation; ``max_states`` bounds the concurrent chain; with
-    ``monte_carlo`` episodes, every variant is also simulated (concurrent
-    semantics, ``distribution`` of times, seeded by ``seed``).
+    (every action a node, phase-type times, abort at a failing check); ``cv``
+    replaces every action's coefficient of variation.  Under the concurrent
+    semantics ``method`` ("auto", "exact" or "monte-carlo", see
+    :mod:`collabassess.engine.methods`) decides how each variant is answered:
+    ``max_states`` bounds an exact chain (of a part, for plans solved by
+    parts); a Monte Carlo answer runs until the relative half-width of its
+    95 % interval is at most ``precision``, or ``max_episodes`` attempts, or
+    ``time_budget`` seconds per variant.  With ``monte_carlo`` episodes, every
+    variant is also simulated beside its answer, as a cross-check.  Times of
+    a Monte Carlo follow ``distribution``; ``seed`` seeds every simulation.
     """
 
     semantics: str = "thesis"
@@ -63,9 +79,23 @@ class EvaluationOptions:
     max_states: int = DEFAULT_MAX_STATES
     monte_carlo: int | None = None
     seed: int = 2026
-    distribution: str = "gamma"
+    distribution: str = "phase-type"
+    method: str = "auto"
+    precision: float = 1e-3
+    max_episodes: int = 100_000_000
+    time_budget: float | None = None
 
     def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ChainError(f"method={self.method!r} is not one of {', '.join(METHODS)}")
+        if not (np.isfinite(self.precision) and 0 < self.precision < 1):
+            raise ChainError(f"precision={self.precision!r} must lie in (0, 1)")
+        if self.max_episodes < 2:
+            raise ChainError(f"max_episodes={self.max_episodes} must be at least 2")
+        if self.time_budget is not None and not (
+            np.isfinite(self.time_budget) and self.time_budget > 0
+        ):
+            raise ChainError(f"time_budget={self.time_budget!r} must be finite and > 0 s")
         if self.semantics not in SEMANTICS:
             raise ChainError(f"semantics={self.semantics!r} is not one of {', '.join(SEMANTICS)}")
         if self.cv is not None and not (np.isfinite(self.cv) and self.cv > 0):
@@ -96,26 +126,37 @@ def timed_network(
     setup: str,
     troubleshooting: str,
     cv_override: float | None = None,
+    *,
+    cvs: Mapping[str, float] | None = None,
 ) -> TimedNetwork:
-    """The variant's actions in topological order with their information and cvs."""
+    """The variant's actions in topological order with their information and cvs.
+
+    An action named in ``cvs`` takes that cv; every other one :func:`action_cv`.
+    """
+
+    def cv(action: str) -> float:
+        if cvs is not None and action in cvs:
+            return float(cvs[action])
+        return action_cv(model, action, cv_override)
+
     actions, preds = action_order(reduction)
     return TimedNetwork(
         actions,
         preds,
         np.array([times[a] for a in actions]),
-        np.array([action_cv(model, a, cv_override) for a in actions]),
+        np.array([cv(a) for a in actions]),
         np.array([successes[a] for a in actions]),
         np.array([model.actions[a].detection for a in actions], dtype=bool),
         times[setup],
         times[troubleshooting],
-        action_cv(model, setup, cv_override),
-        action_cv(model, troubleshooting, cv_override),
+        cv(setup),
+        cv(troubleshooting),
     )
 
 
 @dataclass(frozen=True)
 class ConcurrentVariant:
-    """One variant's concurrent chain, its solution, and how its cvs became phases."""
+    """One variant's concurrent chain, its solution, and notes on the phase-type fits."""
 
     network: ActionNetwork
     chain: ConcurrentChain
@@ -123,15 +164,54 @@ class ConcurrentVariant:
     phase_notes: list[str]
 
 
-def _phase_notes(net: TimedNetwork, phases: NDArray[np.int64]) -> list[str]:
+def _phase_notes(net: TimedNetwork, fits: tuple[Coxian, ...]) -> list[str]:
+    """A note for every timed action whose fit is not plain Erlang (exact mean and cv)."""
     notes = []
-    for action, cv, k, t in zip(net.actions, net.cv, phases, net.time, strict=True):
-        exact = 1.0 / np.sqrt(k)
-        if t > 0 and abs(exact - cv) > 1e-9 * cv:
-            notes.append(
-                f"{action}: cv {cv:g} -> {k} Erlang phase{'s' if k > 1 else ''} (cv {exact:.4g})"
-            )
+    for action, cv, fit, t in zip(net.actions, net.cv, fits, net.time, strict=True):
+        k = fit.phase_count
+        if t <= 0 or abs(1.0 / np.sqrt(k) - cv) <= 1e-9 * cv:
+            continue
+        shape = (
+            "a Coxian of 2 phases (balanced-means hyperexponential)"
+            if cv > 1
+            else f"{k} phases (a mixture of Erlang {k - 1} and Erlang {k})"
+        )
+        notes.append(f"{action}: cv {cv:g} -> {shape}, with the same mean and cv")
     return notes
+
+
+def action_network(net: TimedNetwork) -> ActionNetwork:
+    """The variant's actions with their exact two-moment phase-type fits (no chain built).
+
+    Raises
+    ------
+    ChainError
+        An action that takes time with cv 0 (deterministic: not phase-type).
+    """
+    zero = [a for a, cv, t in zip(net.actions, net.cv, net.time, strict=True) if cv <= 0 and t > 0]
+    if zero:
+        raise ChainError(
+            f"{zero[0]!r} has cv 0 (a deterministic time), which a CTMC cannot "
+            "hold: give it a cv > 0, or estimate the APR by Monte Carlo with "
+            "the deterministic distribution"
+        )
+    positive = np.where(net.cv > 0, net.cv, 1.0)
+    return ActionNetwork(
+        net.actions,
+        net.predecessors,
+        net.time,
+        net.success,
+        net.detection,
+        fit_many(np.where(net.time > 0, net.time, 0.0), positive),
+        net.setup_time,
+        net.troubleshooting_time,
+    )
+
+
+def phase_network(net: TimedNetwork) -> tuple[ActionNetwork, list[str]]:
+    """:func:`action_network` and the notes on how each cv became phases."""
+    network = action_network(net)
+    return network, _phase_notes(net, network.phase_types)
 
 
 def solve_variant(net: TimedNetwork, max_states: int = DEFAULT_MAX_STATES) -> ConcurrentVariant:
@@ -143,27 +223,11 @@ def solve_variant(net: TimedNetwork, max_states: int = DEFAULT_MAX_STATES) -> Co
         An action with cv 0 (deterministic: not phase-type), or more states than
         ``max_states`` (:class:`~collabassess.markov.concurrent.StateSpaceTooLarge`).
     """
-    zero = [a for a, cv, t in zip(net.actions, net.cv, net.time, strict=True) if cv <= 0 and t > 0]
-    if zero:
-        raise ChainError(
-            f"{zero[0]!r} has cv 0 (a deterministic time), which a CTMC cannot "
-            "hold: give it a cv > 0, or estimate the APR by Monte Carlo with "
-            "the deterministic distribution"
-        )
-    positive = np.where(net.cv > 0, net.cv, 1.0)
-    phases = phases_for(positive)
-    network = ActionNetwork(
-        net.actions,
-        net.predecessors,
-        net.time,
-        net.success,
-        net.detection,
-        phases,
-        net.setup_time,
-        net.troubleshooting_time,
-    )
+    network = action_network(net)
     chain = build_chain(network, max_states)
-    return ConcurrentVariant(network, chain, solve_chain(chain), _phase_notes(net, phases))
+    return ConcurrentVariant(
+        network, chain, solve_chain(chain), _phase_notes(net, network.phase_types)
+    )
 
 
 def variant_seed(seed: int, task_plan: str, variant: dict[str, bool]) -> np.random.SeedSequence:
@@ -186,22 +250,35 @@ def monte_carlo_variant(
     return replace(result, seed=options.seed)
 
 
+class AnsweredVariant(Protocol):
+    """What the economics needs of a concurrent answer (an APR and each check's flow)."""
+
+    @property
+    def apr(self) -> float: ...  # noqa: D102
+
+    @property
+    def detection_actions(self) -> tuple[str, ...]: ...  # noqa: D102
+
+    @property
+    def detection_success(self) -> NDArray[np.float64]: ...  # noqa: D102
+
+    @property
+    def failure_flows(self) -> NDArray[np.float64]: ...  # noqa: D102
+
+
 def concurrent_economics(
-    model: SpecModel, solved: ConcurrentVariant, inputs: EconomicInputs
+    model: SpecModel, answer: AnsweredVariant, inputs: EconomicInputs
 ) -> float:
     """F = APR M - (C_r + sum_d (1 - r_d) C_d) - sum_d phi_d c_d, per detection action d.
 
     C_d is d's rework cost per second, c_d its rework cost per failure and
-    phi_d its failure flow in the concurrent chain (1/s).
+    phi_d its failure flow under the concurrent semantics (1/s), whatever
+    method found it.
     """
-    chain, net = solved.chain, solved.network
-    index = {a: i for i, a in enumerate(net.actions)}
-    r = np.array([net.success[index[d]] for d in chain.detection_actions])
-    per_second = np.array(
-        [model.actions[d].rework_cost_per_second for d in chain.detection_actions]
+    checks = answer.detection_actions
+    per_second = np.array([model.actions[d].rework_cost_per_second for d in checks])
+    per_failure = np.array([model.actions[d].rework_cost_per_failure for d in checks])
+    failure_cost = float(np.asarray(answer.failure_flows) @ per_failure) if checks else 0.0
+    return float(
+        cash_flow_per_second(answer.apr, answer.detection_success, per_second, failure_cost, inputs)
     )
-    per_failure = np.array(
-        [model.actions[d].rework_cost_per_failure for d in chain.detection_actions]
-    )
-    failure_cost = float(solved.solution.failure_flows @ per_failure)
-    return float(cash_flow_per_second(solved.solution.apr, r, per_second, failure_cost, inputs))

@@ -28,7 +28,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from collabassess.engine.concurrent import EvaluationOptions, solve_variant, timed_network
+from collabassess.engine.concurrent import EvaluationOptions, timed_network
+from collabassess.engine.methods import answer_variant
 from collabassess.exception import AnalysisError
 from collabassess.markov.chain import apr_closed_form
 from collabassess.plan.reduce import Reduction, segment_information
@@ -118,10 +119,13 @@ def apr_draws(
     draws: int = DEFAULT_DRAWS,
     rng: np.random.Generator,
     options: EvaluationOptions | None = None,
+    cvs: Mapping[str, float] | None = None,
 ) -> NDArray[np.float64]:
     """``draws`` APRs (1/s) of one experiment's variant under the bootstrap above.
 
     Actions the experiment never ran keep their nominal values in every draw.
+    Under the concurrent semantics, ``cvs`` (per action, e.g. measured) replace
+    the spec's cvs in every draw.
     """
     if draws < 100:
         raise AnalysisError(f"at least 100 bootstrap draws make an interval, got {draws}")
@@ -142,8 +146,9 @@ def apr_draws(
             setup,
             troubleshooting,
             options.cv,
+            cvs=cvs,
         )
-        out[k] = solve_variant(net, options.max_states).solution.apr
+        out[k] = answer_variant(net, options).apr
     return out
 
 
