@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import zlib
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Protocol
 
 import numpy as np
@@ -247,15 +247,7 @@ def monte_carlo_variant(
         variant_seed(options.seed, task_plan, variant),
         options.distribution,
     )
-    return MonteCarloResult(
-        result.distribution,
-        result.episodes,
-        result.apr,
-        result.ci_low,
-        result.ci_high,
-        result.good,
-        options.seed,
-    )
+    return replace(result, seed=options.seed)
 
 
 class AnsweredVariant(Protocol):
