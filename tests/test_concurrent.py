@@ -519,7 +519,14 @@ def test_json_contract_of_the_concurrent_semantics() -> None:
         (["--monte-carlo", "0"], "--monte-carlo needs at least 2 episodes"),
         (["--monte-carlo", "1"], "--monte-carlo needs at least 2 episodes"),
         (["--semantics", "quantum"], "quantum"),
-        (["--semantics", "concurrent", "--max-states", "10"], "Monte Carlo"),
+        (["--semantics", "concurrent", "--max-states", "2"], "--max-states must be at least 3"),
+        (
+            ["--semantics", "concurrent", "--method", "exact", "--distribution", "gamma"],
+            "use --method monte-carlo",
+        ),
+        (["--method", "exact"], "--method is for --semantics concurrent"),
+        (["--semantics", "concurrent", "--precision", "0"], "--precision must lie in (0, 1)"),
+        (["--semantics", "concurrent", "--budget", "-1"], "--budget must be a finite"),
     ],
 )
 def test_bad_semantics_options_are_refused(tmp_path: Path, args: list[str], fragment: str) -> None:

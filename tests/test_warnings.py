@@ -316,7 +316,7 @@ def test_semantics_gap_takes_the_runs_cv() -> None:
     exact = evaluate_spec(spec, options=EvaluationOptions(semantics="concurrent", cv=0.3))
     apr = float(exact.plans[0].apr[0])
     assert f"the concurrent semantics {apr:.6g} 1/s" in finding.message
-    assert round(apr, 5) == 0.0995  # docs/model.md, side by side: cv 0.3
+    assert round(apr, 5) == 0.09953  # docs/model.md, side by side: cv 0.3
     assert "(-4.0 %)" in finding.message
     assert not semantics_gaps(spec, cv=0.05)  # nearly deterministic: within 2 %
 

@@ -242,7 +242,9 @@ def answer_variant(
         return _phase_type(net, options)
     except StateSpaceTooLarge as exc:
         if options.method == "exact":
-            raise ExactUnavailable(where, str(exc), limit=options.max_states) from None
+            # The chain's own advice names library parameters; the refusal gives its own.
+            reason = str(exc).split("; raise", 1)[0]
+            raise ExactUnavailable(where, reason, limit=options.max_states) from None
         return _monte_carlo(net, options, seed, "phase-type", progress)
 
 
@@ -260,7 +262,13 @@ def gap_solver(options: EvaluationOptions) -> Callable[[TimedNetwork], tuple[flo
     """
     import dataclasses
 
-    checking = dataclasses.replace(options, precision=max(options.precision, GAP_PRECISION))
+    # A run that refuses inexact answers refuses them itself, with the variant named;
+    # its warnings still need an answer.
+    checking = dataclasses.replace(
+        options,
+        precision=max(options.precision, GAP_PRECISION),
+        method="auto" if options.method == "exact" else options.method,
+    )
 
     def solve(net: TimedNetwork) -> tuple[float, float, str]:
         answer = answer_variant(net, checking)
