@@ -176,7 +176,12 @@ def _variant_result(plan: PlanEvaluation, row: int, explicit: bool) -> VariantRe
         failure_flows=chain.failure_flows,
         monte_carlo=_monte_carlo(plan, row),
         method=chain.method,
-        method_detail=chain.stationary_method,
+        method_detail=(
+            chain.stationary_method
+            if chain.semantics == "concurrent"
+            else f"exact: the closed form of the thesis chain of {chain.state_count} states "
+            f"(pi: {chain.stationary_method})"
+        ),
         apr_ci=chain.apr_ci,
     )
 
