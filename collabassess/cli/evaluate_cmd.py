@@ -371,20 +371,23 @@ def _sweep(request: _Request, sweep: SweepRequest) -> int:
             return EXIT_OK
         from dataclasses import replace
 
+        from collabassess.cli.progress import progress_bar
         from collabassess.engine.sweep import sweep_spec
         from collabassess.report.evaluation import EVALUATION_RENDERERS
 
         if sweep.every_variant:
             sweep = replace(sweep, top=max(total, 1))
-        evaluation = sweep_spec(
-            sweep.spec,
-            sweep.task_plans,
-            sweep.variant_filter,
-            sweep.options,
-            unnamed_off=sweep.unnamed_off,
-            top=sweep.top,
-            runner=runner,
-        )
+        with progress_bar("evaluating", quiet=request.quiet) as update:
+            evaluation = sweep_spec(
+                sweep.spec,
+                sweep.task_plans,
+                sweep.variant_filter,
+                sweep.options,
+                unnamed_off=sweep.unnamed_off,
+                top=sweep.top,
+                runner=runner,
+                progress=lambda done, total: update(done, total, "variants"),
+            )
     finally:
         runner.close()
     emit(
@@ -397,17 +400,23 @@ def _sweep(request: _Request, sweep: SweepRequest) -> int:
 
 
 def _stream(request: _Request, sweep: SweepRequest, runner: Runner, to_stdout: bool) -> None:
+    from collabassess.cli.progress import progress_bar
     from collabassess.fileio import atomic_writer
     from collabassess.report.streamed import stream_sweep
 
-    if to_stdout:
-        sys.stdout.flush()
-        stream_sweep(sys.stdout.buffer, request.output_format, sweep, runner)
-        sys.stdout.buffer.flush()
-        return
-    assert request.output is not None
-    with atomic_writer(request.output, force=request.force) as handle:
-        stream_sweep(handle, request.output_format, sweep, runner)
+    with progress_bar("evaluating", quiet=request.quiet) as update:
+
+        def told(done: int, total: int) -> None:
+            update(done, total, "variants")
+
+        if to_stdout:
+            sys.stdout.flush()
+            stream_sweep(sys.stdout.buffer, request.output_format, sweep, runner, told)
+            sys.stdout.buffer.flush()
+            return
+        assert request.output is not None
+        with atomic_writer(request.output, force=request.force) as handle:
+            stream_sweep(handle, request.output_format, sweep, runner, told)
     said(f"wrote {request.output}", quiet=request.quiet)
 
 

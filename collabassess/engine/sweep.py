@@ -69,6 +69,8 @@ CHUNK_VARIANTS = 1 << 14
 LOCAL_VARIANT_LIMIT = 1 << 30
 #: Variants that each solve (or simulate) their own chain on one machine.
 PER_VARIANT_CHAIN_LIMIT = 1 << 16
+#: Variants per chunk when every variant solves or simulates its own chain.
+PER_VARIANT_CHUNK = 8
 #: Variants of any sweep, cluster or not.
 CLUSTER_VARIANT_LIMIT = 1 << 40
 
@@ -252,13 +254,17 @@ def sweep_spec(
     renderer: ChunkRenderer | None = None,
     sink: Callable[[Any], None] | None = None,
     runner: Runner | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> Evaluation:
     """Sweep the selected variants in chunks; the result shows each plan's ``top`` best.
 
     ``renderer`` turns each evaluated chunk into output (run where the chunk
     was computed); ``sink`` receives those outputs in variant order, plan by
-    plan.  The returned :class:`Evaluation` holds, per plan, its ``top`` best
-    variants (in variant order) evaluated in full, and ``summaries`` of all.
+    plan; ``progress(done, total)`` is told the variants done after each
+    chunk (chunks of at most PER_VARIANT_CHUNK variants when each variant
+    solves or simulates its own chain, so that it is told often).  The
+    returned :class:`Evaluation` holds, per plan, its ``top`` best variants
+    (in variant order) evaluated in full, and ``summaries`` of all.
 
     Raises
     ------
@@ -274,10 +280,17 @@ def sweep_spec(
     check_sweep_limits(plans, options, distributed=not isinstance(runner, LocalRunner))
     tallies = [PlanTally(p.selection.count, top) for p in plans]
     work = ChunkWork(spec, plans, options, top, renderer)
-    for outcome in runner.map(work, _tasks(plans, chunk)):
+    if options.semantics == "concurrent" or options.monte_carlo is not None:
+        chunk = min(chunk, PER_VARIANT_CHUNK)
+    tasks = list(_tasks(plans, chunk))
+    total, done = sum(p.selection.count for p in plans), 0
+    for task, outcome in zip(tasks, runner.map(work, tasks), strict=True):
         tallies[outcome.plan_index].merge(outcome.tally)
         if sink is not None:
             sink(outcome.payload)
+        done += task.stop - task.start
+        if progress is not None:
+            progress(done, total)
     shown = [
         evaluate_plan(
             spec,

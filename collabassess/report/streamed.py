@@ -207,7 +207,11 @@ def _json_writer(
 
 
 def stream_sweep(
-    handle: BinaryIO, output_format: str, request: SweepRequest, runner: Runner | None = None
+    handle: BinaryIO,
+    output_format: str,
+    request: SweepRequest,
+    runner: Runner | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> Evaluation:
     """Sweep and write every variant to ``handle`` as CSV, Parquet or JSON, in variant order.
 
@@ -242,6 +246,7 @@ def stream_sweep(
             renderer=renderer,
             sink=sink,
             runner=runner,
+            progress=progress,
         )
     finally:
         if writer is not None:
