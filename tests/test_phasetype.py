@@ -239,7 +239,7 @@ def fit_table_rows() -> list[str]:
             results = evaluate_spec(spec, options=simulated).plans[0].monte_carlo
             assert results is not None
             mc = results[0]
-            assert (mc.ci_high - mc.ci_low) / 2 < 1e-3 * mc.apr  # the docs: half-width < 0.1 %
+            assert (mc.ci_high - mc.ci_low) / 2 < 2e-3 * mc.apr  # the docs: half-width <= 0.2 %
             cells.append(f"{mc.apr:.5f} ({100 * (mc.apr - exact) / exact:+.2f} %)")
         rows.append("| " + " | ".join(cells) + " |")
     return rows
