@@ -108,6 +108,34 @@ def test_every_order_2_hyperexponential_has_the_coxian_form(a: float, b: float, 
         assert _cdf_by_expm(fit, t) == pytest.approx(h2, abs=1e-12)
 
 
+def test_a_tiny_cv_is_refused_before_any_phase_is_allocated() -> None:
+    import warnings
+
+    from collabassess.engine.concurrent import action_network, solve_variant
+    from collabassess.markov.concurrent import StateSpaceTooLarge
+    from collabassess.markov.montecarlo import TimedNetwork
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert phases_needed(1e-200) > 10**18 and phases_needed(1e-5) == 10**10
+    net = TimedNetwork(
+        ("A", "B"),
+        ((), (0,)),
+        np.array([1.0, 2.0]),
+        np.array([1e-9, 1.0]),
+        np.ones(2),
+        np.zeros(2, dtype=bool),
+        1.0,
+        1.0,
+        1.0,
+        1.0,
+    )
+    with pytest.raises(StateSpaceTooLarge, match="'A': cv 1e-09 needs"):
+        solve_variant(net)
+    with pytest.raises(ChainError, match="more than max_phases=10,000,000"):
+        action_network(net)
+
+
 def test_phases_needed_and_the_cap() -> None:
     assert [phases_needed(cv) for cv in (1.0, 0.5, 0.3, 0.1, 0.03, 2.0)] == [1, 4, 12, 100, 1112, 2]
     assert fit_two_moments(1.0, 0.03).phase_count == 1112

@@ -24,15 +24,17 @@ from collabassess.markov.concurrent import (
     ActionNetwork,
     ChainSolution,
     ConcurrentChain,
+    StateSpaceTooLarge,
     build_chain,
     solve_chain,
 )
 from collabassess.markov.montecarlo import MonteCarloResult, TimedNetwork, simulate_attempts
-from collabassess.markov.phasetype import Coxian, fit_many
+from collabassess.markov.phasetype import Coxian, fit_many, phases_needed
 from collabassess.plan.reduce import Reduction, action_order
 from collabassess.taskspec.models import SpecModel
 
 __all__ = [
+    "MAX_EXPORT_PHASES",
     "SEMANTICS",
     "ConcurrentVariant",
     "EvaluationOptions",
@@ -140,13 +142,18 @@ def _phase_notes(net: TimedNetwork, fits: tuple[Coxian, ...]) -> list[str]:
     return notes
 
 
-def action_network(net: TimedNetwork) -> ActionNetwork:
+#: The most phases an exported fit may have (cv about 3e-4); the chain's own bound is max_states.
+MAX_EXPORT_PHASES = 10_000_000
+
+
+def action_network(net: TimedNetwork, max_phases: int = MAX_EXPORT_PHASES) -> ActionNetwork:
     """The variant's actions with their exact two-moment phase-type fits (no chain built).
 
     Raises
     ------
     ChainError
-        An action that takes time with cv 0 (deterministic: not phase-type).
+        An action that takes time with cv 0 (deterministic: not phase-type), or
+        one whose fit needs more than ``max_phases`` phases (ceil(1 / cv^2)).
     """
     zero = [a for a, cv, t in zip(net.actions, net.cv, net.time, strict=True) if cv <= 0 and t > 0]
     if zero:
@@ -162,7 +169,7 @@ def action_network(net: TimedNetwork) -> ActionNetwork:
         net.time,
         net.success,
         net.detection,
-        fit_many(np.where(net.time > 0, net.time, 0.0), positive),
+        fit_many(np.where(net.time > 0, net.time, 0.0), positive, max_phases=max_phases),
         net.setup_time,
         net.troubleshooting_time,
     )
@@ -177,6 +184,14 @@ def solve_variant(net: TimedNetwork, max_states: int = DEFAULT_MAX_STATES) -> Co
         An action with cv 0 (deterministic: not phase-type), or more states than
         ``max_states`` (:class:`~collabassess.markov.concurrent.StateSpaceTooLarge`).
     """
+    for action, cv, t in zip(net.actions, net.cv, net.time, strict=True):
+        if t > 0 and cv > 0 and phases_needed(float(cv)) + 2 > max_states:
+            raise StateSpaceTooLarge(
+                f"{action!r}: cv {cv:g} needs {phases_needed(float(cv)):,} phases, so the "
+                f"concurrent chain would have more than {max_states:,} states; raise "
+                "max_states, give a larger cv, or estimate the APR by Monte Carlo, which "
+                "has no state limit"
+            )
     network = action_network(net)
     chain = build_chain(network, max_states)
     return ConcurrentVariant(

@@ -192,8 +192,9 @@ def phases_needed(cv: float) -> int:
     _check(1.0, cv)
     if cv > 1:
         return 2
-    inverse = 1.0 / (cv * cv)
-    return max(1, math.ceil(inverse * (1.0 - _INTEGER_SLACK)))
+    with np.errstate(over="ignore", divide="ignore", under="ignore"):
+        inverse = float(np.float64(1.0) / (np.float64(cv) * cv))
+    return max(1, math.ceil(min(inverse, 2.0**62) * (1.0 - _INTEGER_SLACK)))
 
 
 def _erlang_mixture(mean: float, cv: float, k: int) -> Coxian:
