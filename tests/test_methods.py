@@ -237,3 +237,24 @@ def test_the_text_output_says_which_number_is_the_answer() -> None:
     assert "the APR above is this Monte Carlo estimate" in result.stdout
     assert "cross-check, Monte Carlo beside the answer" in result.stdout
     assert math.isfinite(float(result.stdout.split("APR = ")[1].split()[0]))
+
+
+@pytest.mark.parametrize("cv", [0.3, 0.81, 1.0, 2.0])
+def test_the_phase_type_sampler_draws_the_fit_the_exact_methods_solve(cv: float) -> None:
+    from scipy.linalg import expm
+    from scipy.stats import kstest
+
+    from collabassess.markov.montecarlo import draw_times
+    from collabassess.markov.phasetype import fit_two_moments
+
+    fit = fit_two_moments(2.0, cv)
+    generator = fit.subgenerator()
+    start = np.zeros(fit.phase_count)
+    start[0] = 1.0
+
+    def cdf(t: np.ndarray) -> np.ndarray:
+        return np.array([1.0 - start @ expm(generator * x) @ np.ones(fit.phase_count)
+                         for x in np.atleast_1d(t)])  # fmt: skip
+
+    sample = draw_times(np.random.default_rng(11), 2.0, cv, 4000, "phase-type")
+    assert kstest(sample, cdf).pvalue > 0.001

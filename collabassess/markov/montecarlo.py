@@ -47,7 +47,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from collabassess.exception import ChainError
-from collabassess.markov.phasetype import Coxian, fit_two_moments
+from collabassess.markov.phasetype import Coxian, erlang_mixture_weights, fit_two_moments
 from collabassess.parallel import Runner
 
 __all__ = [
@@ -167,6 +167,12 @@ def _draw_into(
         shape = 1.0 / cv**2
         rng.standard_gamma(shape, out=out)
         out *= mean / shape
+    elif distribution == "phase-type" and cv <= 1:
+        # The Erlang mixture by its weights: no array of its k phases (1e6 for cv 0.001).
+        k, p, rate = erlang_mixture_weights(mean, cv)
+        shape = np.where(rng.random(out.shape) < p, k - 1.0, float(k))
+        rng.standard_gamma(shape, out=out)
+        out /= rate
     elif distribution == "phase-type":
         _draw_coxian(rng, out, fit_two_moments(mean, cv))
     else:

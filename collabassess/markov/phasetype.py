@@ -42,9 +42,16 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from collabassess.exception import ChainError
+from collabassess.exception import ChainError, StateSpaceTooLarge
 
-__all__ = ["INSTANT", "Coxian", "fit_many", "fit_two_moments", "phases_needed"]
+__all__ = [
+    "INSTANT",
+    "Coxian",
+    "erlang_mixture_weights",
+    "fit_many",
+    "fit_two_moments",
+    "phases_needed",
+]
 
 #: Relative slack below which 1 / cv^2 counts as the integer it rounds to (a few ulps).
 _INTEGER_SLACK = 1e-14
@@ -197,7 +204,15 @@ def phases_needed(cv: float) -> int:
     return max(1, math.ceil(min(inverse, 2.0**62) * (1.0 - _INTEGER_SLACK)))
 
 
-def _erlang_mixture(mean: float, cv: float, k: int) -> Coxian:
+def erlang_mixture_weights(mean: float, cv: float) -> tuple[int, float, float]:
+    """(k, p, mu) of the fit for 0 < cv <= 1: Erlang(k - 1) w.p. p, else Erlang(k), rate mu.
+
+    p = [k cv^2 - sqrt(k (1 + cv^2) - k^2 cv^2)] / (1 + cv^2) and
+    mu = (k - p) / mean (1/s), with k = :func:`phases_needed` (cv); p = 0 when
+    1 / cv^2 is the integer k.  A sampler can draw Gamma(k or k - 1, 1 / mu)
+    from these without the k phases.
+    """
+    k = phases_needed(cv)
     square = cv * cv
     root = math.sqrt(max(0.0, k * (1.0 + square - k * square)))
     p = min(1.0, max(0.0, (k * square - root) / (1.0 + square)))
@@ -205,6 +220,11 @@ def _erlang_mixture(mean: float, cv: float, k: int) -> Coxian:
         p = 0.0
     if p == 1.0:  # exactly Erlang(k - 1): the k-th phase would never be reached
         k, p = k - 1, 0.0
+    return k, p, (k - p) / mean
+
+
+def _erlang_mixture(mean: float, cv: float, k: int) -> Coxian:
+    k, p, _ = erlang_mixture_weights(mean, cv)
     going = np.ones(k - 1)
     if p > 0:
         going[k - 2] = 1.0 - p
@@ -231,12 +251,13 @@ def fit_two_moments(mean: float, cv: float, *, max_phases: int | None = None) ->
     ------
     ChainError
         A mean that is not finite and > 0, a cv that is not finite and > 0, or
-        a fit that needs more than ``max_phases`` phases.
+        (:class:`~collabassess.exception.StateSpaceTooLarge`) a fit that needs
+        more than ``max_phases`` phases.
     """
     _check(mean, cv)
     k = phases_needed(cv)
     if max_phases is not None and k > max_phases:
-        raise ChainError(
+        raise StateSpaceTooLarge(
             f"cv {cv:g} needs {k:,} phases (ceil(1 / cv^2)), more than max_phases={max_phases:,}"
         )
     if cv > 1:
