@@ -110,12 +110,22 @@ def storm_export() -> None:
         storm = median_seconds(lambda: _storm_lra(str(path)), 3)
     ours = median_seconds(lambda: solve_chain(build_chain(net)), 3)
     apr = solve_chain(build_chain(net)).apr
+
+    def by_parts() -> float:
+        segmented._CACHE.clear()  # solve every block, as a first evaluation does
+        return solve_segmented(net).apr
+
+    parts = median_seconds(by_parts, 5)
     print(f"Figure 3.4 at cv 0.09 ({states:,} states), structured PRISM export:")
     print(f"  export: {len(text.splitlines())} lines, {export * 1e3:.1f} ms")
     print(f"  Storm parse + build + LRA: {storm:.2f} s (LRA {lra:.12g})")
     print(f"  build_chain + solve_chain: {ours:.2f} s (APR {apr:.12g})")
     print(
         f"  ratio Storm / ours: {storm / ours:.2f}; relative difference {abs(lra - apr) / apr:.1e}"
+    )
+    print(
+        f"  the exact answer of --method auto (by parts): {parts:.3f} s, Storm / it "
+        f"{storm / parts:.0f}x; relative difference {abs(by_parts() - lra) / lra:.1e}"
     )
 
 
