@@ -101,8 +101,12 @@ def test_concurrent_options_reach_the_measured_chain(tmp_path: Path) -> None:
     (thesis,) = measure_experiments(spec, path, uncertainty=FEW).experiments
     assert exponential.apr < half.apr < thesis.apr
     assert len(half.states) == len(half.stationary) == 138
+    # A state limit below the whole chain's size is solved by parts (its forks are
+    # parallel chains), and gives the same APR; only the state list is not kept.
+    small = measured(cv=0.5, max_states=10)
+    assert small.apr == pytest.approx(half.apr, rel=1e-10) and small.states == []
     with pytest.raises(ChainError, match="states"):
-        measured(cv=1.0, max_states=10)
+        measured(cv=1.0, max_states=2)
     narrow = measured(cv=0.2)
     assert narrow.states == [] and narrow.stationary == []
     assert half.apr < narrow.apr < thesis.apr
