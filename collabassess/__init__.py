@@ -52,7 +52,9 @@ if TYPE_CHECKING:
         sweep,
         validate_files,
         variant_results,
+        whatif_action,
         whatif_for_spec,
+        whatif_strategy,
     )
     from collabassess.engine.evaluate import Evaluation, PlanEvaluation
     from collabassess.engine.select import SelectedVariant
@@ -96,7 +98,9 @@ __all__ = [
     "sweep",
     "validate_files",
     "variant_results",
+    "whatif_action",
     "whatif_for_spec",
+    "whatif_strategy",
 ]
 
 #: Where each lazily loaded public name lives.
@@ -115,7 +119,9 @@ _LAZY = {
             "sweep",
             "validate_files",
             "variant_results",
+            "whatif_action",
             "whatif_for_spec",
+            "whatif_strategy",
         ),
         "collabassess.api",
     ),

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from collabassess.analysis.money import action_whatif, strategy_whatif
 from collabassess.analysis.whatif import whatif, whatif_concurrent
 from collabassess.diagnostics import Diagnostic
 from collabassess.engine.check import check_spec, load_spec, load_spec_data
@@ -23,7 +24,7 @@ from collabassess.engine.select import SelectedVariant, select_variant
 from collabassess.exception import SpecInvalid, SpecUnusable
 from collabassess.export.variant import export_selected
 from collabassess.report.serialize import evaluation_document
-from collabassess.results import VariantResult, WhatIf
+from collabassess.results import StrategyWhatIf, VariantResult, VariantWhatIf, WhatIf
 from collabassess.taskspec.load import read_spec
 from collabassess.taskspec.models import SpecModel
 from collabassess.taskspec.spec import Spec
@@ -42,7 +43,9 @@ __all__ = [
     "sweep",
     "validate_files",
     "variant_results",
+    "whatif_action",
     "whatif_for_spec",
+    "whatif_strategy",
 ]
 
 
@@ -278,6 +281,66 @@ def whatif_for_spec(
         max_delta,
         task_plan=chosen.task_plan,
         variant=chosen.variant,
+    )
+
+
+def whatif_strategy(
+    spec: Spec | str | Path,
+    task_plan: str,
+    strategy: str,
+    *,
+    variant: Mapping[str, bool] | None = None,
+    options: EvaluationOptions | None = None,
+    action: str | None = None,
+    time: float | None = None,
+    success: float | None = None,
+) -> StrategyWhatIf:
+    """A strategy off and on in one variant (other factors as ``variant`` says, else off).
+
+    Gives APR and NPV both ways and the exact break-evens: the largest
+    investment and the largest running cost per second at which NPV with the
+    strategy is still at least NPV without it.  With ``action`` (and a new
+    ``time`` or ``success``) both sides use the spec with that action changed.
+
+    Examples
+    --------
+    >>> w = whatif_strategy("specs/kitting.yaml", "kitting", "CAM2")
+    >>> w.on.npv > w.off.npv, round(w.breakeven_investment - w.investment, 2) == round(
+    ...     w.on.npv - w.off.npv, 2)
+    (True, True)
+    """
+    return strategy_whatif(
+        _spec(spec),
+        task_plan,
+        strategy,
+        variant,
+        options,
+        action=action,
+        time=time,
+        success=success,
+    )
+
+
+def whatif_action(
+    spec: Spec | str | Path,
+    task_plan: str,
+    action: str,
+    *,
+    variant: Mapping[str, bool] | None = None,
+    options: EvaluationOptions | None = None,
+    time: float | None = None,
+    success: float | None = None,
+) -> VariantWhatIf:
+    """One variant before and after one action's base ``time`` or ``success`` changes.
+
+    Examples
+    --------
+    >>> w = whatif_action("specs/kitting.yaml", "kitting", "Inspect", time=3.0)
+    >>> w.after.apr > w.before.apr
+    True
+    """
+    return action_whatif(
+        _spec(spec), task_plan, action, variant, options, time=time, success=success
     )
 
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 __all__ = [
+    "ActionChange",
     "AnovaResult",
     "AnovaTerm",
     "BestVariant",
@@ -25,12 +26,15 @@ __all__ = [
     "GroupSummary",
     "MeasuredStudy",
     "MeasuredSubPlan",
+    "MoneyFigures",
     "MonteCarloSummary",
     "PlanSummary",
     "RankedVariant",
+    "StrategyWhatIf",
     "SubPlanResult",
     "TTestResult",
     "VariantResult",
+    "VariantWhatIf",
     "WhatIf",
 ]
 
@@ -101,20 +105,29 @@ class VariantResult:
 
 @dataclass(frozen=True)
 class RankedVariant:
-    """A place in the ranking of every variant of every plan by APR (1 = best)."""
+    """A place in the ranking of every variant of every plan (1 = best).
+
+    Ranked by APR unless ``evaluate --rank-by`` says otherwise; the money
+    figures are None when the spec has no economics (``payback_periods`` is
+    NaN when it never pays back, ``cost_per_part`` when APR = 0).
+    """
 
     rank: int
     task_plan: str
     variant: dict[str, bool]
     apr: float
+    npv: float | None = None
+    cost_per_part: float | None = None
+    payback_periods: float | None = None
 
 
 @dataclass(frozen=True)
 class BestVariant:
-    """The best variant of one configuration (task plan) and its APR (1/s)."""
+    """The best variant of one configuration (task plan), its APR (1/s) and NPV."""
 
     apr: float
     variant: dict[str, bool]
+    npv: float | None = None
 
 
 @dataclass(frozen=True)
@@ -138,11 +151,15 @@ class PlanSummary:
 
 @dataclass(frozen=True)
 class Dominance:
-    """Best APR of each configuration and the leader's best over each one's best."""
+    """Best variant of each configuration (by ``rank_by``) and the leader's APR over each one's.
+
+    ``ratio_to_best`` is always a ratio of APRs (products), whatever ranks.
+    """
 
     best: dict[str, BestVariant]
     leader: str | None
     ratio_to_best: dict[str, float]
+    rank_by: str = "apr"
 
 
 @dataclass(frozen=True)
@@ -288,6 +305,79 @@ class WhatIf:
     breakeven_delta_t: float
     curve: list[dict[str, float]]
     region: list[dict[str, float]]
+
+
+@dataclass(frozen=True)
+class MoneyFigures:
+    """APR (1/s) and the money of one variant: NPV, payback (periods), cost per part.
+
+    The money figures are None without economics; ``payback_periods`` is NaN
+    when it never pays back, ``cost_per_part`` when APR = 0.
+    """
+
+    apr: float
+    npv: float | None = None
+    payback_periods: float | None = None
+    cost_per_part: float | None = None
+    cash_flow_per_second: float | None = None
+    investment: float | None = None
+
+
+@dataclass(frozen=True)
+class ActionChange:
+    """An action's base information changed for a what-if (``field`` is time or success)."""
+
+    action: str
+    field: str
+    before: float
+    after: float
+
+
+@dataclass(frozen=True)
+class StrategyWhatIf:
+    """A strategy as a whole, off against on, in one variant of a task plan.
+
+    ``variant`` holds the other factors' levels.  NPV is linear in the
+    strategy's investment (slope -1) and in its running cost per second (slope
+    ``npv_per_running_cost`` = -T A), so the break-evens are exact: the largest
+    investment (at the strategy's running cost) and the largest running cost
+    per second (at its investment) with NPV with it >= NPV without; negative
+    when it does not pay even for nothing.  ``changed`` is an action what-if
+    applied to both sides first.  ``payback_periods`` is how fast the strategy
+    repays its own investment.
+    """
+
+    task_plan: str
+    strategy: str
+    name: str
+    variant: dict[str, bool]
+    semantics: str
+    currency: str
+    off: MoneyFigures
+    on: MoneyFigures
+    investment: float
+    running_cost_per_second: float
+    breakeven_investment: float | None
+    breakeven_running_cost_per_second: float | None
+    npv_per_running_cost: float | None
+    seconds_per_period: float | None
+    changed: ActionChange | None = None
+    #: Discounted payback (periods) of the strategy's own investment from the extra
+    #: cash flow it brings; NaN when it never pays back.
+    payback_periods: float | None = None
+
+
+@dataclass(frozen=True)
+class VariantWhatIf:
+    """One variant of a task plan before and after an action's information changes."""
+
+    task_plan: str
+    variant: dict[str, bool]
+    semantics: str
+    currency: str
+    changed: ActionChange
+    before: MoneyFigures
+    after: MoneyFigures
 
 
 @dataclass(frozen=True)

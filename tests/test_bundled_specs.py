@@ -54,7 +54,7 @@ THESIS = [
 
 def test_every_bundled_spec_is_shipped_and_validates() -> None:
     names = {p.name for p in bundled_specs()}
-    assert {"pih.yaml", *PATTERNS} <= names
+    assert {"pih.yaml", "masking.yaml", "hrc-screwing.yaml", "kitting.yaml", *PATTERNS} <= names
     for path in bundled_specs():
         first = path.read_text().splitlines()[0]
         assert first == "# yaml-language-server: $schema=../schema/collabassess.schema.json"

@@ -11,6 +11,7 @@ from collabassess.api import validate_files
 from tests.conftest import FIXTURES, run_cli
 
 EXPECTED = {
+    "agent_cost_per_hour_and_second.yaml": ("cost-per-hour-and-second", 4),
     "bad_economics.yaml": ("wrong-type", 13),
     "bonded_not_human.yaml": ("bonded-not-human", 11),
     "bool_as_yes.yaml": ("wrong-type", 11),
@@ -46,6 +47,8 @@ EXPECTED = {
     "setup_in_lane.yaml": ("action-kind", 12),
     "success_above_one.yaml": ("out-of-range", 11),
     "success_negative.yaml": ("out-of-range", 11),
+    "strategy_negative_investment.yaml": ("out-of-range", 13),
+    "strategy_unknown_money_key.yaml": ("unknown-key", 13),
     "success_not_detection.yaml": ("success-not-detection", 11),
     "tiny_time.yaml": ("out-of-range", 8),
     "top_list.yaml": ("not-a-mapping", 1),

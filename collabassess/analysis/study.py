@@ -21,6 +21,7 @@ from collabassess.data.table import CsvText
 from collabassess.engine.concurrent import EvaluationOptions
 from collabassess.engine.evaluate import Evaluation, evaluate_spec
 from collabassess.engine.materialise import dominance, ranking
+from collabassess.engine.ranking import check_rank_by
 from collabassess.engine.select import SelectedVariant, select_variant, variant_model
 from collabassess.engine.sweep import plan_sweep
 from collabassess.exception import AnalysisError, LimitError
@@ -134,10 +135,12 @@ def assess_study(
     alpha: float = 0.05,
     progress: Callable[[int, int, str], None] | None = None,
     options: EvaluationOptions | None = None,
+    rank_by: str = "apr",
 ) -> StudyAssessment:
     """Evaluate every plan and variant; with data, add the cross-analysis of step 5.
 
-    ``options`` picks the semantics of every chain (nominal, measured, what-if).
+    ``options`` picks the semantics of every chain (nominal, measured, what-if);
+    ``rank_by`` what the ranking orders by (see :mod:`collabassess.engine.ranking`).
     """
     options = options or EvaluationOptions()
     variants = sum(p.selection.count for p in plan_sweep(spec))
@@ -147,7 +150,9 @@ def assess_study(
             f"spec has {variants:,}, more than {STUDY_VARIANT_LIMIT:,}; sweep it with "
             "`evaluate` (--top N, or -f parquet / -f csv for every variant)"
         )
+    check_rank_by(spec, rank_by)
     evaluation = evaluate_spec(spec, options=options)
+    evaluation.rank_by = rank_by
     study = StudyAssessment(
         spec,
         evaluation,

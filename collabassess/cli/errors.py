@@ -28,6 +28,9 @@ FLAGS = {
     "target": "--to",
     "graph": "--graph",
     "subplan": "--subplan",
+    "rank_by": "--rank-by",
+    "strategy": "--strategy",
+    "action": "--action",
 }
 
 

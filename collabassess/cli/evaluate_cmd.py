@@ -20,6 +20,8 @@ from collabassess.cli.options import (
     MaxStatesOption,
     OutputFileOption,
     QuietOption,
+    RankBy,
+    RankByOption,
     SchedulerOption,
     Semantics,
     SemanticsOption,
@@ -153,6 +155,7 @@ def evaluate(
             "--draws", metavar="N", help="With --data: bootstrap draws (default 2000, >= 100)."
         ),
     ] = None,
+    rank_by: RankByOption = RankBy.apr,
 ) -> None:
     """Evaluate every task plan and strategy variant of a spec, or measured experiments."""
     request = _Request(
@@ -180,6 +183,7 @@ def evaluate(
         ci_level,
         draws,
         save_draws,
+        rank_by.value,
     )
     raise typer.Exit(run_command(lambda: _run(request)))
 
@@ -210,6 +214,7 @@ class _Request:
     ci_level: float | None
     draws: int | None
     save_draws: Path | None
+    rank_by: str = "apr"
 
     def options(self) -> EvaluationOptions:
         return evaluation_options(
@@ -273,6 +278,7 @@ def _refusals(request: _Request) -> None:
             ("--monte-carlo", request.monte_carlo),
             ("--top", request.top),
             ("--all", request.every_variant),
+            ("--rank-by", request.rank_by != "apr"),
         ):
             if given:
                 raise UsageProblem(
@@ -291,7 +297,10 @@ def _run(request: _Request) -> int:
         return EXIT_FINDINGS
     if request.data is not None:
         return _evaluate_data(request, spec, options)
+    from collabassess.engine.ranking import check_rank_by
     from collabassess.engine.sweep import DEFAULT_TOP
+
+    check_rank_by(spec, request.rank_by)  # before a streamed output writes anything
     from collabassess.report.streamed import SweepRequest
 
     chosen = _levels("--variant", [request.variant] if request.variant else [])
@@ -303,6 +312,7 @@ def _run(request: _Request) -> int:
         unnamed_off=request.variant is not None,
         top=request.top or DEFAULT_TOP,
         every_variant=request.every_variant,
+        rank_by=request.rank_by,
     )
     return _sweep(request, sweep)
 
@@ -335,6 +345,7 @@ def _sweep(request: _Request, sweep: SweepRequest) -> int:
             unnamed_off=sweep.unnamed_off,
             top=sweep.top,
             runner=runner,
+            rank_by=sweep.rank_by,
         )
     finally:
         runner.close()

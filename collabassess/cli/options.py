@@ -40,6 +40,8 @@ __all__ = [
     "OutputFileOption",
     "OutputFolderOption",
     "QuietOption",
+    "RankBy",
+    "RankByOption",
     "ResponseOption",
     "SchedulerOption",
     "Semantics",
@@ -69,6 +71,26 @@ class Distribution(StrEnum):
     gamma = "gamma"
     lognormal = "lognormal"
     deterministic = "deterministic"
+
+
+class RankBy(StrEnum):
+    """What ``evaluate`` and ``report`` rank the variants by."""
+
+    apr = "apr"
+    npv = "npv"
+    cost_per_part = "cost-per-part"
+    payback = "payback"
+
+
+RankByOption = Annotated[
+    RankBy,
+    typer.Option(
+        "--rank-by",
+        help="Rank (and pick each plan's best, and --top) by APR (high to low, the thesis), "
+        "NPV (high to low), cost per part (low to high) or discounted payback (short to "
+        "long, never last); the money keys need the spec's economics.",
+    ),
+]
 
 
 class TextOrJson(StrEnum):

@@ -17,6 +17,8 @@ from collabassess.cli.options import (
     MaxStatesOption,
     OutputFolderOption,
     QuietOption,
+    RankBy,
+    RankByOption,
     Semantics,
     SemanticsOption,
     evaluation_options,
@@ -75,6 +77,7 @@ def report(
     cv: CvOption = None,
     max_states: MaxStatesOption = MAX_STATES,
     ignore: IgnoreOption = None,
+    rank_by: RankByOption = RankBy.apr,
 ) -> None:
     """Evaluate, cross-analyse and write report.md, JSON/CSV results and plots to a folder."""
 
@@ -104,6 +107,7 @@ def report(
                 alpha=alpha,
                 progress=update,
                 options=options,
+                rank_by=rank_by.value,
             )
         written = write_study(study, output, force=force, plots=not no_plots)
         said(

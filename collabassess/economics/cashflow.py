@@ -139,22 +139,28 @@ def capital_recovery_factor(interest_rate: float, periods: int) -> float:
     return float(-interest_rate / math.expm1(-periods * log_growth))
 
 
-def discounted_payback(cash_flow: ArrayLike, inputs: EconomicInputs) -> NDArray[np.float64]:
+def discounted_payback(
+    cash_flow: ArrayLike, inputs: EconomicInputs, investment: ArrayLike | None = None
+) -> NDArray[np.float64]:
     """Periods until the discounted cash flows repay the investment (interpolated).
 
     Cash flow F_t * seconds_per_period arrives at t = 0..N; NaN when it never pays back.
+    ``investment`` (per cash flow, or one for all) replaces ``inputs.investment``.
     """
     per_period = np.atleast_1d(np.asarray(cash_flow, dtype=float)) * inputs.seconds_per_period
+    invest = np.broadcast_to(
+        np.asarray(inputs.investment if investment is None else investment, dtype=float),
+        per_period.shape,
+    )
     counts = np.arange(1, inputs.periods + 2, dtype=float)
     cumulative = _annuities(inputs.interest_rate, counts)  # sum_{s<=t} (1+i)^-s, t = 0..N
     discount = np.diff(cumulative, prepend=0.0)  # (1+i)^-t
     out = np.full(per_period.shape, np.nan)
-    if inputs.investment <= 0:
-        out[per_period >= 0] = 0.0
-        return out
-    positive = np.isfinite(per_period) & (per_period > 0)
+    free = invest <= 0
+    out[free & (per_period >= 0)] = 0.0
+    positive = ~free & np.isfinite(per_period) & (per_period > 0)
     need = np.full(per_period.shape, np.inf)
-    need[positive] = inputs.investment / per_period[positive]
+    need[positive] = invest[positive] / per_period[positive]
     index = np.searchsorted(cumulative, need, side="left")
     ok = np.isfinite(need) & (index <= inputs.periods)
     idx = index[ok]

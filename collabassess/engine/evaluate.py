@@ -8,6 +8,7 @@ numpy (arrays of shape (variants, sub-plans)).
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
@@ -22,6 +23,7 @@ from collabassess.economics.cashflow import (
     failure_flow_cost,
     present_value,
 )
+from collabassess.economics.decision import cost_per_part, strategy_money
 from collabassess.engine.concurrent import (
     ConcurrentVariant,
     EvaluationOptions,
@@ -157,7 +159,7 @@ def plan_economic_inputs(spec: Spec, resolved: ResolvedPlan) -> EconomicInputs |
     agents = [spec.model.agents[a] for a in ids]
     return EconomicInputs(
         profit_per_product=econ.profit_per_product,
-        system_cost_per_second=sum(a.cost_per_second for a in agents),
+        system_cost_per_second=sum(a.running_cost_per_second for a in agents),
         investment=sum(a.investment for a in agents),
         interest_rate=econ.interest_rate,
         periods=econ.periods,
@@ -389,14 +391,20 @@ def _variant_words(resolved: ResolvedPlan, row: NDArray[np.bool_]) -> str:
     return " in variant " + variant_words(dict(zip(resolved.factors, map(bool, row), strict=True)))
 
 
-def _economics(
+def _flows(
     spec: Spec, evaluation: PlanEvaluation, inputs: EconomicInputs
-) -> dict[str, NDArray[np.float64]]:
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Per variant: the cash flow F before strategy costs, and the expected rework per s."""
     n = len(evaluation.apr)
-    flow = np.zeros(n)
+    flow, rework = np.zeros(n), np.zeros(n)
+    # With no income and no system cost, F is minus the rework cost per second.
+    no_income = dataclasses.replace(inputs, profit_per_product=0.0, system_cost_per_second=0.0)
     if evaluation.concurrent is not None:
         flow = np.array(
             [concurrent_economics(spec.model, c, inputs) for c in evaluation.concurrent]
+        )
+        rework = -np.array(
+            [concurrent_economics(spec.model, c, no_income) for c in evaluation.concurrent]
         )
     for group in evaluation.groups if evaluation.concurrent is None else ():
         failure_cost = failure_flow_cost(
@@ -405,16 +413,42 @@ def _economics(
         flow[group.rows] = cash_flow_per_second(
             group.apr, group.r, group.rework_per_second, failure_cost, inputs
         )
+        rework[group.rows] = -cash_flow_per_second(
+            group.apr, group.r, group.rework_per_second, failure_cost, no_income
+        )
+    return flow, rework
+
+
+def _economics(
+    spec: Spec, evaluation: PlanEvaluation, inputs: EconomicInputs
+) -> dict[str, NDArray[np.float64]]:
+    n = len(evaluation.apr)
+    flow, rework = _flows(spec, evaluation, inputs)
+    # Strategies that are on add their running cost to C_r and their investment to I.
+    money = strategy_money(
+        spec.model.strategies,
+        evaluation.factors,
+        evaluation.resolved.applied,
+        evaluation.variants,
+        inputs.seconds_per_period,
+    )
+    flow = flow - money.cost_per_second
+    investment = inputs.investment + money.investment
     pv = present_value(flow, inputs)
+    running = inputs.system_cost_per_second + money.cost_per_second + rework
     return {
         "cash_flow_per_second": flow,
         "cash_flow_per_period": flow * inputs.seconds_per_period,
         "present_value": pv,
-        "net_present_value": pv - inputs.investment,
-        "discounted_payback_periods": discounted_payback(flow, inputs),
+        "net_present_value": pv - investment,
+        "discounted_payback_periods": discounted_payback(flow, inputs, investment),
         "capital_recovery_factor": np.full(
             n, capital_recovery_factor(inputs.interest_rate, inputs.periods)
         ),
+        "strategy_cost_per_second": money.cost_per_second,
+        "strategy_investment": money.investment,
+        "investment": investment,
+        "cost_per_part": cost_per_part(running, evaluation.apr, investment, inputs),
     }
 
 
@@ -433,6 +467,8 @@ class Evaluation:
     summaries: dict[str, PlanSummary] = field(default_factory=dict)
     #: The ranking lists this many variants (None: all of them).
     top: int | None = None
+    #: What ranking and dominance order by (:data:`collabassess.engine.ranking.RANK_BY`).
+    rank_by: str = "apr"
 
 
 def selected_plans(

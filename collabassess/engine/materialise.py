@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from collabassess.economics.cashflow import irr
 from collabassess.engine.evaluate import Evaluation, PlanEvaluation, StructureGroup
+from collabassess.engine.ranking import check_rank_by, rank_scores
 from collabassess.levels import variant_label
 from collabassess.markov.chain import (
     EXPLICIT_SOLVE_MAX_STATES,
@@ -123,9 +124,9 @@ def _economics(plan: PlanEvaluation, row: int) -> dict[str, float] | None:
     inputs = plan.economic_inputs
     assert inputs is not None
     economics = {key: float(values[row]) for key, values in plan.economics.items()}
-    economics["internal_rate_of_return"] = irr(economics["cash_flow_per_second"], inputs)
+    with_strategies = replace(inputs, investment=economics["investment"])
+    economics["internal_rate_of_return"] = irr(economics["cash_flow_per_second"], with_strategies)
     economics["system_cost_per_second"] = inputs.system_cost_per_second
-    economics["investment"] = inputs.investment
     return economics
 
 
@@ -186,42 +187,71 @@ def evaluation_results(evaluation: Evaluation, *, explicit: bool = True) -> Iter
         yield from variant_results(plan, explicit=explicit)
 
 
-def ranking(evaluation: Evaluation) -> list[RankedVariant]:
-    """The variants of all plans by APR, best first (ties keep spec order).
+def _money_of(plan: PlanEvaluation, row: int, column: str) -> float | None:
+    values = plan.economics.get(column)
+    return None if values is None else float(values[row])
 
-    From a sweep, the ``evaluation.top`` best over all plans: every plan
-    holds its own best ``top``, so these ranks are exact.
+
+def ranking(evaluation: Evaluation, rank_by: str | None = None) -> list[RankedVariant]:
+    """The variants of all plans, best first by ``rank_by`` (ties keep spec order).
+
+    ``rank_by`` defaults to ``evaluation.rank_by`` (APR unless told otherwise):
+    APR or NPV high to low, cost per part or discounted payback low to high,
+    the ones without a value (never pays back; APR = 0) last.  From a sweep,
+    the ``evaluation.top`` best over all plans: every plan holds its own best
+    ``top`` by the same key, so these ranks are exact.
+
+    Raises
+    ------
+    SelectionError
+        An unknown key, or a money key for a spec without economics.
     """
+    by = rank_by or evaluation.rank_by
+    check_rank_by(evaluation.spec, by)
     keyed = [
-        (-float(plan.apr[i]), p, i)
+        (-float(score), p, i)
         for p, plan in enumerate(evaluation.plans)
-        for i in range(len(plan.variants))
+        for i, score in enumerate(rank_scores(plan, by))
     ]
     keyed.sort()
     if evaluation.top is not None:
         keyed = keyed[: evaluation.top]
-    return [
-        RankedVariant(
-            rank + 1,
-            evaluation.plans[p].plan_id,
-            evaluation.plans[p].variant_dict(i),
-            -negative_apr,
+    out = []
+    for rank, (_, p, i) in enumerate(keyed):
+        plan = evaluation.plans[p]
+        out.append(
+            RankedVariant(
+                rank + 1,
+                plan.plan_id,
+                plan.variant_dict(i),
+                float(plan.apr[i]),
+                _money_of(plan, i, "net_present_value"),
+                _money_of(plan, i, "cost_per_part"),
+                _money_of(plan, i, "discounted_payback_periods"),
+            )
         )
-        for rank, (negative_apr, p, i) in enumerate(keyed)
-    ]
+    return out
 
 
-def dominance(evaluation: Evaluation) -> Dominance:
-    """Best APR of each configuration (task plan) and the leader's best over each one's best.
+def dominance(evaluation: Evaluation, rank_by: str | None = None) -> Dominance:
+    """Best variant of each configuration (task plan) by ``rank_by``, and APR ratios.
 
-    ``ratio_to_best[p]`` = best APR of the leading plan / best APR of plan p:
-    how many times more products the leading configuration makes.
+    The leader is the configuration whose best variant ranks first (ties: spec
+    order); ``ratio_to_best[p]`` = APR of the leader's best / APR of plan p's
+    best: how many times more products the leading configuration makes.
     """
+    by = rank_by or evaluation.rank_by
+    check_rank_by(evaluation.spec, by)
     best: dict[str, BestVariant] = {}
+    score: dict[str, float] = {}
     for plan in evaluation.plans:
-        i = int(np.argmax(plan.apr))
-        best[plan.plan_id] = BestVariant(float(plan.apr[i]), plan.variant_dict(i))
-    top = max((b.apr for b in best.values()), default=0.0)
+        scores = rank_scores(plan, by)
+        i = int(np.argmax(scores))
+        score[plan.plan_id] = float(scores[i])
+        best[plan.plan_id] = BestVariant(
+            float(plan.apr[i]), plan.variant_dict(i), _money_of(plan, i, "net_present_value")
+        )
+    leader = max(score, key=lambda k: score[k]) if score else None
+    top = best[leader].apr if leader is not None else 0.0
     ratio = {k: (top / v.apr if v.apr > 0 else math.inf) for k, v in best.items()}
-    leader = max(best, key=lambda k: best[k].apr) if best else None
-    return Dominance(best, leader, ratio)
+    return Dominance(best, leader, ratio, by)

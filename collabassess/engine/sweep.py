@@ -33,6 +33,7 @@ from collabassess.engine.evaluate import (
     plan_levels,
     selected_plans,
 )
+from collabassess.engine.ranking import check_rank_by, rank_scores
 from collabassess.exception import LimitError
 from collabassess.parallel import LocalRunner, Runner
 from collabassess.plan.variants import VariantSelection, select_variants
@@ -96,24 +97,43 @@ class ChunkTask:
 
 
 class PlanTally:
-    """A plan's running summary: best ``top`` rows, the worst row and the APR quartiles."""
+    """A plan's running summary: best ``top`` rows, the worst row and the APR quartiles.
 
-    def __init__(self, expected: int, top: int) -> None:
+    With ``ranked`` it also keeps the best ``top`` rows by another score (a
+    ``--rank-by`` key other than APR): those are the rows shown.
+    """
+
+    def __init__(self, expected: int, top: int, *, ranked: bool = False) -> None:
         self.best = BestRows(top)
         self.worst = BestRows(1)  # of -APR: the smallest APR, first in variant order on a tie
         self.quantiles = QuantileSketch(expected)
+        self.ranked = BestRows(top) if ranked else None
 
-    def add(self, apr: NDArray[np.float64], rows: NDArray[np.int64]) -> None:
-        """Take in a chunk's APRs and variant rows."""
+    def add(
+        self,
+        apr: NDArray[np.float64],
+        rows: NDArray[np.int64],
+        scores: NDArray[np.float64] | None = None,
+    ) -> None:
+        """Take in a chunk's APRs and variant rows (and, when ranked, their scores)."""
         self.best.add(apr, rows)
         self.worst.add(-apr, rows)
         self.quantiles.add(apr)
+        if self.ranked is not None and scores is not None:
+            self.ranked.add(scores, rows)
 
     def merge(self, other: PlanTally) -> None:
         """Take in another tally (of other rows of the same plan)."""
         self.best.merge(other.best)
         self.worst.merge(other.worst)
         self.quantiles.merge(other.quantiles)
+        if self.ranked is not None and other.ranked is not None:
+            self.ranked.merge(other.ranked)
+
+    @property
+    def shown(self) -> NDArray[np.int64]:
+        """The rows to show: the best ``top`` by the ranking's score."""
+        return (self.ranked if self.ranked is not None else self.best).ids
 
     def summary(self, plan: SweepPlan, shown: int) -> PlanSummary:
         """The plan's :class:`~collabassess.results.PlanSummary`."""
@@ -154,6 +174,7 @@ class ChunkWork:
     top: int
     renderer: ChunkRenderer | None = None
     shapes: ShapeCache = field(default_factory=dict)
+    rank_by: str = "apr"
 
     def evaluate(self, task: ChunkTask) -> PlanEvaluation:
         """The chunk's variants, evaluated."""
@@ -166,8 +187,10 @@ class ChunkWork:
     def __call__(self, task: ChunkTask) -> ChunkOutcome:
         """Evaluate, tally and render one chunk."""
         evaluation = self.evaluate(task)
-        tally = PlanTally(len(evaluation.rows), self.top)
-        tally.add(evaluation.apr, evaluation.rows)
+        ranked = self.rank_by != "apr"
+        tally = PlanTally(len(evaluation.rows), self.top, ranked=ranked)
+        scores = rank_scores(evaluation, self.rank_by) if ranked else None
+        tally.add(evaluation.apr, evaluation.rows, scores)
         payload = self.renderer(evaluation) if self.renderer is not None else None
         return ChunkOutcome(task.plan_index, tally, payload)
 
@@ -243,13 +266,15 @@ def sweep_spec(
     renderer: ChunkRenderer | None = None,
     sink: Callable[[Any], None] | None = None,
     runner: Runner | None = None,
+    rank_by: str = "apr",
 ) -> Evaluation:
     """Sweep the selected variants in chunks; the result shows each plan's ``top`` best.
 
     ``renderer`` turns each evaluated chunk into output (run where the chunk
     was computed); ``sink`` receives those outputs in variant order, plan by
     plan.  The returned :class:`Evaluation` holds, per plan, its ``top`` best
-    variants (in variant order) evaluated in full, and ``summaries`` of all.
+    variants by ``rank_by`` (in variant order) evaluated in full, and ``summaries``
+    of all.
 
     Raises
     ------
@@ -261,24 +286,24 @@ def sweep_spec(
         raise ValueError(f"top and chunk must be at least 1, got {top} and {chunk}")
     options = options or EvaluationOptions()
     runner = runner or LocalRunner()
+    check_rank_by(spec, rank_by)
     plans = plan_sweep(spec, task_plans, variant_filter, unnamed_off=unnamed_off)
     check_sweep_limits(plans, options, distributed=not isinstance(runner, LocalRunner))
-    tallies = [PlanTally(p.selection.count, top) for p in plans]
-    work = ChunkWork(spec, plans, options, top, renderer)
+    ranked = rank_by != "apr"
+    tallies = [PlanTally(p.selection.count, top, ranked=ranked) for p in plans]
+    work = ChunkWork(spec, plans, options, top, renderer, rank_by=rank_by)
     for outcome in runner.map(work, _tasks(plans, chunk)):
         tallies[outcome.plan_index].merge(outcome.tally)
         if sink is not None:
             sink(outcome.payload)
     shown = [
-        evaluate_plan(
-            spec, p.plan_id, options=options, rows=np.sort(t.best.ids), shapes=work.shapes
-        )
+        evaluate_plan(spec, p.plan_id, options=options, rows=np.sort(t.shown), shapes=work.shapes)
         for p, t in zip(plans, tallies, strict=True)
     ]
     summaries = {
         p.plan_id: t.summary(p, len(s.rows)) for p, t, s in zip(plans, tallies, shown, strict=True)
     }
-    return Evaluation(spec, shown, options, summaries=summaries, top=top)
+    return Evaluation(spec, shown, options, summaries=summaries, top=top, rank_by=rank_by)
 
 
 def plan_summaries(evaluation: Evaluation) -> dict[str, PlanSummary]:

@@ -223,6 +223,10 @@ def _no_op(
         users = [(r, v) for r, v in shapes if name in r.strategy_order]
         if not users or any(is_structural(e) for e in strategy.effects):
             continue
+        if not strategy.effects and (
+            strategy.investment or strategy.cost_per_second or strategy.cost_per_period
+        ):
+            continue  # money only: it changes the cash flow, not the chain
         if not any(_changes_something(spec, r, shape, name) for r, v in users for shape in v):
             targets = sorted({e.change for e in strategy.effects if isinstance(e, ChangeEffect)})
             out.append(

@@ -9,6 +9,7 @@ from typing import Any
 
 from collabassess.engine.evaluate import Evaluation
 from collabassess.engine.materialise import dominance, ranking, variant_results
+from collabassess.engine.ranking import RANK_WORDS
 from collabassess.engine.sweep import plan_summaries
 from collabassess.export.diagrams import chain_mermaid, plan_mermaid
 from collabassess.levels import strategies_on
@@ -80,9 +81,31 @@ def _summary_rows(evaluation: Evaluation) -> list[str]:
 def _ranking_title(evaluation: Evaluation) -> str:
     listed = sum(len(p.variants) for p in evaluation.plans)
     total = sum(s.variants for s in plan_summaries(evaluation).values())
+    by = "APR" if evaluation.rank_by == "apr" else RANK_WORDS[evaluation.rank_by]
     if evaluation.top is not None and evaluation.top < total:
-        return f"Ranking by APR (the best {min(evaluation.top, listed):,} of {total:,})"
-    return "Ranking by APR"
+        return f"Ranking by {by} (the best {min(evaluation.top, listed):,} of {total:,})"
+    return f"Ranking by {by}"
+
+
+def _payback(value: float | None) -> str:
+    return "never" if value is None or math.isnan(value) else f"{value:.4g}"
+
+
+def _ranking_rows(evaluation: Evaluation, sep: str) -> tuple[list[str], list[list[str]]]:
+    """The ranking's columns and rows: APR always; NPV, payback and cost per part with money."""
+    econ = evaluation.spec.model.economics
+    currency = (econ.currency if econ else "") or "currency"
+    head = ["rank", "task plan", "variant", "APR (1/s)", "APR (1/h)"]
+    if econ is not None:
+        head += [f"NPV ({currency})", "payback (periods)", f"cost per part ({currency})"]
+    rows = []
+    for r in ranking(evaluation):
+        row = [str(r.rank), r.task_plan, sep.join(strategies_on(r.variant)) or "-"]
+        row += [f"{r.apr:.6g}", f"{r.apr * SECONDS_PER_HOUR:.4g}"]
+        if econ is not None:
+            row += [_fmt(r.npv, 7), _payback(r.payback_periods), _fmt(r.cost_per_part, 5)]
+        rows.append(row)
+    return head, rows
 
 
 def render_json(evaluation: Evaluation) -> str:
@@ -180,19 +203,18 @@ def render_markdown(evaluation: Evaluation) -> str:
         "",
         f"## {_ranking_title(evaluation)}",
         "",
-        "| rank | task plan | variant | APR (1/s) | APR (1/h) |",
-        "|---:|---|---|---:|---:|",
     ]
-    for r in ranking(evaluation):
-        on = ", ".join(strategies_on(r.variant)) or "-"
-        lines.append(
-            f"| {r.rank} | {r.task_plan} | {on} | {r.apr:.6g} | {r.apr * SECONDS_PER_HOUR:.4g} |"
-        )
-    dom = dominance(evaluation)
+    head, rows = _ranking_rows(evaluation, ", ")
+    lines += ["| " + " | ".join(head) + " |"]
     lines += [
-        "",
-        "## Dominance of configurations",
-        "",
+        "|" + "|".join("---" if c in ("task plan", "variant") else "---:" for c in head) + "|"
+    ]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    dom = dominance(evaluation)
+    lines += ["", "## Dominance of configurations", ""]
+    if dom.rank_by != "apr":
+        lines += [f"Each configuration's best variant by {RANK_WORDS[dom.rank_by]}.", ""]
+    lines += [
         "| task plan | best APR (1/s) | best variant | leader's APR / this |",
         "|---|---:|---|---:|",
     ]
@@ -241,10 +263,24 @@ def render_markdown(evaluation: Evaluation) -> str:
                     f"present value {e['present_value']:.6g} {currency}; "
                     f"NPV after investment {e['net_present_value']:.6g} {currency}; "
                     f"discounted payback {_fmt(e['discounted_payback_periods'], 4)} "
-                    "periods.",
+                    f"periods; cost per part {_fmt(e['cost_per_part'], 5)} {currency}.",
                 ]
             lines.append("")
     return "\n".join(lines)
+
+
+def _apr_line(v: VariantResult, currency: str) -> str:
+    line = f"  APR = {v.apr:.6g} 1/s = {v.apr_per_hour:.4g} per hour"
+    if v.economics:
+        e = v.economics
+        line += (
+            f"; cash flow {e['cash_flow_per_second']:.6g} {currency}/s; "
+            f"PV {e['present_value']:.6g} {currency}; "
+            f"NPV {e['net_present_value']:.6g} {currency}; "
+            f"payback {_payback(e['discounted_payback_periods'])} periods; "
+            f"cost per part {_fmt(e['cost_per_part'], 5)} {currency}"
+        )
+    return line
 
 
 def render_table(evaluation: Evaluation, *, width: int | None = None) -> str:
@@ -280,31 +316,25 @@ def render_table(evaluation: Evaluation, *, width: int | None = None) -> str:
             console.print(table)
             for line in _chain_lines(v):
                 console.print(line)
-            line = f"  APR = {v.apr:.6g} 1/s = {v.apr_per_hour:.4g} per hour"
-            if v.economics:
-                e = v.economics
-                line += (
-                    f"; cash flow {e['cash_flow_per_second']:.6g} {currency}/s; "
-                    f"PV {e['present_value']:.6g} {currency}; "
-                    f"NPV {e['net_present_value']:.6g} {currency}"
-                )
-            console.print(line)
+            console.print(_apr_line(v, currency))
     console.print(_summary_table(evaluation))
     rank = Table(title=_ranking_title(evaluation), title_justify="left")
-    for col in ("rank", "task plan", "variant", "APR (1/s)", "APR (1/h)"):
-        rank.add_column(col, justify="right" if col.startswith(("rank", "APR")) else "left")
-    for r in ranking(evaluation):
-        on = ",".join(strategies_on(r.variant)) or "-"
-        rank.add_row(
-            str(r.rank), r.task_plan, on, f"{r.apr:.6g}", f"{r.apr * SECONDS_PER_HOUR:.4g}"
-        )
+    head, rows = _ranking_rows(evaluation, ",")
+    for col in head:
+        rank.add_column(col, justify="left" if col in ("task plan", "variant") else "right")
+    for row in rows:
+        rank.add_row(*row)
     console.print(rank)
     dom = dominance(evaluation)
+    money = dom.rank_by != "apr"
     parts = [
-        f"{k}: best {b.apr:.6g} 1/s (leader/this = {_fmt(dom.ratio_to_best[k], 4)})"
+        f"{k}: best {b.apr:.6g} 1/s"
+        + (f", NPV {_fmt(b.npv, 7)} {currency}" if money else "")
+        + f" (leader/this = {_fmt(dom.ratio_to_best[k], 4)})"
         for k, b in dom.best.items()
     ]
-    console.print("Dominance: " + "; ".join(parts))
+    by = f" (best by {RANK_WORDS[dom.rank_by]}; leader/this in APR)" if money else ""
+    console.print(f"Dominance{by}: " + "; ".join(parts))
     file = console.file
     assert isinstance(file, io.StringIO)
     return file.getvalue()

@@ -91,7 +91,10 @@ def ranking_list(ranked: list[RankedVariant]) -> list[dict[str, Any]]:
 def dominance_dict(result: Dominance) -> dict[str, Any]:
     """``dominance`` of the JSON document."""
     return {
-        "best": {k: {"apr": b.apr, "variant": b.variant} for k, b in result.best.items()},
+        "rank_by": result.rank_by,
+        "best": {
+            k: {"apr": b.apr, "npv": b.npv, "variant": b.variant} for k, b in result.best.items()
+        },
         "leader": result.leader,
         "ratio_to_best": result.ratio_to_best,
     }
@@ -154,6 +157,7 @@ def evaluation_document(
             "cash_flow_per_second": f"{econ.currency or 'currency'}/s" if econ else "",
         },
         "semantics": evaluation.options.semantics,
+        "rank_by": evaluation.rank_by,
         "detail": _detail(evaluation, explicit, total),
         "results": results,
         "ranking": ranking_list(ranking(evaluation)),

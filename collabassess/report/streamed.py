@@ -77,6 +77,7 @@ class SweepRequest:
     top: int = DEFAULT_TOP
     every_variant: bool = False
     chunk: int = CHUNK_VARIANTS
+    rank_by: str = "apr"
 
     def plans(self) -> tuple[SweepPlan, ...]:
         """The plans and their selections (names checked)."""
@@ -192,7 +193,9 @@ def _json_parts(evaluation: Evaluation, listed: int) -> tuple[str, str]:
 def _json_writer(
     handle: BinaryIO, request: SweepRequest, total: int
 ) -> tuple[ChunkRenderer, Callable[[Any], None]]:
-    head, _ = _json_parts(Evaluation(request.spec, [], request.options), total)
+    head, _ = _json_parts(
+        Evaluation(request.spec, [], request.options, rank_by=request.rank_by), total
+    )
     handle.write(head.encode("utf-8"))
     with_generator, explicit = detail_flags(total, True, True)
     first = [True]
@@ -242,6 +245,7 @@ def stream_sweep(
             renderer=renderer,
             sink=sink,
             runner=runner,
+            rank_by=request.rank_by,
         )
     finally:
         if writer is not None:

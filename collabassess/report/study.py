@@ -12,6 +12,7 @@ from pathlib import Path
 
 from collabassess.analysis.study import StudyAssessment
 from collabassess.engine.materialise import evaluation_results
+from collabassess.engine.ranking import RANK_WORDS
 from collabassess.export.variant import export_selected
 from collabassess.fileio import prepare_folder, write_atomic
 from collabassess.levels import strategies_on, variant_label
@@ -58,16 +59,21 @@ def _plans_section(study: StudyAssessment) -> list[str]:
 
 
 def _ranking_section(study: StudyAssessment) -> list[str]:
+    econ = study.spec.model.economics
+    by = study.dominance.rank_by
+    npv = f" NPV ({(econ.currency or 'currency')}) |" if econ is not None else ""
     lines = [
         "## Ranking of all variants (nominal information)",
         "",
-        "| rank | task plan | strategies on | APR (1/s) | APR (1/h) |",
-        "|---:|---|---|---:|---:|",
+        *([f"Ranked by {RANK_WORDS[by]}.", ""] if by != "apr" else []),
+        f"| rank | task plan | strategies on | APR (1/s) | APR (1/h) |{npv}",
+        "|---:|---|---|---:|---:|" + ("---:|" if npv else ""),
     ]
     for r in study.ranking:
         on = ", ".join(strategies_on(r.variant)) or "-"
         lines.append(
             f"| {r.rank} | {r.task_plan} | {on} | {r.apr:.5g} | {r.apr * SECONDS_PER_HOUR:.4g} |"
+            + (f" {_fmt(r.npv, 7)} |" if npv else "")
         )
     dom = study.dominance
     lines += [

@@ -48,6 +48,7 @@ CSV_ECONOMICS = [
     "present_value",
     "net_present_value",
     "discounted_payback_periods",
+    "cost_per_part",
 ]
 CSV_MONTE_CARLO = ["mc_apr", "mc_ci_low", "mc_ci_high"]
 

@@ -36,6 +36,22 @@ def _id_findings(spec: Spec) -> list[Diagnostic]:
     return out
 
 
+def _agent_findings(spec: Spec) -> list[Diagnostic]:
+    out = []
+    for agent_id, agent in spec.model.agents.items():
+        if agent.cost_per_hour is not None and "cost_per_second" in agent.model_fields_set:
+            out.append(
+                spec.diagnostic(
+                    ("agents", agent_id, "cost_per_hour"),
+                    "cost-per-hour-and-second",
+                    f"{agent_id!r} gives both cost_per_hour and cost_per_second; they say "
+                    "the same thing",
+                    "keep one: cost_per_second = cost_per_hour / 3600",
+                )
+            )
+    return out
+
+
 def _action_findings(spec: Spec) -> list[Diagnostic]:
     out = []
     model = spec.model
@@ -170,7 +186,12 @@ def _strategy_findings(spec: Spec) -> list[Diagnostic]:
 
 def spec_findings(spec: Spec) -> list[Diagnostic]:
     """Findings that need no plan structure (ids, kinds, references), sorted by position."""
-    findings = _id_findings(spec) + _action_findings(spec) + _strategy_findings(spec)
+    findings = (
+        _id_findings(spec)
+        + _agent_findings(spec)
+        + _action_findings(spec)
+        + _strategy_findings(spec)
+    )
     return sort_findings(findings)
 
 

@@ -6,6 +6,8 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, field_validator
 
+from collabassess.units import SECONDS_PER_HOUR
+
 __all__ = [
     "EFFECT_KINDS",
     "MAX_INVESTMENT",
@@ -21,6 +23,7 @@ __all__ = [
     "Economics",
     "Effect",
     "InsertEffect",
+    "Investment",
     "Money",
     "Name",
     "NonNegative",
@@ -45,6 +48,7 @@ MAX_SECONDS_PER_PERIOD = 1e9
 NonNegative = Annotated[float, Field(ge=0)]
 Time = Annotated[float, Field(ge=0, le=MAX_TIME)]
 Money = Annotated[float, Field(ge=0, le=MAX_MONEY)]
+Investment = Annotated[float, Field(ge=0, le=MAX_INVESTMENT)]
 #: Positive times below this (s) would make rates 1/t overflow.
 MIN_TIME = 1e-9
 Probability = Annotated[float, Field(ge=0, le=1)]
@@ -81,9 +85,21 @@ class Agent(_Strict):
     peripherals: list[Name] = Field(default_factory=list)
     tools: list[Name] = Field(default_factory=list)
     cost_per_second: Money = Field(0.0, description="running cost, currency per second")
-    investment: Annotated[float, Field(ge=0, le=MAX_INVESTMENT)] = Field(
-        0.0, description="one-time cost, currency"
+    cost_per_hour: Money | None = Field(
+        None, description="running cost, currency per hour (instead of cost_per_second)"
     )
+    investment: Investment = Field(0.0, description="one-time cost, currency")
+
+    @property
+    def running_cost_per_second(self) -> float:
+        """The running cost in currency/s, converted here and nowhere else.
+
+        ``cost_per_hour`` / 3600 when given, else ``cost_per_second`` (a spec
+        giving both is refused by the checks).
+        """
+        if self.cost_per_hour is not None:
+            return self.cost_per_hour / SECONDS_PER_HOUR
+        return self.cost_per_second
 
 
 class Action(_Strict):
@@ -196,6 +212,17 @@ class Strategy(_Strict):
 
     name: str = ""
     effects: list[Effect] = Field(default_factory=list)
+    investment: Investment = Field(
+        0.0, description="one-time cost of the strategy, currency (paid at t = 0 when it is on)"
+    )
+    cost_per_second: Money = Field(
+        0.0, description="running cost of the strategy while it is on, currency per second"
+    )
+    cost_per_period: Money = Field(
+        0.0,
+        description="running cost of the strategy while it is on, currency per period "
+        "(economics.seconds_per_period)",
+    )
 
 
 class Economics(_Strict):
