@@ -46,6 +46,16 @@ COMMANDS: list[tuple[str, list[str]]] = [
         "evaluate-filter",
         ["evaluate", "specs/pih.yaml", "-f", "csv", "--task-plan", "RD-T2", "--variant", "SA=on"],
     ),
+    ("evaluate-kitting-npv", ["evaluate", "specs/kitting.yaml", "--rank-by", "npv"]),
+    (
+        "evaluate-kitting-json",
+        ["evaluate", "specs/kitting.yaml", "-f", "json", "--rank-by", "payback"],
+    ),
+    ("whatif-strategy", ["whatif", "specs/kitting.yaml", "--strategy", "CAM2"]),
+    (
+        "whatif-action-json",
+        ["whatif", "specs/kitting.yaml", "--action", "Inspect", "--time", "3", "-f", "json"],
+    ),
     ("export-prism", ["export", "specs/pih.yaml", "--to", "prism", "-t", "RD-T1"]),
     ("export-dot", ["export", "specs/rrc-internal.yaml", "--to", "dot"]),
     (

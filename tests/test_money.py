@@ -188,7 +188,9 @@ def test_npv_is_decreasing_and_linear_in_a_strategy_investment(a: float, b: floa
     scale = max(1.0, abs(npv_0), a, b)
     assert npv_a - npv_b == pytest.approx(b - a, abs=1e-12 * scale)  # slope -1
     assert npv_a == pytest.approx(npv_0 - a, abs=1e-12 * scale)
-    if a < b:
+    if a <= b:
+        assert npv_a >= npv_b
+    if b - a > 1e-9 * scale:  # beyond the resolution of the NPV: strictly decreasing
         assert npv_a > npv_b
 
 
