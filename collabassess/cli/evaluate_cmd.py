@@ -33,6 +33,8 @@ from collabassess.cli.options import (
     OutputFileOption,
     PrecisionOption,
     QuietOption,
+    RankBy,
+    RankByOption,
     SchedulerOption,
     Semantics,
     SemanticsOption,
@@ -170,6 +172,7 @@ def evaluate(
     start: StartOption = None,
     target: TargetOption = None,
     shares: SharesOption = False,
+    rank_by: RankByOption = RankBy.apr,
 ) -> None:
     """Evaluate every task plan and strategy variant of a spec, or measured experiments."""
     request = _Request(
@@ -201,6 +204,7 @@ def evaluate(
         draws,
         save_draws,
         DecisionFlags(horizon, start, target, shares),
+        rank_by.value,
     )
     raise typer.Exit(run_command(lambda: _run(request)))
 
@@ -235,6 +239,7 @@ class _Request:
     draws: int | None
     save_draws: Path | None
     decision: DecisionFlags
+    rank_by: str = "apr"
 
     def options(self) -> EvaluationOptions:
         return evaluation_options(
@@ -306,6 +311,7 @@ def _refusals(request: _Request) -> None:
             ("--monte-carlo", request.monte_carlo),
             ("--top", request.top),
             ("--all", request.every_variant),
+            ("--rank-by", request.rank_by != "apr"),
         ):
             if given:
                 raise UsageProblem(
@@ -331,7 +337,10 @@ def _run(request: _Request) -> int:
         return EXIT_FINDINGS
     if request.data is not None:
         return _evaluate_data(request, spec, options)
+    from collabassess.engine.ranking import check_rank_by
     from collabassess.engine.sweep import DEFAULT_TOP
+
+    check_rank_by(spec, request.rank_by)  # before a streamed output writes anything
     from collabassess.report.streamed import SweepRequest
 
     chosen = _levels("--variant", [request.variant] if request.variant else [])
@@ -343,6 +352,7 @@ def _run(request: _Request) -> int:
         unnamed_off=request.variant is not None,
         top=request.top or DEFAULT_TOP,
         every_variant=request.every_variant,
+        rank_by=request.rank_by,
     )
     if decision is not None:
         return decision_sweep(
@@ -387,6 +397,7 @@ def _sweep(request: _Request, sweep: SweepRequest) -> int:
                 top=sweep.top,
                 runner=runner,
                 progress=lambda done, total: update(done, total, "variants"),
+                rank_by=sweep.rank_by,
             )
     finally:
         runner.close()

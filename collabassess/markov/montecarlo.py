@@ -170,8 +170,8 @@ def _draw_into(
     elif distribution == "phase-type" and cv <= 1:
         # The Erlang mixture by its weights: no array of its k phases (1e6 for cv 0.001).
         k, p, rate = erlang_mixture_weights(mean, cv)
-        shape = np.where(rng.random(out.shape) < p, k - 1.0, float(k))
-        rng.standard_gamma(shape, out=out)
+        phases = np.where(rng.random(out.shape) < p, k - 1.0, float(k))
+        rng.standard_gamma(phases, out=out)
         out /= rate
     elif distribution == "phase-type":
         _draw_coxian(rng, out, fit_two_moments(mean, cv))

@@ -341,6 +341,11 @@ def _no_op(
         users = [(r, v) for r, v in shapes if name in r.strategy_order]
         if not users or any(_changes_something(spec, r, v, name) for r, v in users):
             continue
+        strategy = spec.model.strategies[name]
+        if not strategy.effects and (
+            strategy.investment or strategy.cost_per_second or strategy.cost_per_period
+        ):
+            continue  # money only: it changes the cash flow, not the chain
         out.append(
             _warning(
                 spec,
