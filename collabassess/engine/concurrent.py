@@ -167,8 +167,8 @@ class ConcurrentVariant:
 
 
 def _phase_notes(net: TimedNetwork, fits: tuple[Coxian, ...]) -> list[str]:
-    """A note for every timed action whose fit is not plain Erlang (exact mean and cv)."""
-    notes = []
+    """One note per fit that is not plain Erlang (exact mean and cv), naming its actions."""
+    actions_of: dict[str, list[str]] = {}
     for action, cv, fit, t in zip(net.actions, net.cv, fits, net.time, strict=True):
         k = fit.phase_count
         if t <= 0 or abs(1.0 / np.sqrt(k) - cv) <= 1e-9 * cv:
@@ -178,7 +178,13 @@ def _phase_notes(net: TimedNetwork, fits: tuple[Coxian, ...]) -> list[str]:
             if cv > 1
             else f"{k} phases (a mixture of Erlang {k - 1} and Erlang {k})"
         )
-        notes.append(f"{action}: cv {cv:g} -> {shape}, with the same mean and cv")
+        actions_of.setdefault(f"cv {cv:g} -> {shape}, with the same mean and cv", []).append(action)
+    notes = []
+    for note, actions in actions_of.items():
+        shown = ", ".join(actions[:4]) + (
+            f" and {len(actions) - 4} more" if len(actions) > 4 else ""
+        )
+        notes.append(f"{shown}: {note}")
     return notes
 
 
