@@ -15,7 +15,10 @@ from collabassess.cli.options import (
     ForceOption,
     IgnoreOption,
     MaxStatesOption,
+    Method,
+    MethodOption,
     OutputFolderOption,
+    PrecisionOption,
     QuietOption,
     RankBy,
     RankByOption,
@@ -76,6 +79,8 @@ def report(
     semantics: SemanticsOption = Semantics.thesis,
     cv: CvOption = None,
     max_states: MaxStatesOption = MAX_STATES,
+    method: MethodOption = Method.auto,
+    precision: PrecisionOption = 1e-3,
     ignore: IgnoreOption = None,
     rank_by: RankByOption = RankBy.apr,
 ) -> None:
@@ -84,7 +89,7 @@ def report(
     def body() -> int:
         from collabassess.analysis.study import TTestRequest, WhatIfRequest, assess_study
         from collabassess.cli.progress import progress_bar
-        from collabassess.engine.check import load_spec
+        from collabassess.engine.check import load_spec, with_run_gaps
         from collabassess.fileio import check_folder
         from collabassess.report.study import write_study
 
@@ -92,9 +97,9 @@ def report(
             for flag, given in (("--ttest", ttest), ("--factors", factors), ("--by", by)):
                 if given:
                     raise UsageProblem(f"{flag} needs --data: it analyses measured experiments")
-        options = evaluation_options(semantics, cv, max_states)
+        options = evaluation_options(semantics, cv, max_states, method=method, precision=precision)
         check_folder(output, force=force)
-        loaded = load_spec(spec)
+        loaded = with_run_gaps(load_spec(spec), options)
         report_warnings(loaded.warnings, ignore or [], quiet=quiet)
         with progress_bar("measuring", quiet=quiet) as update:
             study = assess_study(

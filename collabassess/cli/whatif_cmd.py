@@ -14,7 +14,10 @@ from collabassess.cli.options import (
     CvOption,
     ForceOption,
     MaxStatesOption,
+    Method,
+    MethodOption,
     OutputFileOption,
+    PrecisionOption,
     QuietOption,
     Semantics,
     SemanticsOption,
@@ -103,11 +106,13 @@ def whatif(
     semantics: SemanticsOption = Semantics.thesis,
     cv: CvOption = None,
     max_states: MaxStatesOption = MAX_STATES,
+    method: MethodOption = Method.auto,
+    precision: PrecisionOption = 1e-3,
 ) -> None:
     """What a new strategy on a sub-plan must achieve; whether a strategy pays, up to what price."""
 
     def body() -> int:
-        options = evaluation_options(semantics, cv, max_states)
+        options = evaluation_options(semantics, cv, max_states, method=method, precision=precision)
         if subplan is None:
             money = _MoneyRequest(strategy, action, time, success, variant, where or [])
             return _money(
