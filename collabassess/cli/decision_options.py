@@ -141,7 +141,6 @@ def decision_sweep(
     from dataclasses import replace
 
     from collabassess.cli.output import emit
-    from collabassess.engine.sweep import sweep_spec
     from collabassess.exception import LimitError
     from collabassess.report.decision import render_decision
 
@@ -156,14 +155,7 @@ def decision_sweep(
         )
     if every:
         sweep = replace(sweep, top=max(total, 1))
-    evaluation = sweep_spec(
-        sweep.spec,
-        sweep.task_plans,
-        sweep.variant_filter,
-        sweep.options,
-        unnamed_off=sweep.unnamed_off,
-        top=sweep.top,
-    )
+    evaluation = sweep.evaluate()
     text = render_decision(evaluation, output_format, decision)
     emit(text, output, force=force, quiet=quiet)
     return EXIT_OK

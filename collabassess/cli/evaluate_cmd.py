@@ -382,23 +382,12 @@ def _sweep(request: _Request, sweep: SweepRequest) -> int:
         from dataclasses import replace
 
         from collabassess.cli.progress import progress_bar
-        from collabassess.engine.sweep import sweep_spec
         from collabassess.report.evaluation import EVALUATION_RENDERERS
 
         if sweep.every_variant:
             sweep = replace(sweep, top=max(total, 1))
         with progress_bar("evaluating", quiet=request.quiet) as update:
-            evaluation = sweep_spec(
-                sweep.spec,
-                sweep.task_plans,
-                sweep.variant_filter,
-                sweep.options,
-                unnamed_off=sweep.unnamed_off,
-                top=sweep.top,
-                runner=runner,
-                progress=lambda done, total: update(done, total, "variants"),
-                rank_by=sweep.rank_by,
-            )
+            evaluation = sweep.evaluate(runner, lambda done, total: update(done, total, "variants"))
     finally:
         runner.close()
     emit(

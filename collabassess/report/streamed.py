@@ -85,6 +85,24 @@ class SweepRequest:
             self.spec, self.task_plans, self.variant_filter, unnamed_off=self.unnamed_off
         )
 
+    def evaluate(
+        self,
+        runner: Runner | None = None,
+        progress: Callable[[int, int], None] | None = None,
+    ) -> Evaluation:
+        """The sweep in memory: each plan's ``top`` best variants and the summaries."""
+        return sweep_spec(
+            self.spec,
+            self.task_plans,
+            self.variant_filter,
+            self.options,
+            unnamed_off=self.unnamed_off,
+            top=self.top,
+            runner=runner,
+            progress=progress,
+            rank_by=self.rank_by,
+        )
+
     def layout(self, plans: tuple[SweepPlan, ...]) -> CsvLayout:
         """The CSV and Parquet columns."""
         return layout_of(
