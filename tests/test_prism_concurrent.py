@@ -13,7 +13,6 @@ from collabassess.exception import ExportError
 from collabassess.export.prism import MAX_SPLIT_CHECKS, concurrent_prism_model
 from collabassess.markov.concurrent import (
     ActionNetwork,
-    StateSpaceTooLarge,
     build_chain,
     count_states,
     network_from_lists,
@@ -146,31 +145,35 @@ def test_storm_builds_and_solves_a_10_to_the_5_state_export_quickly(tmp_path: Pa
     assert built == states and lra == pytest.approx(exact, rel=1e-9)
 
 
+#: Bundled plans up to this many states are built by Storm (larger ones take minutes).
+STORM_STATES = 300_000
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("cv", [None, 0.6, 2.0])
 def test_storm_equals_the_apr_of_every_bundled_multilane_plan(tmp_path: Path, cv: float) -> None:
     # cv None: each action's own cv from the spec (defaults.cv, time_sd), else 0.6 or 2.0.
     import collabassess
     from collabassess.engine.check import load_spec
-    from collabassess.engine.concurrent import EvaluationOptions
+    from collabassess.engine.concurrent import EvaluationOptions, action_network
     from collabassess.engine.evaluate import evaluate_spec
+    from collabassess.engine.select import select_variant
     from tests.conftest import SPECS
 
     options = EvaluationOptions(semantics="concurrent", cv=cv)
     checked, too_large = 0, []
     for path in sorted(SPECS.glob("*.yaml")):
         spec = load_spec(path)
-        try:
-            plans = evaluate_spec(spec, options=options).plans
-        except StateSpaceTooLarge:
-            too_large.append(path.name)
-            continue
-        for plan in plans:
-            net = plan.concurrent[0].network
+        for plan in evaluate_spec(spec, options=options).plans:
+            chosen = select_variant(spec, plan.plan_id, plan.variant_dict(0))
+            net = action_network(chosen.timed_network(cv))
             if len(set(net.predecessors)) == len(net.predecessors) and all(
                 len(p) <= 1 for p in net.predecessors
             ):
                 continue  # a single lane: the thesis chain's territory
+            if count_states(net, STORM_STATES) > STORM_STATES:
+                too_large.append(path.name)  # answered by parts; too large for Storm here
+                continue
             text = collabassess.export_variant(
                 spec, "prism", task_plan=plan.plan_id, variant=plan.variant_dict(0), options=options
             )
@@ -179,5 +182,5 @@ def test_storm_equals_the_apr_of_every_bundled_multilane_plan(tmp_path: Path, cv
             assert states == count_states(net) - (0 if can_fail(net) else 1)
             checked += 1
     assert checked >= 5
-    # pih.yaml's own cv 0.03 needs 1,112 phases per action: no in-memory chain to compare.
-    assert too_large == ([] if cv else ["pih.yaml"])
+    # pih.yaml's own cv 0.03 needs 1,112 phases per action: millions of states for Storm.
+    assert set(too_large) == (set() if cv else {"pih.yaml"})
