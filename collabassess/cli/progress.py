@@ -28,11 +28,11 @@ def progress_bar(description: str, *, quiet: bool = False) -> Iterator[ProgressC
     import time
 
     from rich.console import Console
-    from rich.progress import Progress
+    from rich.progress import Progress, TaskID
 
     bar = Progress(console=Console(file=sys.stderr), transient=True)
     start = time.monotonic()
-    task: list[object] = []
+    task: list[TaskID] = []
 
     def update(done: int, total: int, label: str) -> None:
         if not task:
@@ -40,7 +40,7 @@ def progress_bar(description: str, *, quiet: bool = False) -> Iterator[ProgressC
                 return
             bar.start()
             task.append(bar.add_task(description, total=None))
-        bar.update(task[0], completed=done, total=total, description=f"{description} {label}")  # type: ignore[arg-type]
+        bar.update(task[0], completed=done, total=total, description=f"{description} {label}")
 
     try:
         yield update

@@ -35,6 +35,7 @@ from collabassess.markov.concurrent import (
 )
 from collabassess.markov.montecarlo import MonteCarloResult, TimedNetwork, simulate_attempts
 from collabassess.markov.phasetype import Coxian, fit_many, phases_needed
+from collabassess.markov.sequential import DEFAULT_MAX_EPISODES
 from collabassess.plan.reduce import Reduction, action_order
 from collabassess.taskspec.models import SpecModel
 
@@ -84,7 +85,7 @@ class EvaluationOptions:
     distribution: str = "phase-type"
     method: str = "auto"
     precision: float = 1e-3
-    max_episodes: int = 100_000_000
+    max_episodes: int = DEFAULT_MAX_EPISODES
     time_budget: float | None = None
 
     def __post_init__(self) -> None:
