@@ -25,6 +25,7 @@ from collections.abc import Callable, Iterable
 from typing import Any
 
 from collabassess.report.jsonout import FORMAT_VERSION
+from collabassess.report.serialize import EXPERIMENT_KEYS
 from collabassess.results import (
     AnovaTerm,
     ExperimentResult,
@@ -491,35 +492,7 @@ _COMPARISON = obj(
     }
 )
 
-_EXPERIMENT_KEYS = (
-    "experiment",
-    "metadata",
-    "task_plan",
-    "variant",
-    "episodes",
-    "setup_time",
-    "troubleshooting_time",
-    "action_times",
-    "action_success",
-    "attempts",
-    "apr",
-    "apr_ci",
-    "ci_level",
-    "states",
-    "state_meanings",
-    "stationary",
-    "unmeasured",
-    "good_products",
-    "observed_time",
-    "subplans",
-    "success",
-    "total_time",
-    "apr_per_hour",
-    "throughput",
-    "semantics",
-    "action_cv",
-)
-_EXPERIMENT = record(ExperimentResult, _EXPERIMENT_KEYS)
+_EXPERIMENT = record(ExperimentResult, EXPERIMENT_KEYS)
 _EXPERIMENT["properties"]["subplans"] = array(record(MeasuredSubPlan))
 
 _CHANGES = {"apr_change": NUMBER, "npv_change": NUMBER}

@@ -28,6 +28,7 @@ from collabassess.results import (
 __all__ = [
     "DECISION_KEYS",
     "DETAILED_VARIANTS",
+    "EXPERIMENT_KEYS",
     "anova_dict",
     "comparison_dict",
     "detail_flags",
@@ -215,7 +216,8 @@ def whatif_dict(result: WhatIf) -> dict[str, Any]:
     return asdict(result)
 
 
-_EXPERIMENT_KEYS = (
+#: The keys of an experiment object, in output order (the JSON schema reads them too).
+EXPERIMENT_KEYS = (
     "experiment",
     "metadata",
     "task_plan",
@@ -247,7 +249,7 @@ _EXPERIMENT_KEYS = (
 
 def experiment_dict(result: ExperimentResult) -> dict[str, Any]:
     """One measured experiment as JSON-ready data."""
-    return {key: _plain(getattr(result, key)) for key in _EXPERIMENT_KEYS}
+    return {key: _plain(getattr(result, key)) for key in EXPERIMENT_KEYS}
 
 
 def _plain(value: Any) -> Any:
