@@ -598,6 +598,48 @@ def _posthoc(
     return posthoc_rows(design, y, ms_error, df_error, alpha, posthoc, controls)
 
 
+def _lack_of_fit(
+    design: Design,
+    y: NDArray[np.float64],
+    blocks: Sequence[str] | None,
+    *,
+    df_error: int,
+    ss_error: float,
+) -> tuple[dict[str, Any] | None, dict[str, Any] | None]:
+    """The lack-of-fit test and the pure error it is measured against (None where undefined).
+
+    The residual sum of squares splits into pure error (replicates of one cell) and lack of
+    fit, ``SS_lack = SS_error - SS_pure`` on ``df_error - df_pure`` degrees of freedom, tested
+    by ``F = (SS_lack / df_lack) / (SS_pure / df_pure)``; it exists only when both parts have
+    degrees of freedom.
+    """
+    from scipy import stats
+
+    pure_ss, pure_df = _pure_error(design, y, blocks)
+    pure = {"df": pure_df, "sum_sq": pure_ss} if pure_df > 0 else None
+    if not 0 < pure_df < df_error:
+        return None, pure
+    lack_ss, lack_df = max(ss_error - pure_ss, 0.0), df_error - pure_df
+    f_lack = (lack_ss / lack_df) / (pure_ss / pure_df) if pure_ss > 0 else None
+    lack = {
+        "df": lack_df,
+        "sum_sq": lack_ss,
+        "F": f_lack,
+        "p": float(stats.f.sf(f_lack, lack_df, pure_df)) if f_lack is not None else None,
+    }
+    return lack, pure
+
+
+def _method(ss_type: int) -> str:
+    """How the table was computed, in words, for the report."""
+    if ss_type == 1:
+        return (
+            "least squares (statsmodels ols; type 1 sums of squares from nested fits in the "
+            "order given)"
+        )
+    return f"least squares (statsmodels ols + anova_lm, type {ss_type} sums of squares)"
+
+
 def _assemble(
     design: Design,
     y: NDArray[np.float64],
@@ -626,29 +668,12 @@ def _assemble(
             "p": _finite(row["PR(>F)"]),
         }
 
-    pure_ss, pure_df = _pure_error(design, y, blocks)
-    lack = None
-    pure = {"df": pure_df, "sum_sq": pure_ss} if pure_df > 0 else None
-    if 0 < pure_df < df_error:
-        lack_ss, lack_df = max(ss_error - pure_ss, 0.0), df_error - pure_df
-        f_lack = (lack_ss / lack_df) / (pure_ss / pure_df) if pure_ss > 0 else None
-        lack = {
-            "df": lack_df,
-            "sum_sq": lack_ss,
-            "F": f_lack,
-            "p": float(stats.f.sf(f_lack, lack_df, pure_df)) if f_lack is not None else None,
-        }
+    lack, pure = _lack_of_fit(design, y, blocks, df_error=df_error, ss_error=ss_error)
     intercept = float(fit.params["Intercept"])
     coded_coefficients = {"Intercept": intercept} | {
         term_name(t): v for t, v in coefficients.items()
     }
     cells = len({tuple(lab[r] for lab in design.labels) for r in np.flatnonzero(~design.centre)})
-    method = (
-        "least squares (statsmodels ols; type 1 sums of squares from nested fits in the "
-        "order given)"
-        if ss_type == 1
-        else f"least squares (statsmodels ols + anova_lm, type {ss_type} sums of squares)"
-    )
     return {
         "response": response,
         "factors": list(design.factors),
@@ -660,7 +685,7 @@ def _assemble(
         "alpha": alpha,
         "f_critical": float(stats.f.ppf(1 - alpha, 1, df_error)) if df_error > 0 else None,
         "error_source": "residual" if df_error > 0 else "none (saturated design)",
-        "method": method,
+        "method": _method(ss_type),
         "ss_type": ss_type,
         "block": special("C(block, Sum)") if blocks is not None else None,
         "curvature": special("curvature") if design.centre.any() else None,

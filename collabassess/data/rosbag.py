@@ -199,20 +199,15 @@ def _server_of(connection: Connection) -> str:
     return topic[: -len(suffix)] if topic.endswith(suffix) else topic
 
 
-def _topics(
-    reader: AnyReader, bag_map: BagMap, bag: str
-) -> tuple[list[Connection], dict[str, str]]:
-    """The connections to read and the server of each status topic; refuses what does not fit.
-
-    A topic may have several connections (ROS 1: one per publisher); all are read.
-    """
-    statuses: dict[str, list[Connection]] = {}
-    for c in reader.connections:
-        if c.msgtype in _STATUS_SUFFIX:
-            statuses.setdefault(_server_of(c), []).append(c)
-    mapped = {s.name for s in [*bag_map.actions, bag_map.episode_start] if s.kind == "server"}
-    ignored = {s.name for s in bag_map.ignored if s.kind == "server"}
-    found = []
+def _server_findings(
+    bag_map: BagMap,
+    bag: str,
+    statuses: dict[str, list[Connection]],
+    mapped: set[str],
+    ignored: set[str],
+) -> list[Diagnostic]:
+    """A mapped action server with no status topic, and a server in the bag nobody mapped."""
+    found: list[Diagnostic] = []
     for name in sorted(mapped - set(statuses)):
         source = Source("server", name)
         found.append(
@@ -238,7 +233,14 @@ def _topics(
                 "ignore: {servers: [...]}",
             )
         )
-    events = [c for c in reader.connections if c.topic == bag_map.event_topic]
+    return found
+
+
+def _event_findings(
+    reader: AnyReader, bag_map: BagMap, bag: str, events: list[Connection]
+) -> list[Diagnostic]:
+    """An event topic the map needs but the bag lacks, or one of the wrong message type."""
+    found: list[Diagnostic] = []
     wants_events = any(s.kind == "event" for s in [*bag_map.actions, bag_map.episode_start])
     if wants_events and not events:
         first = next(s for s in [*bag_map.actions, bag_map.episode_start] if s.kind == "event")
@@ -264,6 +266,25 @@ def _topics(
                     "publish events as std_msgs/msg/String with a JSON object (docs/ros.md)",
                 )
             )
+    return found
+
+
+def _topics(
+    reader: AnyReader, bag_map: BagMap, bag: str
+) -> tuple[list[Connection], dict[str, str]]:
+    """The connections to read and the server of each status topic; refuses what does not fit.
+
+    A topic may have several connections (ROS 1: one per publisher); all are read.
+    """
+    statuses: dict[str, list[Connection]] = {}
+    for c in reader.connections:
+        if c.msgtype in _STATUS_SUFFIX:
+            statuses.setdefault(_server_of(c), []).append(c)
+    mapped = {s.name for s in [*bag_map.actions, bag_map.episode_start] if s.kind == "server"}
+    ignored = {s.name for s in bag_map.ignored if s.kind == "server"}
+    events = [c for c in reader.connections if c.topic == bag_map.event_topic]
+    found = _server_findings(bag_map, bag, statuses, mapped, ignored)
+    found += _event_findings(reader, bag_map, bag, events)
     if found:
         raise BagError(found)
     wanted = [c for n in sorted(mapped) for c in statuses[n]]

@@ -110,6 +110,29 @@ def _default_action(spec: SpecModel, plan_id: str, kind: str, given: str | None)
 def resolve_plan(spec: SpecModel, plan_id: str) -> ResolvedPlan:
     """Fill defaults and check who executes each lane; raise located StructureError."""
     plan = spec.task_plans[plan_id]
+    _check_plan_shape(plan_id, plan)
+    agent_ids = _agent_ids(spec, plan_id, plan)
+    lanes = _lanes(plan_id, plan, agent_ids)
+    executors: dict[str, Executor] = {}
+    for lane in lanes:
+        executors[lane] = _executor(
+            spec, plan_id, plan, agent_ids, lane, single_sequence=plan.sequence is not None
+        )
+    for lane, sequence in lanes.items():
+        _check_lane(spec, plan_id, plan, lane, sequence)
+    base = PlanStructure(
+        tuple((k, tuple(v)) for k, v in lanes.items()), tuple(tuple(g) for g in plan.coordination)
+    )
+    _check_coordination(plan_id, base)
+    setup, trouble = _setup_and_troubleshooting(spec, plan_id, plan)
+    _check_strategy_names(spec, plan_id, plan)
+    return ResolvedPlan(
+        plan_id, plan, base, executors, setup, trouble, tuple(plan.factors), tuple(plan.apply)
+    )
+
+
+def _check_plan_shape(plan_id: str, plan: TaskPlan) -> None:
+    """A plan names exactly one of agent/agents and exactly one of lanes/sequence."""
     if (plan.agent is None) == (plan.agents is None):
         raise StructureError(
             _plan_path(plan_id),
@@ -124,6 +147,10 @@ def resolve_plan(spec: SpecModel, plan_id: str) -> ResolvedPlan:
             "a task plan has either  lanes:  or  sequence:",
             "use  sequence: [...]  for one lane, lanes: {name: [...]} else",
         )
+
+
+def _agent_ids(spec: SpecModel, plan_id: str, plan: TaskPlan) -> list[str]:
+    """The plan's agents, each defined in the spec and listed once."""
     agent_ids = [plan.agent] if plan.agent else list(plan.agents or [])
     for index, agent_id in enumerate(agent_ids):
         if agent_id not in spec.agents:
@@ -143,6 +170,11 @@ def resolve_plan(spec: SpecModel, plan_id: str) -> ResolvedPlan:
             "an agent is listed twice",
             "list each agent once",
         )
+    return agent_ids
+
+
+def _lanes(plan_id: str, plan: TaskPlan, agent_ids: list[str]) -> dict[str, list[str]]:
+    """The plan's lanes by name; a single ``sequence`` is one lane named after its agent."""
     lanes = (
         dict(plan.lanes)
         if plan.lanes is not None
@@ -155,17 +187,11 @@ def resolve_plan(spec: SpecModel, plan_id: str) -> ResolvedPlan:
             "a single sequence needs a single agent",
             "use lanes keyed by agent for several agents",
         )
-    executors: dict[str, Executor] = {}
-    for lane in lanes:
-        executors[lane] = _executor(
-            spec, plan_id, plan, agent_ids, lane, single_sequence=plan.sequence is not None
-        )
-    for lane, sequence in lanes.items():
-        _check_lane(spec, plan_id, plan, lane, sequence)
-    base = PlanStructure(
-        tuple((k, tuple(v)) for k, v in lanes.items()), tuple(tuple(g) for g in plan.coordination)
-    )
-    _check_coordination(plan_id, base)
+    return lanes
+
+
+def _setup_and_troubleshooting(spec: SpecModel, plan_id: str, plan: TaskPlan) -> tuple[str, str]:
+    """The plan's setup and troubleshooting actions (defaults filled), each with a time > 0 s."""
     setup = _default_action(spec, plan_id, "setup", plan.setup)
     trouble = _default_action(spec, plan_id, "troubleshooting", plan.troubleshooting)
     for key, action_id in (("setup", setup), ("troubleshooting", trouble)):
@@ -177,10 +203,7 @@ def resolve_plan(spec: SpecModel, plan_id: str) -> ResolvedPlan:
                 "(its CTMC state leaves at rate 1/t)",
                 "give it its measured mean time",
             )
-    _check_strategy_names(spec, plan_id, plan)
-    return ResolvedPlan(
-        plan_id, plan, base, executors, setup, trouble, tuple(plan.factors), tuple(plan.apply)
-    )
+    return setup, trouble
 
 
 def _check_lane(

@@ -210,7 +210,19 @@ def render_markdown(evaluation: Evaluation) -> str:
     lines += [f"Spec: `{evaluation.spec.file}`", ""]
     verdict = evaluation_verdict(evaluation)
     lines += verdict_markdown(verdict) if verdict is not None else []
-    lines += [
+    lines += _ranking_markdown(evaluation)
+    lines += _dominance_markdown(evaluation)
+    lines += _graphs_markdown(evaluation)
+    lines += ["## Variants", ""]
+    for plan in evaluation.plans:
+        for v in variant_results(plan):
+            lines += _variant_markdown(v, currency)
+    return "\n".join(lines)
+
+
+def _ranking_markdown(evaluation: Evaluation) -> list[str]:
+    """The sweep summary per task plan and the ranking of the variants shown."""
+    lines = [
         "## Sweep summary",
         "",
         "| task plan | variants | shown | best APR (1/s) | best variant | worst APR (1/s) "
@@ -227,8 +239,13 @@ def render_markdown(evaluation: Evaluation) -> str:
         "|" + "|".join("---" if c in ("task plan", "variant") else "---:" for c in head) + "|"
     ]
     lines += ["| " + " | ".join(row) + " |" for row in rows]
+    return lines
+
+
+def _dominance_markdown(evaluation: Evaluation) -> list[str]:
+    """Each configuration's best variant and the leader's APR over its APR."""
     dom = dominance(evaluation)
-    lines += ["", "## Dominance of configurations", ""]
+    lines = ["", "## Dominance of configurations", ""]
     if dom.rank_by != "apr":
         lines += [f"Each configuration's best variant by {RANK_WORDS[dom.rank_by]}.", ""]
     lines += [
@@ -240,7 +257,12 @@ def render_markdown(evaluation: Evaluation) -> str:
         lines.append(
             f"| {plan_id} | {best.apr:.6g} | {on} | {_fmt(dom.ratio_to_best[plan_id], 4)} |"
         )
-    lines += ["", "## Task-plan graphs", ""]
+    return lines
+
+
+def _graphs_markdown(evaluation: Evaluation) -> list[str]:
+    """A Mermaid graph of each task plan's reduced DAG (its first structure)."""
+    lines = ["", "## Task-plan graphs", ""]
     for plan in evaluation.plans:
         group = plan.groups[0]
         label = plan.plan_id + (
@@ -250,40 +272,40 @@ def render_markdown(evaluation: Evaluation) -> str:
             f"### {label}",
             "",
             "```mermaid",
-            plan_mermaid(model, group.reduction).rstrip(),
+            plan_mermaid(evaluation.spec.model, group.reduction).rstrip(),
             "```",
             "",
         ]
-    lines += ["## Variants", ""]
-    for plan in evaluation.plans:
-        for v in variant_results(plan):
-            lines += [
-                f"### {v.label}",
-                "",
-                f"Pattern `{v.pattern}`; systems: "
-                + ", ".join(f"{a} {s}" for a, s in v.systems.items())
-                + f". APR = {v.apr:.6g} 1/s ({v.apr_per_hour:.4g} per hour).",
-                "",
-                "| sub-plan | actions | t (s) | r |",
-                "|---|---|---:|---:|",
-            ]
-            for s in v.subplans:
-                lines.append(
-                    f"| {s.id} | {', '.join(s.actions)} | {s.time:.6g} | {s.success:.6g} |"
-                )
-            lines += _markdown_chain(v)
-            if v.economics:
-                e = v.economics
-                lines += [
-                    "",
-                    f"Cash flow {e['cash_flow_per_second']:.6g} {currency}/s; "
-                    f"present value {e['present_value']:.6g} {currency}; "
-                    f"NPV after investment {e['net_present_value']:.6g} {currency}; "
-                    f"discounted payback {_fmt(e['discounted_payback_periods'], 4)} "
-                    f"periods; cost per part {_fmt(e['cost_per_part'], 5)} {currency}.",
-                ]
-            lines.append("")
-    return "\n".join(lines)
+    return lines
+
+
+def _variant_markdown(v: VariantResult, currency: str) -> list[str]:
+    """One variant: pattern, systems, APR, its sub-plans, its chain and its money."""
+    lines = [
+        f"### {v.label}",
+        "",
+        f"Pattern `{v.pattern}`; systems: "
+        + ", ".join(f"{a} {s}" for a, s in v.systems.items())
+        + f". APR = {v.apr:.6g} 1/s ({v.apr_per_hour:.4g} per hour).",
+        "",
+        "| sub-plan | actions | t (s) | r |",
+        "|---|---|---:|---:|",
+    ]
+    for s in v.subplans:
+        lines.append(f"| {s.id} | {', '.join(s.actions)} | {s.time:.6g} | {s.success:.6g} |")
+    lines += _markdown_chain(v)
+    if v.economics:
+        e = v.economics
+        lines += [
+            "",
+            f"Cash flow {e['cash_flow_per_second']:.6g} {currency}/s; "
+            f"present value {e['present_value']:.6g} {currency}; "
+            f"NPV after investment {e['net_present_value']:.6g} {currency}; "
+            f"discounted payback {_fmt(e['discounted_payback_periods'], 4)} "
+            f"periods; cost per part {_fmt(e['cost_per_part'], 5)} {currency}.",
+        ]
+    lines.append("")
+    return lines
 
 
 def _apr_line(v: VariantResult, currency: str) -> str:

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import re
 
-from collabassess.diagnostics import Diagnostic
+from collabassess.diagnostics import Diagnostic, KeyPath
 from collabassess.taskspec.models import (
     MAX_CV,
     MIN_CV,
     ChangeEffect,
+    Effect,
     InsertEffect,
     RemoveEffect,
     ReplaceEffect,
@@ -140,66 +141,15 @@ def _action_findings(spec: Spec) -> list[Diagnostic]:
 
 
 def _strategy_findings(spec: Spec) -> list[Diagnostic]:
+    """Per strategy effect: a change that changes nothing or conflicts, and undefined actions."""
     out = []
     model = spec.model
     for name, strategy in model.strategies.items():
         for index, effect in enumerate(strategy.effects):
             path = ("strategies", name, "effects", index)
-            targets: list[tuple[str, str]] = []
             if isinstance(effect, ChangeEffect):
-                targets.append(("change", effect.change))
-                if all(
-                    v is None
-                    for v in (
-                        effect.time,
-                        effect.time_delta,
-                        effect.time_scale,
-                        effect.success,
-                        effect.failure_scale,
-                    )
-                ):
-                    out.append(
-                        spec.diagnostic(
-                            path,
-                            "effect-empty",
-                            f"this change of {effect.change!r} changes nothing",
-                            "add time, time_delta, time_scale, success or failure_scale",
-                        )
-                    )
-                if effect.time is not None and (
-                    effect.time_delta is not None or effect.time_scale is not None
-                ):
-                    out.append(
-                        spec.diagnostic(
-                            path,
-                            "effect-conflict",
-                            "time sets the time; time_delta and time_scale "
-                            "adjust it: use one or the other",
-                            "keep either time, or time_scale/time_delta",
-                        )
-                    )
-                target = model.actions.get(effect.change)
-                if (
-                    target is not None
-                    and effect.success is not None
-                    and effect.success < 1
-                    and not target.detection
-                ):
-                    out.append(
-                        spec.diagnostic(
-                            (*path, "success"),
-                            "success-not-detection",
-                            f"{effect.change!r} is not a detection action; its success stays 1",
-                            "make it a detection action, or drop success from this effect",
-                        )
-                    )
-            elif isinstance(effect, InsertEffect):
-                targets += [("insert", effect.insert), ("after", effect.after)]
-            elif isinstance(effect, RemoveEffect):
-                targets.append(("remove", effect.remove))
-            elif isinstance(effect, ReplaceEffect):
-                targets += [("replace", effect.replace), ("with", effect.with_)]
-            for key, action_id in targets:
+                out += _change_findings(spec, path, effect)
+            for key, action_id in _effect_targets(effect):
                 if action_id not in model.actions:
                     out.append(
                         spec.diagnostic(
@@ -209,6 +159,67 @@ def _strategy_findings(spec: Spec) -> list[Diagnostic]:
                             "define it under actions",
                         )
                     )
+    return out
+
+
+def _effect_targets(effect: Effect) -> list[tuple[str, str]]:
+    """The (key, action id) pairs an effect refers to."""
+    if isinstance(effect, ChangeEffect):
+        return [("change", effect.change)]
+    if isinstance(effect, InsertEffect):
+        return [("insert", effect.insert), ("after", effect.after)]
+    if isinstance(effect, RemoveEffect):
+        return [("remove", effect.remove)]
+    if isinstance(effect, ReplaceEffect):
+        return [("replace", effect.replace), ("with", effect.with_)]
+    return []
+
+
+def _change_findings(spec: Spec, path: KeyPath, effect: ChangeEffect) -> list[Diagnostic]:
+    """Empty changes, a time both set and adjusted, a success < 1 on a non-detection action."""
+    out: list[Diagnostic] = []
+    if all(
+        v is None
+        for v in (
+            effect.time,
+            effect.time_delta,
+            effect.time_scale,
+            effect.success,
+            effect.failure_scale,
+        )
+    ):
+        out.append(
+            spec.diagnostic(
+                path,
+                "effect-empty",
+                f"this change of {effect.change!r} changes nothing",
+                "add time, time_delta, time_scale, success or failure_scale",
+            )
+        )
+    if effect.time is not None and (effect.time_delta is not None or effect.time_scale is not None):
+        out.append(
+            spec.diagnostic(
+                path,
+                "effect-conflict",
+                "time sets the time; time_delta and time_scale adjust it: use one or the other",
+                "keep either time, or time_scale/time_delta",
+            )
+        )
+    target = spec.model.actions.get(effect.change)
+    if (
+        target is not None
+        and effect.success is not None
+        and effect.success < 1
+        and not target.detection
+    ):
+        out.append(
+            spec.diagnostic(
+                (*path, "success"),
+                "success-not-detection",
+                f"{effect.change!r} is not a detection action; its success stays 1",
+                "make it a detection action, or drop success from this effect",
+            )
+        )
     return out
 
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -28,6 +28,7 @@ from collabassess.markov.montecarlo import ratio_interval
 from collabassess.parallel import LocalRunner, Runner
 from collabassess.report.serialize import anova_dict, ttest_dict, whatif_dict
 from collabassess.resources import bundled_display_name, bundled_spec_path
+from collabassess.results import ExperimentResult
 from collabassess.simulate.episodes import EpisodeRow, rows_to_csv
 from collabassess.taskspec.spec import Spec
 
@@ -128,7 +129,41 @@ def assess_pih(
         progress=progress,
     )
     assert study.measured is not None
-    by_name = {e.experiment: e for e in study.measured.experiments}
+    experiments, monte_carlo = _experiment_rows(study.measured.experiments)
+    anova = {
+        key.split("-")[1]: anova_dict(value)
+        for key, value in study.anova.items()
+        if key.startswith("RD-")
+    }
+    results = {
+        "simulated": True,
+        "seed": seed,
+        "replicates": replicates,
+        "experiments": experiments,
+        "anova": anova,
+        "ttests": {k: ttest_dict(v) for k, v in study.ttests.items()},
+        "whatif": whatif_dict(next(iter(study.whatifs.values()))),
+        "dominance": _dominance(experiments),
+        "monte_carlo": monte_carlo,
+        "conclusions": conclusions(experiments),
+        "probabilities": conclusion_probabilities(
+            experiments,
+            {e.experiment: e.apr_draws for e in study.measured.experiments},
+            [e.name for e in table_4_1()],
+        ),
+    }
+    return study, PihOutcome(results, preamble(results), runs_csv)
+
+
+def _experiment_rows(
+    measured_experiments: Sequence[ExperimentResult],
+) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """Per experiment of Table 4.1: its measured row, and its CTMC APR against the throughput.
+
+    ``agrees`` says whether the CTMC APR lies inside the 95 % interval of the simulated
+    throughput (good products per second of simulated time).
+    """
+    by_name = {e.experiment: e for e in measured_experiments}
     experiments: list[dict[str, Any]] = []
     monte_carlo: list[dict[str, Any]] = []
     for exp in table_4_1():
@@ -159,7 +194,12 @@ def assess_pih(
                 "agrees": bool(low <= measured.apr <= high),
             }
         )
-    dominance = {}
+    return experiments, monte_carlo
+
+
+def _dominance(experiments: list[dict[str, Any]]) -> dict[str, float]:
+    """Per task, RD's best APR over RS's best (above 1: RD dominates)."""
+    dominance: dict[str, float] = {}
     for task in ("T1", "T2"):
         best = {
             c: max(
@@ -170,29 +210,7 @@ def assess_pih(
             for c in ("RD", "RS")
         }
         dominance[task] = best["RD"] / best["RS"]
-    anova = {
-        key.split("-")[1]: anova_dict(value)
-        for key, value in study.anova.items()
-        if key.startswith("RD-")
-    }
-    results = {
-        "simulated": True,
-        "seed": seed,
-        "replicates": replicates,
-        "experiments": experiments,
-        "anova": anova,
-        "ttests": {k: ttest_dict(v) for k, v in study.ttests.items()},
-        "whatif": whatif_dict(next(iter(study.whatifs.values()))),
-        "dominance": dominance,
-        "monte_carlo": monte_carlo,
-        "conclusions": conclusions(experiments),
-        "probabilities": conclusion_probabilities(
-            experiments,
-            {e.experiment: e.apr_draws for e in study.measured.experiments},
-            [e.name for e in table_4_1()],
-        ),
-    }
-    return study, PihOutcome(results, preamble(results), runs_csv)
+    return dominance
 
 
 def conclusions(experiments: list[dict[str, Any]]) -> dict[str, Any]:
@@ -253,6 +271,7 @@ def conclusion_probabilities(
 
 
 def preamble(results: dict[str, Any]) -> str:
+    """The study's Markdown page: simulated against published values, conclusions, Monte Carlo."""
     lines = [
         "# Simulated peg-in-hole study (thesis chapter 4)",
         "",
@@ -271,7 +290,16 @@ def preamble(results: dict[str, Any]) -> str:
         "APR (1/s) | thesis | diff |",
         "|---:|---|---|---|---|---:|---:|---:|---|---:|---:|---:|",
     ]
-    for e in results["experiments"]:
+    lines += _published_rows(results["experiments"])
+    lines += _conclusion_lines(results)
+    lines += _monte_carlo_lines(results["monte_carlo"])
+    return "\n".join(lines) + "\n\n"
+
+
+def _published_rows(experiments: list[dict[str, Any]]) -> list[str]:
+    """Table rows of each simulated experiment beside the thesis's (Tables 4.2 and 4.3)."""
+    lines = []
+    for e in experiments:
         total, success, apr = PUBLISHED[e["id"]]
         lo, hi = wilson_interval(success / 100 * PUBLISHED_REPLICATES, PUBLISHED_REPLICATES)
         mark = "" if lo <= e["success"] <= hi else " ⚠"
@@ -286,10 +314,14 @@ def preamble(results: dict[str, Any]) -> str:
         "⚠ marks a simulated Πr outside the 95 % Wilson interval of the thesis's "
         f"{PUBLISHED_REPLICATES}-replicate value.",
     ]
+    return lines
+
+
+def _conclusion_lines(results: dict[str, Any]) -> list[str]:
+    """The thesis's conclusions as checked on the simulated data, with their bootstrap shares."""
     c = results["conclusions"]
     pr = results["probabilities"]
-    agree = sum(m["agrees"] for m in results["monte_carlo"])
-    lines += [
+    return [
         "",
         "## The thesis's conclusions on the simulated data",
         "",
@@ -310,6 +342,13 @@ def preamble(results: dict[str, Any]) -> str:
         "The shares of the draws come from the bootstrap of every experiment's APR "
         "(2000 resamples of its episodes, success rates and mean times recomputed): how "
         "often the conclusion holds when the finite trials are taken into account.",
+    ]
+
+
+def _monte_carlo_lines(monte_carlo: list[dict[str, Any]]) -> list[str]:
+    """How often the CTMC APR lies inside the simulated throughput's interval, and the table."""
+    agree = sum(m["agrees"] for m in monte_carlo)
+    lines = [
         "",
         "## Monte Carlo vs CTMC",
         "",
@@ -321,12 +360,12 @@ def preamble(results: dict[str, Any]) -> str:
         "| # | APR (CTMC) | throughput (MC) | 95 % CI | agrees |",
         "|---:|---:|---:|---|---|",
     ]
-    for m in results["monte_carlo"]:
+    for m in monte_carlo:
         lines.append(
             f"| {m['id']} | {m['apr_ctmc']:.5f} | {m['apr_mc']:.5f} | "
             f"[{m['ci_low']:.5f}, {m['ci_high']:.5f}] | {'yes' if m['agrees'] else 'no ⚠'} |"
         )
-    return "\n".join(lines) + "\n\n"
+    return lines
 
 
 def _onoff(value: bool) -> str:
