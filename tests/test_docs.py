@@ -6,9 +6,6 @@ import doctest
 import os
 from pathlib import Path
 
-import collabassess.api
-import collabassess.levels
-import collabassess.stats
 from tests.conftest import ROOT
 
 
@@ -24,11 +21,6 @@ def test_api_docs_examples_run() -> None:
     finally:
         os.chdir(cwd)
     assert result.attempted > 10 and result.failed == 0
-
-
-def test_api_docstrings_run() -> None:
-    result = doctest.testmod(collabassess.api)
-    assert result.attempted > 0 and result.failed == 0
 
 
 def _words(text: str) -> list[str]:

@@ -9,7 +9,6 @@ experiment CSV of the same runs by hand.  ``ingest`` must give that CSV, and
 
 from __future__ import annotations
 
-import doctest
 import functools
 import json
 import sys
@@ -29,8 +28,6 @@ from rosbags.rosbag2 import StoragePlugin
 from rosbags.rosbag2 import Writer as Ros2Writer
 from rosbags.typesys import Stores, get_typestore
 
-import collabassess.data.bagmap
-import collabassess.data.rosbag
 from collabassess.engine.check import load_spec
 from collabassess.simulate.episodes import simulate_episodes
 from collabassess.taskspec.spec import Spec
@@ -585,12 +582,6 @@ def test_without_rosbags_the_message_names_the_extra(
     monkeypatch.setitem(sys.modules, "rosbags.highlevel", None)
     with pytest.raises(BagError, match=r"rosbags-missing.*\n.*\[ros\]"):
         read_bag(bag, bag_map)
-
-
-def test_docstring_examples_run() -> None:
-    for module in (collabassess.data.bagmap, collabassess.data.rosbag):
-        result = doctest.testmod(module)
-        assert result.attempted > 0 and result.failed == 0
 
 
 def test_rosbags_is_imported_only_when_a_bag_is_read() -> None:

@@ -415,17 +415,6 @@ def test_the_worked_example_by_action_and_its_npv() -> None:
     assert by_key[("b1", "time")].d_npv == pytest.approx(-14400 * 0.8 / 49, rel=1e-12)
 
 
-def test_the_modules_examples_run() -> None:
-    import doctest
-
-    import collabassess.engine.sensitivity
-    import collabassess.markov.sensitivity
-
-    for module in (collabassess.markov.sensitivity, collabassess.engine.sensitivity):
-        result = doctest.testmod(module)
-        assert result.attempted > 0 and result.failed == 0, module
-
-
 def test_evaluate_sensitivity_outputs(tmp_path) -> None:
     import json
 

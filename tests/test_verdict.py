@@ -396,17 +396,6 @@ def test_the_text_verdict_cuts_each_kind_of_finding_short() -> None:
     assert "      and 1 more detection-absorbed: task_plans.R2.lanes.left[5]" in lines
 
 
-def test_the_docstring_examples_run() -> None:
-    import doctest
-
-    import collabassess.engine.verdict
-    import collabassess.report.verdict
-
-    for module in (collabassess.engine.verdict, collabassess.report.verdict):
-        result = doctest.testmod(module)
-        assert result.attempted > 0 and result.failed == 0, module.__name__
-
-
 def test_a_spec_with_ranges_says_the_answer_is_at_their_values() -> None:
     from collabassess.engine.inputs import ranged_inputs
     from collabassess.report.verdict import how_sure

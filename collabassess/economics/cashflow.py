@@ -109,8 +109,8 @@ def annuity_factor(interest_rate: float, periods: int) -> float:
 
     Examples
     --------
-    >>> annuity_factor(0.0, 12), round(annuity_factor(0.5, 2), 12)
-    (13.0, 1.888888888889)
+    >>> annuity_factor(0.0, 12), round(annuity_factor(0.5, 2), 12)   # 1 + 1/1.5 + 1/1.5**2
+    (13.0, 2.111111111111)
     """
     return float(_annuities(interest_rate, np.array([periods + 1.0]))[0])
 

@@ -129,6 +129,7 @@ def record(
 
     Examples
     --------
+    >>> from collabassess.results import MonteCarloSummary
     >>> record(MonteCarloSummary)["properties"]["episodes"]
     {'type': 'integer'}
     """
