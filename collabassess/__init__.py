@@ -23,9 +23,11 @@ from collabassess._version import __version__
 from collabassess.diagnostics import Diagnostic, Severity
 from collabassess.exception import (
     AnalysisError,
+    BagError,
     ChainError,
     CollabassessError,
     DataError,
+    ExactUnavailable,
     ExportError,
     InputError,
     LimitError,
@@ -34,6 +36,7 @@ from collabassess.exception import (
     SelectionError,
     SpecInvalid,
     SpecUnusable,
+    StateSpaceTooLarge,
     StructureError,
 )
 
@@ -68,12 +71,14 @@ if TYPE_CHECKING:
 
 __all__ = [
     "AnalysisError",
+    "BagError",
     "ChainError",
     "CollabassessError",
     "DataError",
     "Diagnostic",
     "Evaluation",
     "EvaluationOptions",
+    "ExactUnavailable",
     "ExportError",
     "InputError",
     "LimitError",
@@ -86,6 +91,7 @@ __all__ = [
     "Spec",
     "SpecInvalid",
     "SpecUnusable",
+    "StateSpaceTooLarge",
     "StructureError",
     "SubPlanResult",
     "ValidationOutcome",
