@@ -130,6 +130,7 @@ def record(
 
     Examples
     --------
+    >>> from collabassess.results import MonteCarloSummary
     >>> record(MonteCarloSummary)["properties"]["episodes"]
     {'type': 'integer'}
     """
