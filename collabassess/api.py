@@ -62,7 +62,21 @@ __all__ = [
 
 @dataclass
 class ValidationOutcome:
-    """Every finding of the files checked; ``unusable`` when one could not be read."""
+    """Every finding of the files checked; ``unusable`` when one could not be read.
+
+    Attributes
+    ----------
+    diagnostics : list of Diagnostic
+        The located findings (errors and warnings) of every file, in order.
+    unusable : bool
+        True when a file could not be read as a YAML mapping at all.
+
+    Examples
+    --------
+    >>> outcome = ValidationOutcome()
+    >>> outcome.diagnostics, outcome.unusable
+    ([], False)
+    """
 
     diagnostics: list[Diagnostic] = field(default_factory=list)
     unusable: bool = False
@@ -94,6 +108,24 @@ def spec_files(paths: Sequence[str | Path]) -> list[Path]:
     left out only when its content says it is not a spec: a mapping with none
     of the spec's top-level keys, or a ROS bag's topic map (it has
     ``episode_start``). Files named explicitly are always checked.
+
+    Parameters
+    ----------
+    paths : sequence of str or Path
+        Files and folders, as a user names them.
+
+    Returns
+    -------
+    list of Path
+        The files to check: named files first in the order given, each
+        folder's specs sorted by path.
+
+    Examples
+    --------
+    >>> [p.name for p in spec_files(["specs"])][:3]
+    ['hrc-direct.yaml', 'hrc-indirect.yaml', 'hrc-screwing.yaml']
+    >>> spec_files(["not-there.yaml"])   # named files are kept; checking them reports them
+    [PosixPath('not-there.yaml')]
     """
     out: list[Path] = []
     for given in map(Path, paths):
@@ -112,6 +144,16 @@ def spec_files(paths: Sequence[str | Path]) -> list[Path]:
 
 def validate_files(paths: Sequence[str | Path]) -> ValidationOutcome:
     """Check spec files (and the specs in folders); collect every finding.
+
+    Parameters
+    ----------
+    paths : sequence of str or Path
+        Files and folders, searched as :func:`spec_files` does.
+
+    Returns
+    -------
+    ValidationOutcome
+        Every file's findings; ``unusable`` when a file could not be read.
 
     Examples
     --------
@@ -134,6 +176,16 @@ def validate_files(paths: Sequence[str | Path]) -> ValidationOutcome:
 def load(path: str | Path) -> Spec:
     """Load and fully check a spec file.
 
+    Parameters
+    ----------
+    path : str or Path
+        The spec's YAML file.
+
+    Returns
+    -------
+    Spec
+        The checked spec: its typed model and where each value was written.
+
     Raises
     ------
     SpecUnusable
@@ -144,8 +196,8 @@ def load(path: str | Path) -> Spec:
     Examples
     --------
     >>> spec = load("specs/rrc-internal.yaml")
-    >>> list(spec.model.task_plans)
-    ['R2']
+    >>> list(spec.model.task_plans), spec.model.actions["A3"].success
+    (['R2'], 0.97)
     """
     return load_spec(path)
 
@@ -153,8 +205,28 @@ def load(path: str | Path) -> Spec:
 def from_dict(data: Mapping[str, Any], name: str = "<python>") -> Spec:
     """Build and fully check a spec from plain Python data (the YAML's structure).
 
+    Parameters
+    ----------
+    data : mapping
+        The spec as YAML would load it.
+    name : str, default "<python>"
+        The name findings are located in (where a file name would be).
+
+    Returns
+    -------
+    Spec
+        The checked spec.
+
+    Raises
+    ------
+    SpecInvalid
+        The data has findings, located by key path.
+
     Examples
     --------
+    Sub-plans {pick} (2 s, r = 0.9) and {place} (1 s); an attempt lasts
+    E = 2 + 0.9 * 1 + 0.1 * (5 + 1) = 3.5 s, so APR = 0.9 / 3.5 = 0.257143 1/s:
+
     >>> spec = from_dict({
     ...     "version": 1, "task": {"name": "demo"},
     ...     "agents": {"R": {"type": "robot", "manipulators": ["arm"]}},
@@ -170,7 +242,35 @@ def from_dict(data: Mapping[str, Any], name: str = "<python>") -> Spec:
 
 
 def from_model(model: SpecModel, name: str = "<python>") -> Spec:
-    """Build and check a spec from the typed models (:mod:`collabassess.taskspec.models`)."""
+    """Build and check a spec from the typed models (:mod:`collabassess.taskspec.models`).
+
+    Parameters
+    ----------
+    model : SpecModel
+        The spec as pydantic models.
+    name : str, default "<python>"
+        The name findings are located in.
+
+    Returns
+    -------
+    Spec
+        The checked spec, as :func:`from_dict` builds it from the model's data.
+
+    Examples
+    --------
+    One sub-plan of 2 s that always succeeds: APR = 1 / 2 1/s.
+
+    >>> from collabassess.taskspec.models import Action, Agent, SpecModel, Task, TaskPlan
+    >>> model = SpecModel(
+    ...     version=1, task=Task(name="one"),
+    ...     agents={"R": Agent(type="robot", manipulators=["arm"])},
+    ...     actions={"setup": Action(kind="setup", time=1.0),
+    ...              "fix": Action(kind="troubleshooting", time=5.0),
+    ...              "move": Action(time=2.0)},
+    ...     task_plans={"P": TaskPlan(agent="R", sequence=["move"])})
+    >>> variant_results(evaluate(from_model(model)))[0].apr
+    0.5
+    """
     return from_dict(model.model_dump(by_alias=True, exclude_none=True), name)
 
 
@@ -184,17 +284,42 @@ def evaluate(
     variant: Mapping[str, bool] | None = None,
     options: EvaluationOptions | None = None,
 ) -> Evaluation:
-    """Evaluate a spec (or the spec at a path): every task plan and 2^k strategy variant.
+    r"""Evaluate a spec (or the spec at a path): every task plan and 2^k strategy variant.
 
-    ``variant`` keeps only the variants that match it (e.g. ``{"SA": True}``);
-    ``options`` picks the semantics, cv override, state limit and Monte Carlo
-    (:class:`~collabassess.engine.concurrent.EvaluationOptions`).
+    Each variant's plan is reduced to equivalent sub-plans (tau_j, r_j) and
+    its chain solved; under the thesis semantics
+    :math:`APR = R / E`, :math:`E = \sum_j P_j \tau_j + (1 - P_m)(t_R + t_0)`
+    (docs/model.md).
+
+    Parameters
+    ----------
+    spec : Spec, str or Path
+        A checked spec, or the path of one.
+    task_plans : list of str or None
+        The task plans to evaluate (None: all).
+    variant : mapping of str to bool or None
+        Keep only the variants that match it (e.g. ``{"SA": True}``).
+    options : EvaluationOptions or None
+        Semantics, cv override, state limit and Monte Carlo
+        (:class:`~collabassess.engine.concurrent.EvaluationOptions`).
+
+    Returns
+    -------
+    Evaluation
+        Per plan, the variants' APRs (1/s), chains and economics.
 
     Examples
     --------
+    The pin-in-hole plan RD-T1 with SA and SB on (SC on, then off); the
+    closed form on the selected variant's sub-plans agrees:
+
+    >>> from collabassess.markov.chain import apr_closed_form
     >>> evaluation = evaluate("specs/pih.yaml", ["RD-T1"], {"SA": True, "SB": True})
     >>> [round(float(a), 4) for a in evaluation.plans[0].apr]
     [0.0313, 0.0417]
+    >>> c = select("specs/pih.yaml", "RD-T1", "SA=on,SB=on,SC=on")
+    >>> round(float(apr_closed_form(c.tau, c.r, c.setup_time, c.troubleshooting_time)), 4)
+    0.0313
     """
     return evaluate_spec(_spec(spec), task_plans, variant, options)
 
@@ -217,6 +342,29 @@ def input_draws(
     P(best) (by NPV with ``rank_by="npv"``, else APR) and P(A better than B)
     for the two most often best.  See
     :func:`collabassess.engine.inputs.input_uncertainty`.
+
+    Parameters
+    ----------
+    spec : Spec, str or Path
+        A checked spec, or the path of one.
+    draws : int, default 1000
+        How many input draws.
+    seed : int, default 2026
+        Seed of the numpy Generator the draws come from.
+    level : float
+        The percentile interval's coverage (default 0.95).
+    task_plans : list of str or None
+        The task plans to evaluate (None: all).
+    variant : mapping of str to bool or None
+        Keep only the variants that match it.
+    rank_by : {"apr", "npv"}, default "apr"
+        What "best" means.
+
+    Returns
+    -------
+    InputUncertainty
+        Per variant the medians, intervals and P(best); ``better`` compares the
+        two most often best.
 
     Examples
     --------
@@ -255,11 +403,37 @@ def sweep(
     a cluster with identical results.  To write every variant, see
     :func:`collabassess.report.streamed.stream_sweep`.
 
+    Parameters
+    ----------
+    spec : Spec, str or Path
+        A checked spec, or the path of one.
+    task_plans : list of str or None
+        The task plans to sweep (None: all).
+    variant : mapping of str to bool or None
+        Keep only the variants that match it.
+    options : EvaluationOptions or None
+        As :func:`evaluate` takes them.
+    top : int, default 20
+        How many best variants each plan keeps.
+    scheduler : str or None
+        A Dask scheduler address (None: this process).
+
+    Returns
+    -------
+    Evaluation
+        The kept variants per plan, and ``summaries`` of all of them.
+
     Examples
     --------
+    The two best of RD-T1's eight variants are those :func:`evaluate` ranks
+    highest:
+
     >>> result = sweep("specs/pih.yaml", ["RD-T1"], top=2)
     >>> [round(float(a), 4) for a in result.plans[0].apr]
     [0.0417, 0.0422]
+    >>> every = sorted(float(a) for a in evaluate("specs/pih.yaml", ["RD-T1"]).plans[0].apr)
+    >>> [round(a, 4) for a in every[-2:]], round(every[0], 4)
+    ([0.0417, 0.0422], 0.0298)
     >>> result.summaries["RD-T1"].variants, round(result.summaries["RD-T1"].worst.apr, 4)
     (8, 0.0298)
     """
@@ -281,15 +455,30 @@ def sensitivities(
     *,
     rank_by: str | None = None,
 ) -> list[VariantSensitivity]:
-    """What to improve: every evaluated variant's exact sensitivities, as ranked levers.
+    r"""What to improve: every evaluated variant's exact sensitivities, as ranked levers.
 
     ``spec`` is a spec (or its path), evaluated with ``task_plans``,
     ``variant`` and ``options`` as :func:`evaluate` does, or an evaluation
-    already made.  Each entry holds the variant's levers, best first
-    (:class:`~collabassess.engine.sensitivity.Lever`: ``action``,
-    ``parameter`` "time" or "success", ``value``, ``d_apr``, ``elasticity``,
-    ``gain``, ``d_npv``, ``npv_gain``) and how they were found.  ``rank_by``
-    "apr" ranks by the APR gain, "npv" (or any money key) by the NPV gain.
+    already made.  The derivatives are exact (forward mode through
+    :math:`APR = R / E`, e.g. :math:`\partial APR / \partial \tau_j = -R P_j / E^2`);
+    an elasticity is :math:`x \, \partial APR / \partial x / APR`.
+
+    Parameters
+    ----------
+    spec : Spec, str, Path or Evaluation
+        A spec, its path, or an evaluation already made.
+    task_plans, variant, options
+        As :func:`evaluate` takes them (ignored for an evaluation).
+    rank_by : str or None
+        "apr" ranks by the APR gain, "npv" (or any money key) by the NPV gain.
+
+    Returns
+    -------
+    list of VariantSensitivity
+        Each evaluated variant's levers, best first
+        (:class:`~collabassess.engine.sensitivity.Lever`: ``action``,
+        ``parameter`` "time" or "success", ``value``, ``d_apr``, ``elasticity``,
+        ``gain``, ``d_npv``, ``npv_gain``).
 
     Examples
     --------
@@ -309,11 +498,28 @@ def sensitivities(
 def variant_results(evaluation: Evaluation) -> list[VariantResult]:
     """Every variant of every plan as a typed result (chain, pi, APR, economics).
 
+    Parameters
+    ----------
+    evaluation : Evaluation
+        What :func:`evaluate` returned.
+
+    Returns
+    -------
+    list of VariantResult
+        Plan by plan, variant by variant.
+
     Examples
     --------
+    The thesis Figure 3.4 robot: SP1 lasts 1 + 0.8 + max(2 + 1.5, 3) = 5.3 s
+    (r = 0.97 * 0.95 = 0.9215), SP2 max(1.1 + 1.3, 0.7 + 1.4) + 0.9 = 3.3 s, so
+    APR = 0.9215 / (5.3 + 0.9215 * 3.3 + 0.0785 * 7) = 0.103651 1/s, which the
+    explicit stationary solve repeats as pi_2 r_2 / tau_2:
+
     >>> first = variant_results(evaluate("specs/rrc-internal.yaml"))[0]
     >>> first.states, round(first.apr, 6)
     (['S0', 'S1', 'S2', 'S3'], 0.103651)
+    >>> round(first.stationary[2] / first.subplans[1].time, 6)
+    0.103651
     """
     return list(evaluation_results(evaluation))
 
@@ -325,11 +531,35 @@ def select(
 ) -> SelectedVariant:
     """One variant of one task plan, with its chain parameters; factors not named are off.
 
+    Parameters
+    ----------
+    spec : Spec, str or Path
+        A checked spec, or the path of one.
+    task_plan : str or None
+        The task plan (None when the spec has only one).
+    variant : str, mapping of str to bool, or None
+        The variant, e.g. ``"SA=on,SB=off"`` or ``{"SA": True}``.
+
+    Returns
+    -------
+    SelectedVariant
+        The variant, its equivalent sub-plans (``tau``, ``r``), setup and
+        troubleshooting times.
+
+    Raises
+    ------
+    SelectionError
+        An unknown task plan or factor, or a variant text that cannot be read.
+
     Examples
     --------
+    >>> from collabassess.markov.chain import apr_closed_form, stationary_explicit
     >>> chosen = select("specs/pih.yaml", "RS-T1", "SB=on")
     >>> chosen.variant, len(chosen.tau)
     ({'SB': True, 'SC': False}, 5)
+    >>> round(float(apr_closed_form(chosen.tau, chosen.r, chosen.setup_time,
+    ...                             chosen.troubleshooting_time)), 6)
+    0.030713
     """
     return select_variant(_spec(spec), task_plan, variant)
 
@@ -344,16 +574,48 @@ def whatif_for_spec(
     max_delta: float | None = None,
     options: EvaluationOptions | None = None,
 ) -> WhatIf:
-    """The new-strategy estimate on one variant of a task plan (unnamed factors are off).
+    r"""The new-strategy estimate on one variant of a task plan (unnamed factors are off).
 
-    ``subplan_index`` counts from 0 (SP1 is 0).  Under the concurrent semantics
-    (``options``) the extra time goes to the action that closes the sub-plan.
+    ``subplan_index`` counts from 0 (SP1 is 0).  Under the thesis semantics
+    this is :func:`collabassess.analysis.whatif.whatif`: the break-even
+    :math:`\Delta t^* = (R_{new} / APR_{base} - E_{0,new}) / P_j`.  Under the
+    concurrent semantics (``options``) the extra time goes to the action that
+    closes the sub-plan.
+
+    Parameters
+    ----------
+    spec : Spec, str or Path
+        A checked spec, or the path of one.
+    task_plan : str
+        The task plan.
+    subplan_index : int
+        The sub-plan that changes, from 0.
+    variant : str, mapping of str to bool, or None
+        The variant (factors not named are off).
+    success : float or None
+        The sub-plan's new success rate (None: unchanged).
+    max_delta : float or None
+        The end of the curve's dt axis.
+    options : EvaluationOptions or None
+        The semantics (thesis unless it says concurrent).
+
+    Returns
+    -------
+    WhatIf
+        Base APR, the APR at dt = 0, the break-even dt and the curve.
 
     Examples
     --------
+    SP3 of RD-T1 (6.79 s, r = 0.9) made perfect can take 2.854 s longer before
+    the APR falls back to the base; the closed form at that time agrees:
+
+    >>> from collabassess.markov.chain import apr_closed_form
     >>> w = whatif_for_spec("specs/pih.yaml", "RD-T1", 2, success=1.0)
     >>> round(w.breakeven_delta_t, 3)
     2.854
+    >>> round(float(apr_closed_form([3.1, 10.25, 6.79 + w.breakeven_delta_t, 1.8],
+    ...                             [0.995, 1, 1, 1], 0.5, 5.0)), 8) == round(w.apr_base, 8)
+    True
     """
     chosen = select_variant(_spec(spec), task_plan, variant)
     if options is not None and options.semantics == "concurrent":
@@ -386,8 +648,33 @@ def whatif_strategy(
 
     Gives APR and NPV both ways and the exact break-evens: the largest
     investment and the largest running cost per second at which NPV with the
-    strategy is still at least NPV without it.  With ``action`` (and a new
-    ``time`` or ``success``) both sides use the spec with that action changed.
+    strategy is still at least NPV without it.  NPV is linear in the
+    investment, so the investment break-even is the strategy's investment plus
+    the NPV it gains.  With ``action`` (and a new ``time`` or ``success``) both
+    sides use the spec with that action changed.
+
+    Parameters
+    ----------
+    spec : Spec, str or Path
+        A checked spec with economics, or the path of one.
+    task_plan : str
+        The task plan.
+    strategy : str
+        The strategy (factor) switched off and on.
+    variant : mapping of str to bool or None
+        The other factors (not named: off).
+    options : EvaluationOptions or None
+        As :func:`evaluate` takes them.
+    action : str or None
+        An action changed on both sides.
+    time, success : float or None
+        The action's new base time (s) or success rate.
+
+    Returns
+    -------
+    StrategyWhatIf
+        ``off`` and ``on`` figures and the break-even investment and running
+        cost.
 
     Examples
     --------
@@ -420,11 +707,33 @@ def whatif_action(
 ) -> VariantWhatIf:
     """One variant before and after one action's base ``time`` or ``success`` changes.
 
+    Parameters
+    ----------
+    spec : Spec, str or Path
+        A checked spec, or the path of one.
+    task_plan : str
+        The task plan.
+    action : str
+        The action that changes.
+    variant : mapping of str to bool or None
+        The variant (factors not named: off).
+    options : EvaluationOptions or None
+        As :func:`evaluate` takes them.
+    time, success : float or None
+        The action's new base time (s) or success rate.
+
+    Returns
+    -------
+    VariantWhatIf
+        The variant's figures ``before`` and ``after``.
+
     Examples
     --------
+    The after-APR is the APR of the spec evaluated with the new time:
+
     >>> w = whatif_action("specs/kitting.yaml", "kitting", "Inspect", time=3.0)
-    >>> w.after.apr > w.before.apr
-    True
+    >>> round(w.before.apr, 6), round(w.after.apr, 6)
+    (0.063447, 0.067815)
     """
     return action_whatif(
         _spec(spec), task_plan, action, variant, options, time=time, success=success
@@ -442,6 +751,26 @@ def export_variant(
 ) -> str:
     """PRISM model, or DOT / Mermaid of the plan graph or of the CTMC, of one variant.
 
+    Parameters
+    ----------
+    spec : Spec, str or Path
+        A checked spec, or the path of one.
+    target : {"prism", "dot", "mermaid"}
+        The output language.
+    task_plan : str or None
+        The task plan (None when the spec has only one).
+    variant : str, mapping of str to bool, or None
+        The variant (factors not named: off).
+    graph : {"plan", "chain"}, default "plan"
+        For DOT / Mermaid: the task-plan graph or the CTMC.
+    options : EvaluationOptions or None
+        The semantics of the exported chain.
+
+    Returns
+    -------
+    str
+        The model or graph text.
+
     Examples
     --------
     >>> text = export_variant("specs/non-collaboration.yaml", "prism", task_plan="P1")
@@ -457,12 +786,28 @@ def plan_more_trials(
     goal: TrialGoal | None = None,
     **options: Any,
 ) -> TrialPlan:
-    """How many more episodes per experiment until the study's winner is clear.
+    r"""How many more episodes per experiment until the study's winner is clear.
 
     Reads the experiment CSV ``data`` as ``evaluate --data`` does and runs
-    :func:`collabassess.engine.trials.plan_trials` on its experiments;
-    ``options`` are that function's keywords (``assurance``, ``simulations``,
-    ``draws``, ``max_extra``, ``contender_share``, ``seed``).
+    :func:`collabassess.engine.trials.plan_trials` on its experiments.
+
+    Parameters
+    ----------
+    spec : Spec, str or Path
+        The spec the experiments ran.
+    data : str or Path
+        The experiment CSV (experiment, replicate, action, time, success).
+    goal : TrialGoal or None
+        What "clear" means (None: plan_trials's default).
+    **options
+        plan_trials's keywords (``assurance``, ``simulations``, ``draws``,
+        ``max_extra``, ``contender_share``, ``seed``).
+
+    Returns
+    -------
+    TrialPlan
+        The extra episodes needed (0: none), the assurance of each size tried
+        and the contenders.
 
     Raises
     ------
@@ -470,6 +815,35 @@ def plan_more_trials(
         A located finding about the CSV.
     AnalysisError
         Fewer than two experiments, or an option out of range.
+
+    Examples
+    --------
+    An experiment whose check passed 30 times in 30 against one that passed
+    every other time: the first is best in every imagined future already.
+
+    >>> import tempfile, pathlib
+    >>> spec = from_dict({
+    ...     "version": 1, "task": {"name": "one-check"},
+    ...     "agents": {"R": {"type": "robot", "manipulators": ["arm"]}},
+    ...     "actions": {"S": {"kind": "setup", "time": 2.0},
+    ...                 "T": {"kind": "troubleshooting", "time": 8.0},
+    ...                 "A": {"time": 1.0}, "E": {"time": 0.5},
+    ...                 "C": {"time": 0.5, "success": 0.9, "detection": True}},
+    ...     "task_plans": {"P": {"agent": "R", "sequence": ["A", "C", "E"]}}})
+    >>> def episodes(name, outcomes):
+    ...     rows = [f"{name},1,S,2.0,1"]
+    ...     for k, ok in enumerate(outcomes, 1):
+    ...         rows += [f"{name},{k},A,1.0,1", f"{name},{k},C,0.5,{ok}"]
+    ...         rows += [f"{name},{k},E,0.5,1"] if ok else [f"{name},{k},T,8.0,1",
+    ...                                                    f"{name},{k},S,2.0,1"]
+    ...     return rows
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> csv = folder / "runs.csv"
+    >>> _ = csv.write_text("\n".join(["experiment,replicate,action,time,success",
+    ...                               *episodes("good", [1] * 30), *episodes("bad", [1, 0] * 15)]))
+    >>> plan = plan_more_trials(spec, csv, simulations=40)
+    >>> plan.extra, plan.contenders
+    (0, ['good'])
     """
     from collabassess.data.experiments import measure_experiments
 

@@ -22,6 +22,7 @@ numpydoc_docscrape = pytest.importorskip("numpydoc.docscrape")
 
 DOCUMENTED_MODULES = [
     "collabassess.stats",
+    "collabassess.api",
 ]
 
 
@@ -31,8 +32,7 @@ def _public_objects(module: ModuleType) -> list[tuple[str, object]]:
     return [
         (name, obj)
         for name, obj in objects
-        if (inspect.isclass(obj) or inspect.isfunction(obj))
-        and obj.__module__ == module.__name__
+        if (inspect.isclass(obj) or inspect.isfunction(obj)) and obj.__module__ == module.__name__
     ]
 
 
@@ -60,9 +60,7 @@ def test_public_names_have_numpydoc_sections(module_name: str) -> None:
     module = importlib.import_module(module_name)
     public = _public_objects(module)
     assert public, f"{module_name} defines no public function or class"
-    gaps = {
-        name: missing for name, obj in public if (missing := _missing_sections(obj))
-    }
+    gaps = {name: missing for name, obj in public if (missing := _missing_sections(obj))}
     assert not gaps, f"{module_name}: missing numpydoc sections {gaps}"
 
 
