@@ -23,6 +23,7 @@ numpydoc_docscrape = pytest.importorskip("numpydoc.docscrape")
 DOCUMENTED_MODULES = [
     "collabassess.stats",
     "collabassess.api",
+    "collabassess.economics.cashflow",
 ]
 
 
