@@ -24,6 +24,7 @@ DOCUMENTED_MODULES = [
     "collabassess.stats",
     "collabassess.api",
     "collabassess.economics.cashflow",
+    "collabassess.markov.chain",
 ]
 
 

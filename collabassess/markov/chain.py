@@ -54,7 +54,27 @@ EXPLICIT_SOLVE_MAX_STATES = 2_000
 
 @dataclass(frozen=True)
 class ChainParameters:
-    """Information of one chain: sub-plan times tau (s), success rates r, t0 and tR (s)."""
+    """Information of one chain: sub-plan times tau (s), success rates r, t0 and tR (s).
+
+    Build it with :meth:`ChainParameters.of`, which checks the values.
+
+    Attributes
+    ----------
+    tau : ndarray, shape (m,)
+        Equivalent sub-plan times (s, > 0).
+    r : ndarray, shape (m,)
+        Equivalent sub-plan success rates in [0, 1].
+    setup_time : float
+        t0 (s, > 0).
+    troubleshooting_time : float
+        tR (s, > 0).
+
+    Examples
+    --------
+    >>> params = ChainParameters.of([4.0, 1.0], [0.8, 1.0], 1.0, 10.0)
+    >>> params.states
+    ['S0', 'S1', 'S2', 'S3']
+    """
 
     tau: NDArray[np.float64]
     r: NDArray[np.float64]
@@ -80,7 +100,34 @@ class ChainParameters:
 def check_chain(
     tau: NDArray[np.float64], r: NDArray[np.float64], setup_time: float, troubleshooting_time: float
 ) -> None:
-    """Raise :class:`ChainError` naming the first bad parameter."""
+    """Raise :class:`ChainError` naming the first bad parameter.
+
+    Parameters
+    ----------
+    tau, r : ndarray, shape (..., m)
+        Sub-plan times (finite, > 0 s, 1/tau finite) and success rates in [0, 1].
+    setup_time, troubleshooting_time : float
+        t0 and tR (finite, > 0 s).
+
+    Returns
+    -------
+    None
+        When every parameter is usable.
+
+    Raises
+    ------
+    ChainError
+        The first bad parameter, in the order above.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> check_chain(np.array([4.0, 1.0]), np.array([0.8, 1.0]), 1.0, 10.0)
+    >>> check_chain(np.array([4.0, 0.0]), np.array([0.8, 1.0]), 1.0, 10.0)
+    Traceback (most recent call last):
+    ...
+    collabassess.exception.ChainError: every sub-plan time must be finite and > 0 s, got min 0.0
+    """
     if tau.ndim < 1 or tau.shape[-1] < 1:
         raise ChainError(f"expected at least one sub-plan time, got shape {tau.shape}")
     if tau.shape != r.shape:
@@ -132,7 +179,33 @@ def attempt_time(
     setup_time: ArrayLike,
     troubleshooting_time: ArrayLike,
 ) -> NDArray[np.float64]:
-    """E[attempt] = sum_j P_j tau_j + (1 - P_m)(tR + t0), in s; vectorised over leading axes."""
+    r"""The expected length of one attempt, in s; vectorised over leading axes.
+
+    .. math:: E = \sum_j P_j \tau_j + (1 - P_m)(t_R + t_0), \quad P_j = \prod_{i<j} r_i
+
+    :math:`1 - P_m` is summed as :math:`\sum_{k<m} P_k (1 - r_k)` when
+    :math:`P_m` is near 1, so it keeps its relative precision.
+
+    Parameters
+    ----------
+    tau, r : ndarray, shape (..., m)
+        Sub-plan times (s) and success rates.
+    setup_time, troubleshooting_time : float or array_like, shape (...)
+        t0 and tR (s).
+
+    Returns
+    -------
+    ndarray, shape (...)
+        E (s).
+
+    Examples
+    --------
+    The worked example of the model: 4 + 0.8 * 1 + 0.2 * (10 + 1) = 7 s.
+
+    >>> import numpy as np
+    >>> round(float(attempt_time(np.array([4.0, 1.0]), np.array([0.8, 1.0]), 1.0, 10.0)), 12)
+    7.0
+    """
     reach = _reach_probabilities(r)
     failure = _failure_probability(reach, r)
     total: NDArray[np.float64] = np.einsum("...k,...k->...", reach, tau) + failure * (
@@ -144,16 +217,35 @@ def attempt_time(
 def apr_closed_form(
     tau: ArrayLike, r: ArrayLike, setup_time: ArrayLike, troubleshooting_time: ArrayLike
 ) -> NDArray[np.float64]:
-    """Average Product Rate by renewal-reward, APR = R / E[attempt] (products per s).
+    r"""Average Product Rate by renewal-reward, APR = R / E[attempt] (products per s).
+
+    .. math:: APR = \frac{R}{E}, \quad R = P_m r_m, \quad
+              E = \sum_j P_j \tau_j + (1 - P_m)(t_R + t_0)
+
+    with :math:`P_j = \prod_{i<j} r_i`; vectorised over leading axes.
 
     Parameters
     ----------
-    tau : array (..., m)
+    tau : array_like, shape (..., m)
         Equivalent sub-plan times, s (> 0).
-    r : array (..., m)
+    r : array_like, shape (..., m)
         Equivalent sub-plan success rates in [0, 1].
-    setup_time, troubleshooting_time : float or array (...)
+    setup_time, troubleshooting_time : float or array_like, shape (...)
         t0 and tR, s (> 0).
+
+    Returns
+    -------
+    ndarray, shape (...)
+        APR (1/s).
+
+    Examples
+    --------
+    0.8 / 7 and 0.5 / (2 + 0.5 * 2 + 0.5 * 11) = 0.5 / 8.5; the explicit solve
+    of the generator gives the same (see :func:`stationary_explicit`):
+
+    >>> [round(float(a), 6) for a in apr_closed_form([[4.0, 1.0], [2.0, 2.0]],
+    ...                                              [[0.8, 1.0], [0.5, 1.0]], 1.0, 10.0)]
+    [0.114286, 0.058824]
     """
     tau_a = np.asarray(tau, dtype=float)
     r_a = np.asarray(r, dtype=float)
@@ -167,7 +259,31 @@ def apr_closed_form(
 
 
 def stationary_closed_form(params: ChainParameters) -> NDArray[np.float64]:
-    """Stationary distribution (S0, S1..Sm, S_{m+1}) from the renewal-reward argument."""
+    r"""Stationary distribution (S0, S1..Sm, S_{m+1}) from the renewal-reward argument.
+
+    .. math:: \pi_0 = (1 - P_m) t_0 / E, \quad \pi_j = P_j \tau_j / E, \quad
+              \pi_{m+1} = (1 - P_m) t_R / E
+
+    Parameters
+    ----------
+    params : ChainParameters
+        The chain.
+
+    Returns
+    -------
+    ndarray, shape (m + 2,)
+        :math:`\pi`, summing to 1.
+
+    Examples
+    --------
+    E = 7 s: pi = (0.2, 4, 0.8, 2) / 7, as the explicit solve of Q finds it:
+
+    >>> params = ChainParameters.of([4.0, 1.0], [0.8, 1.0], 1.0, 10.0)
+    >>> [round(float(p * 7), 12) for p in stationary_closed_form(params)]
+    [0.2, 4.0, 0.8, 2.0]
+    >>> [round(float(p * 7), 12) for p in stationary_explicit(generator(params))]
+    [0.2, 4.0, 0.8, 2.0]
+    """
     batch = stationary_closed_form_batch(
         params.tau[None, :], params.r[None, :], params.setup_time, params.troubleshooting_time
     )
@@ -181,7 +297,30 @@ def stationary_closed_form_batch(
     setup_time: ArrayLike,
     troubleshooting_time: ArrayLike,
 ) -> NDArray[np.float64]:
-    """Vectorised :func:`stationary_closed_form` for arrays of shape (n, m) -> (n, m + 2)."""
+    """Vectorised :func:`stationary_closed_form` for arrays of shape (n, m) -> (n, m + 2).
+
+    Parameters
+    ----------
+    tau, r : ndarray, shape (n, m)
+        Sub-plan times (s) and success rates, one chain per row.
+    setup_time, troubleshooting_time : float or array_like, shape (n,)
+        t0 and tR (s).
+
+    Returns
+    -------
+    ndarray, shape (n, m + 2)
+        One stationary distribution per row.
+
+    Examples
+    --------
+    The second chain: E = 8.5 s, pi = (0.5, 2, 1, 5) / 8.5.
+
+    >>> import numpy as np
+    >>> pi = stationary_closed_form_batch(np.array([[4.0, 1.0], [2.0, 2.0]]),
+    ...                                   np.array([[0.8, 1.0], [0.5, 1.0]]), 1.0, 10.0)
+    >>> [round(float(p * 8.5), 12) for p in pi[1]]
+    [0.5, 2.0, 1.0, 5.0]
+    """
     reach = _reach_probabilities(r)
     failure = _failure_probability(reach, r)
     t0 = np.broadcast_to(np.asarray(setup_time, dtype=float), failure.shape)
@@ -194,7 +333,31 @@ def stationary_closed_form_batch(
 
 
 def generator(params: ChainParameters) -> NDArray[np.float64]:
-    """Dense generator Q (rows sum to 0) of the chain, shape (m + 2, m + 2), rates in 1/s."""
+    r"""Dense generator Q (rows sum to 0) of the chain, shape (m + 2, m + 2), rates in 1/s.
+
+    Off the diagonal: :math:`q_{01} = 1/t_0`, :math:`q_{j,j+1} = r_j/\tau_j`
+    and :math:`q_{j,m+1} = (1 - r_j)/\tau_j` for j < m, :math:`q_{m1} = 1/\tau_m`,
+    :math:`q_{m+1,0} = 1/t_R`; :math:`q_{ii} = -\sum_{k \ne i} q_{ik}`.  With
+    m = 1 the completion S1 -> S1 is a self-loop that Q cannot show.
+
+    Parameters
+    ----------
+    params : ChainParameters
+        The chain.
+
+    Returns
+    -------
+    ndarray, shape (m + 2, m + 2)
+        Q (1/s).
+
+    Examples
+    --------
+    >>> q = generator(ChainParameters.of([4.0, 1.0], [0.8, 1.0], 1.0, 10.0))
+    >>> q.round(12).tolist()
+    [[-1.0, 1.0, 0.0, 0.0], [0.0, -0.25, 0.2, 0.05], [0.0, 1.0, -1.0, 0.0], [0.1, 0.0, 0.0, -0.1]]
+    >>> q.sum(axis=1).tolist()
+    [0.0, 0.0, 0.0, 0.0]
+    """
     m = len(params.tau)
     n = m + 2
     q = np.zeros((n, n))
@@ -214,13 +377,38 @@ def generator(params: ChainParameters) -> NDArray[np.float64]:
 
 
 def stationary_explicit(q: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Solve pi Q = 0, sum(pi) = 1 from Q alone, without the closed form.
+    r"""Solve pi Q = 0, sum(pi) = 1 from Q alone, without the closed form.
 
     The recurrent class is found as the one closed strongly connected
     component of the transition graph (transient states get pi = 0 exactly);
     on it the Grassmann-Taksar-Heyman state reduction is run.  GTH uses no
     subtraction, so every pi_i carries a small *relative* error even when it
     is tiny - which a plain LU solve of [Q^T; 1^T] does not give.
+
+    Parameters
+    ----------
+    q : ndarray, shape (n, n)
+        A generator: off-diagonal rates >= 0 (the diagonal is ignored),
+        n <= EXPLICIT_SOLVE_MAX_STATES.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        :math:`\pi` with :math:`\pi Q = 0`, summing to 1.
+
+    Raises
+    ------
+    ChainError
+        Q is not square, too large, has a negative rate, or is not a unichain.
+
+    Examples
+    --------
+    A two-state chain with rates 2 (0 -> 1) and 3 (1 -> 0): pi = (3, 2) / 5.
+
+    >>> import numpy as np
+    >>> pi = stationary_explicit(np.array([[-2.0, 2.0], [3.0, -3.0]]))
+    >>> [round(float(p), 12) for p in pi]
+    [0.6, 0.4]
     """
     n = q.shape[0]
     if q.ndim != 2 or q.shape != (n, n):
@@ -272,7 +460,33 @@ def _gth(rates: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def apr_from_stationary(pi: NDArray[np.float64], params: ChainParameters) -> float:
-    """APR = pi_m r_m / tau_m (eq. 3.50), products per s."""
+    r"""APR = pi_m r_m / tau_m (eq. 3.50), products per s.
+
+    The rate of good completions: the share of time in the last sub-plan
+    times its completion rate :math:`1/\tau_m` and its success rate.
+
+    Parameters
+    ----------
+    pi : ndarray, shape (m + 2,)
+        The stationary distribution.
+    params : ChainParameters
+        The chain.
+
+    Returns
+    -------
+    float
+        APR (1/s).
+
+    Examples
+    --------
+    From the explicit solve, the closed form's 0.8 / 7:
+
+    >>> params = ChainParameters.of([4.0, 1.0], [0.8, 1.0], 1.0, 10.0)
+    >>> round(apr_from_stationary(stationary_explicit(generator(params)), params), 12)
+    0.114285714286
+    >>> round(0.8 / 7, 12)
+    0.114285714286
+    """
     m = len(params.tau)
     return float(pi[m] * params.r[m - 1] / params.tau[m - 1])
 
@@ -282,7 +496,23 @@ STATE_MEANINGS_TROUBLE = "troubleshooting"
 
 
 def state_meanings(subplan_ids: list[str]) -> list[str]:
-    """What each state S0, S1..Sm, S_{m+1} of the thesis chain means, in words."""
+    """What each state S0, S1..Sm, S_{m+1} of the thesis chain means, in words.
+
+    Parameters
+    ----------
+    subplan_ids : list of str
+        The sub-plans' names, in order.
+
+    Returns
+    -------
+    list of str
+        m + 2 phrases, one per state.
+
+    Examples
+    --------
+    >>> state_meanings(["SP1", "SP2"])
+    ['setup', 'executing SP1', 'executing SP2', 'troubleshooting']
+    """
     return (
         [STATE_MEANINGS_SETUP] + [f"executing {s}" for s in subplan_ids] + [STATE_MEANINGS_TROUBLE]
     )
