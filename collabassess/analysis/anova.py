@@ -40,12 +40,44 @@ __all__ = [
 
 
 def term_name(factors: Sequence[str]) -> str:
-    """``('SA', 'SB')`` -> ``SA:SB``."""
+    """The name of a model term: its factors joined by ``:``.
+
+    Parameters
+    ----------
+    factors : sequence of str
+        The term's factors.
+
+    Returns
+    -------
+    str
+        ``"SA:SB"`` for ``("SA", "SB")``.
+
+    Examples
+    --------
+    >>> term_name(("SA", "SB")), term_name(("SC",))
+    ('SA:SB', 'SC')
+    """
     return ":".join(factors)
 
 
 def all_terms(factors: Sequence[str]) -> list[tuple[str, ...]]:
-    """Main effects first, then two-way, three-way ... interactions, in factor order."""
+    """Main effects first, then two-way, three-way ... interactions, in factor order.
+
+    Parameters
+    ----------
+    factors : sequence of str
+        The k factors.
+
+    Returns
+    -------
+    list of tuple of str
+        The :math:`2^k - 1` terms.
+
+    Examples
+    --------
+    >>> all_terms(["A", "B", "C"])
+    [('A',), ('B',), ('C',), ('A', 'B'), ('A', 'C'), ('B', 'C'), ('A', 'B', 'C')]
+    """
     return [
         combo
         for order in range(1, len(factors) + 1)
@@ -54,13 +86,58 @@ def all_terms(factors: Sequence[str]) -> list[tuple[str, ...]]:
 
 
 def round_half_up(value: float, digits: int) -> float:
-    """Round as a person rounds the printed number (0.0315 -> 0.032 at 3 digits)."""
+    """Round as a person rounds the printed number (0.0315 -> 0.032 at 3 digits).
+
+    The decimal text of the float is rounded half away from zero, so a value
+    printed as 2.675 rounds to 2.68 (Python's ``round`` sees the binary
+    2.67499... and gives 2.67).
+
+    Parameters
+    ----------
+    value : float
+        The number.
+    digits : int
+        Decimals to keep.
+
+    Returns
+    -------
+    float
+        The rounded number.
+
+    Examples
+    --------
+    >>> round_half_up(2.675, 2), round(2.675, 2)
+    (2.68, 2.67)
+    """
     quantum = Decimal(1).scaleb(-digits)
     return float(Decimal(repr(float(value))).quantize(quantum, rounding=ROUND_HALF_UP))
 
 
 def parse_terms(text: str, factors: Sequence[str]) -> list[tuple[str, ...]]:
-    """Model terms from text such as ``SA,SB,SA:SB`` (``*`` works as ``:``), in factor order."""
+    """Model terms from text such as ``SA,SB,SA:SB`` (``*`` works as ``:``), in factor order.
+
+    Parameters
+    ----------
+    text : str
+        Comma-separated terms.
+    factors : sequence of str
+        The design's factors.
+
+    Returns
+    -------
+    list of tuple of str
+        Each term's factors, in the order of ``factors``.
+
+    Raises
+    ------
+    AnalysisError
+        An unknown factor or a term named twice.
+
+    Examples
+    --------
+    >>> parse_terms("B*A,A", ["A", "B"])
+    [('A', 'B'), ('A',)]
+    """
     out = []
     for part in filter(None, (p.strip() for p in text.split(","))):
         names = tuple(n.strip() for n in part.replace("*", ":").split(":"))
@@ -90,17 +167,58 @@ def factorial_anova(
     alpha: float = 0.05,
     rounded_to: int | None = None,
 ) -> AnovaResult:
-    """ANOVA of a balanced, complete 2^k design.
+    r"""ANOVA of a balanced, complete 2^k design.
+
+    With x = -1 / +1 and n replicates per cell (N = n 2^k runs), a term T has
+    :math:`C_T = \sum_i y_i \prod_{f \in T} x_{if}`, effect
+    :math:`C_T / (n 2^{k-1})` and :math:`SS_T = C_T^2 / (n 2^k)` on 1 df;
+    terms left out are pooled into the error,
+    :math:`SS_E = SS_{total} - \sum_T SS_T`; :math:`F_0 = SS_T / MS_E` and
+    :math:`p = P(F_{1, df_E} > F_0)`.
 
     Parameters
     ----------
-    y : array (N,)
+    y : ndarray, shape (N,)
         Response of each run.
-    levels : bool array (N, k)
+    levels : ndarray of bool, shape (N, k)
         Factor levels of each run, True = on (+1).
-    factors : k names
-    terms : the model; default all terms (replicated) or all but the k-way
+    factors : sequence of str
+        The k factor names.
+    response : str, default "response"
+        The response's name in the result.
+    terms : sequence of tuple of str, or None
+        The model; default all terms (replicated) or all but the k-way
         interaction (unreplicated).
+    alpha : float, default 0.05
+        Significance level of the F tests.
+    rounded_to : int or None
+        The decimals the response was rounded to (recorded in the result).
+
+    Returns
+    -------
+    AnovaResult
+        One row per model term, the error and the total.
+
+    Raises
+    ------
+    AnalysisError
+        The design is not a balanced, complete 2^k, or alpha is not in (0, 1).
+
+    Examples
+    --------
+    The same table as statsmodels' ``anova_lm`` of ``y ~ A + B`` (F = 110.25 /
+    6.25 = 17.64, p = 0.148806):
+
+    >>> import numpy as np
+    >>> y = np.array([28.0, 36.0, 18.0, 31.0])
+    >>> levels = np.array([[0, 0], [1, 0], [0, 1], [1, 1]], dtype=bool)
+    >>> table = factorial_anova(y, levels, ["A", "B"], terms=[("A",), ("B",)])
+    >>> a = table.terms[0]
+    >>> a.effect, a.sum_sq, a.F, round(a.p, 6)
+    (10.5, 110.25, 17.64, 0.148806)
+    >>> from scipy import stats
+    >>> round(float(stats.f.sf(110.25 / 6.25, 1, 1)), 6)
+    0.148806
     """
     if not 0 < alpha < 1:
         raise AnalysisError(f"alpha must lie in (0, 1), got {alpha}")
@@ -296,7 +414,28 @@ def two_way_means(
 ) -> dict[str, dict[str, float]]:
     """Per pair of two-level factors, the mean response at each of the four level pairs.
 
-    ``coded`` is (N, k) with -1 / +1 (other values, such as centre points, are left out).
+    Pairs that lack one of the four cells are left out.
+
+    Parameters
+    ----------
+    y : ndarray, shape (N,)
+        Response of each run.
+    coded : ndarray, shape (N, k)
+        -1 / +1 per factor (other values, such as centre points, are left out).
+    factors : sequence of str
+        The k factor names.
+
+    Returns
+    -------
+    dict of str to dict of str to float
+        ``{"A:B": {"low,low": mean, "low,high": ..., ...}}``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> coded = np.array([[-1, -1], [1, -1], [-1, 1], [1, 1]], dtype=float)
+    >>> two_way_means(np.array([28.0, 36.0, 18.0, 31.0]), coded, ["A", "B"])["A:B"]["high,low"]
+    36.0
     """
     out = {}
     for i, j in itertools.combinations(range(len(factors)), 2):
@@ -313,13 +452,41 @@ def two_way_means(
 
 
 def lenth_summary(effects: Mapping[str, float], alpha: float) -> dict[str, Any]:
-    """Lenth's method for the m effects of an unreplicated two-level design.
+    r"""Lenth's method for the m effects of an unreplicated two-level design.
 
-    s0 = 1.5 median|e|; PSE = 1.5 median{|e| : |e| < 2.5 s0}; with d = m/3
-    degrees of freedom, the margin of error ME = t(1 - alpha/2; d) PSE, the
-    simultaneous margin SME = t(gamma; d) PSE with gamma = (1 + (1 - alpha)^(1/m)) / 2,
-    and each effect's p-value 2 P(T_d > |e| / PSE) (Lenth 1989; t reference
-    distribution, nothing simulated).
+    :math:`s_0 = 1.5\,\mathrm{median}|e|`;
+    :math:`PSE = 1.5\,\mathrm{median}\{|e| : |e| < 2.5 s_0\}`; with d = m/3
+    degrees of freedom, the margin of error :math:`ME = t_{1 - \alpha/2; d} PSE`,
+    the simultaneous margin :math:`SME = t_{\gamma; d} PSE` with
+    :math:`\gamma = (1 + (1 - \alpha)^{1/m}) / 2`, and each effect's p-value
+    :math:`2 P(T_d > |e| / PSE)` (Lenth 1989; t reference distribution,
+    nothing simulated).
+
+    Parameters
+    ----------
+    effects : mapping of str to float
+        The effects by term.
+    alpha : float
+        Significance level.
+
+    Returns
+    -------
+    dict
+        ``pse``, ``margin_of_error``, ``simultaneous_margin_of_error``, ``df``
+        and per effect its ``t`` and ``p``.
+
+    Examples
+    --------
+    |e| = 0.2, 0.5, 0.8, 1, 7.5, 10.5, 12: s0 = 1.5; the four below 3.75 have
+    median 0.65, so PSE = 0.975, on 7/3 df:
+
+    >>> effects = {"A": 10.5, "B": -7.5, "C": 1.0, "D": 0.5, "E": -0.8, "F": 0.2, "G": 12.0}
+    >>> s = lenth_summary(effects, 0.05)
+    >>> round(s["pse"], 12), round(s["df"], 6), round(s["effects"]["A"]["t"], 6)
+    (0.975, 2.333333, 10.769231)
+    >>> from scipy import stats
+    >>> round(float(stats.t.ppf(0.975, 7 / 3) * 0.975), 6) == round(s["margin_of_error"], 6)
+    True
     """
     from scipy import stats
 

@@ -131,11 +131,53 @@ def from_stats(
     label_a: str = "a",
     label_b: str = "b",
 ) -> TTestResult:
-    """Two-sample t-test from published means, standard deviations and sizes.
+    r"""Two-sample t-test from published means, standard deviations and sizes.
 
-    Student: t = (m_a - m_b) / (s_p sqrt(1/n_a + 1/n_b)), df = n_a + n_b - 2, with the
-    pooled s_p^2 = ((n_a-1)s_a^2 + (n_b-1)s_b^2) / df.  Welch: se^2 = s_a^2/n_a + s_b^2/n_b,
-    Welch-Satterthwaite df.  Cohen's d = (m_a - m_b) / s_p.
+    Student: :math:`t = (m_a - m_b) / (s_p \sqrt{1/n_a + 1/n_b})` on
+    :math:`df = n_a + n_b - 2`, with the pooled
+    :math:`s_p^2 = ((n_a-1)s_a^2 + (n_b-1)s_b^2) / df`.  Welch:
+    :math:`se^2 = s_a^2/n_a + s_b^2/n_b` on the Welch-Satterthwaite
+    :math:`df = se^4 / ((s_a^2/n_a)^2/(n_a-1) + (s_b^2/n_b)^2/(n_b-1))`.
+    Cohen's :math:`d = (m_a - m_b) / s_p`.  With no variation at all (se = 0)
+    t and p are NaN and the verdict says whether the constant values differ.
+
+    Parameters
+    ----------
+    mean_a, sd_a, n_a : float, float, int
+        Mean, sample standard deviation (n - 1 divisor) and size (>= 2) of a.
+    mean_b, sd_b, n_b : float, float, int
+        The same for b.
+    welch : bool, default False
+        Welch's unequal-variance test.
+    alternative : {"two-sided", "less", "greater"}
+        The alternative hypothesis about mean_a - mean_b.
+    alpha : float, default 0.05
+        Significance level, in (0, 1).
+    label_a, label_b : str
+        Names of the samples.
+
+    Returns
+    -------
+    TTestResult
+        t, df, p, the (1 - alpha) interval of the difference, Cohen's d and the
+        verdict.
+
+    Raises
+    ------
+    AnalysisError
+        n < 2, a non-finite or negative summary, or one too large to square.
+
+    Examples
+    --------
+    By hand: s_p = sqrt((2 * 4 + 2 * 1) / 4) = sqrt(2.5), se = s_p sqrt(2/3),
+    t = 2 / (sqrt(2.5) sqrt(2/3)) = 1.549193:
+
+    >>> r = from_stats(10.0, 2.0, 3, 8.0, 1.0, 3)
+    >>> round(r.t, 6), r.df, round(r.cohen_d, 6)
+    (1.549193, 4.0, 1.264911)
+    >>> import math
+    >>> round(2 / (math.sqrt(2.5) * math.sqrt(2 / 3)), 6), round(2 / math.sqrt(2.5), 6)
+    (1.549193, 1.264911)
     """
     from scipy import stats
 
@@ -199,7 +241,47 @@ def two_sample(
     label_a: str = "a",
     label_b: str = "b",
 ) -> TTestResult:
-    """Two independent samples (Student or Welch), via their summary statistics."""
+    """Two independent samples (Student or Welch), via their summary statistics.
+
+    The samples' means and standard deviations (n - 1 divisor) go to
+    :func:`from_stats`.
+
+    Parameters
+    ----------
+    a, b : ndarray, shape (n_a,) and (n_b,)
+        The samples (at least 2 finite values each).
+    welch : bool, default False
+        Welch's unequal-variance test.
+    alternative : {"two-sided", "less", "greater"}
+        The alternative hypothesis about mean(a) - mean(b).
+    alpha : float, default 0.05
+        Significance level.
+    label_a, label_b : str
+        Names of the samples (in messages and the result).
+
+    Returns
+    -------
+    TTestResult
+        As :func:`from_stats` returns it.
+
+    Raises
+    ------
+    AnalysisError
+        A missing or non-finite value (the first is named), or fewer than 2.
+
+    Examples
+    --------
+    Welch's df for these samples is 0.0058333^2 / ((0.0041667^2 + 0.0016667^2) / 3):
+
+    >>> import numpy as np
+    >>> a, b = np.array([8.1, 8.3, 8.2, 8.0]), np.array([6.8, 6.7, 6.9, 6.8])
+    >>> r = two_sample(a, b, welch=True)
+    >>> round(r.t, 4), round(r.df, 4)
+    (17.6756, 5.069)
+    >>> va, vb = a.var(ddof=1) / 4, b.var(ddof=1) / 4
+    >>> round(float((va + vb) ** 2 / ((va**2 + vb**2) / 3)), 4)
+    5.069
+    """
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
     _refuse_missing(a, label_a)
@@ -232,7 +314,48 @@ def paired(
     label_a: str = "a",
     label_b: str = "b",
 ) -> TTestResult:
-    """Paired t-test on d = a - b: t = mean(d) / (sd(d)/sqrt(n)), df = n - 1; d_z = mean/sd."""
+    r"""Paired t-test on d = a - b.
+
+    :math:`t = \bar d / (s_d / \sqrt n)` on n - 1 df; Cohen's
+    :math:`d_z = \bar d / s_d`; the interval is
+    :math:`\bar d \pm t_{1-\alpha/2,\,n-1} s_d / \sqrt n`.  When every
+    difference is the same, t and p are NaN and the verdict says whether the
+    pairs are shifted.
+
+    Parameters
+    ----------
+    a, b : ndarray, shape (n,)
+        The paired observations, pairs in the same order (n >= 2).
+    alternative : {"two-sided", "less", "greater"}
+        The alternative hypothesis about mean(d).
+    alpha : float, default 0.05
+        Significance level.
+    label_a, label_b : str
+        Names of the samples.
+
+    Returns
+    -------
+    TTestResult
+        t, df, p, the interval of mean(d), d_z and the verdict.
+
+    Raises
+    ------
+    AnalysisError
+        Unequal lengths, fewer than 2 pairs, or a missing value.
+
+    Examples
+    --------
+    d = (4, 4.5, 4): mean 25/6, sd sqrt(1/12), t = (25/6) / (sqrt(1/12) / sqrt(3)) = 25:
+
+    >>> import numpy as np
+    >>> r = paired(np.array([5.0, 6.5, 7.0]), np.array([1.0, 2.0, 3.0]))
+    >>> round(r.t, 9), r.df, [round(float(c), 6) for c in r.ci]
+    (25.0, 2.0, [3.449558, 4.883775])
+    >>> from scipy import stats
+    >>> half = stats.t.ppf(0.975, 2) * np.sqrt(1 / 12) / np.sqrt(3)
+    >>> round(float(25 / 6 - half), 6), round(float(25 / 6 + half), 6)
+    (3.449558, 4.883775)
+    """
     from scipy import stats
 
     _check_alpha(alpha)

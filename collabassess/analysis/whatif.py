@@ -37,7 +37,56 @@ def whatif(
     task_plan: str = "",
     variant: dict[str, bool] | None = None,
 ) -> WhatIf:
-    """Curve APR(dt), exact break-even dt*, and dt*(r) over a range of r (the region)."""
+    r"""Curve APR(dt), exact break-even dt*, and dt*(r) over a range of r (the region).
+
+    With :math:`P_j = \prod_{i<j} r_i`, replacing :math:`(\tau_j, r_j)` by
+    :math:`(\tau_j + \Delta t, r_{new})` gives
+    :math:`APR(\Delta t) = R(r_{new}) / (E_0(r_{new}) + P_j \Delta t)` and the
+    break-even :math:`\Delta t^* = (R(r_{new}) / APR_{base} - E_0(r_{new})) / P_j`
+    (module docstring).  The region is :math:`\Delta t^*(r)` on 21 rates from
+    :math:`\min(r_j, r_{new})` to 1.
+
+    Parameters
+    ----------
+    tau, r : ndarray, shape (m,)
+        Equivalent sub-plan times (s) and success rates.
+    setup_time, troubleshooting_time : float
+        t0 and tR (s).
+    j : int
+        The sub-plan that changes, from 0.
+    success_new : float or None
+        Its new success rate in [0, 1] (None: unchanged).
+    max_delta : float or None
+        The end of the curve's dt axis, > 0 (None: twice dt*, at least tau_j).
+    points : int, default 101
+        Points on the curve.
+    task_plan : str
+        The plan's name, for the result.
+    variant : dict of str to bool or None
+        The variant, for the result.
+
+    Returns
+    -------
+    WhatIf
+        Base APR, APR at dt = 0, dt*, the curve and the region.
+
+    Raises
+    ------
+    AnalysisError
+        No sub-plan j, a success rate outside [0, 1], or max_delta <= 0.
+
+    Examples
+    --------
+    tau = (3, 2), r = (0.9, 1), t0 = 1, tR = 5: APR_base = 0.9 / 5.4; a perfect
+    SP1 gives 1 / 5, and dt* = (1 / (1/6) - 5) / 1 = 1 s:
+
+    >>> import numpy as np
+    >>> w = whatif(np.array([3.0, 2.0]), np.array([0.9, 1.0]), 1.0, 5.0, 0, 1.0)
+    >>> round(w.apr_base, 6), round(w.apr_new_at_zero, 6), round(w.breakeven_delta_t, 9)
+    (0.166667, 0.2, 1.0)
+    >>> w.curve[-1]["delta_t"], w.curve[-1]["apr"]   # max(2 dt*, tau_1) = 3 s: 1 / (5 + 3)
+    (3.0, 0.125)
+    """
     tau = np.asarray(tau, dtype=float)
     r = np.asarray(r, dtype=float)
     m = len(tau)
