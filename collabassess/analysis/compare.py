@@ -24,7 +24,51 @@ def compare_groups(
     cost_ratio: float | None = None,
     higher_is_better: bool = True,
 ) -> Comparison:
-    """Summarise ``values`` grouped by the ``by`` column of ``rows`` (parallel lists)."""
+    r"""Summarise ``values`` grouped by the ``by`` column of ``rows`` (parallel lists).
+
+    Per group g: its mean, its best value (max, or min when lower is better)
+    and that row; the percent difference
+    :math:`100 (\bar y_g - \bar y_{ref}) / \bar y_{ref}` and the ratio of best
+    values :math:`best_g / best_{ref}` (NaN when the reference's is 0).  With a
+    ``cost_ratio`` a group is "worth it" when its best ratio exceeds it.
+
+    Parameters
+    ----------
+    rows : list of dict of str to str
+        The rows (columns as text).
+    values : list of float
+        The response of each row (same length as ``rows``).
+    by : str
+        The grouping column.
+    response : str
+        The response's name, for the verdicts.
+    reference : str or None
+        The reference group (None: the first group seen).
+    cost_ratio : float or None
+        Cost of each group relative to the reference (> 0).
+    higher_is_better : bool, default True
+        Whether the best value is the largest.
+
+    Returns
+    -------
+    Comparison
+        Groups in the order first seen, percent differences, best ratios and
+        verdicts.
+
+    Raises
+    ------
+    AnalysisError
+        No rows, an unknown reference, or a cost ratio <= 0.
+
+    Examples
+    --------
+    RD's mean 0.035 against RS's 0.02: +75 %; best values 0.04 / 0.02 = 2:
+
+    >>> rows = [{"group": "RD"}, {"group": "RD"}, {"group": "RS"}]
+    >>> c = compare_groups(rows, [0.04, 0.03, 0.02], "group", "apr", reference="RS")
+    >>> round(c.percent_difference["RD"], 9), c.best_ratio["RD"]
+    (75.0, 2.0)
+    """
     if not rows:
         raise AnalysisError("no rows to compare (check --where)")
     order: list[str] = []
@@ -87,8 +131,49 @@ def with_probabilities(
 ) -> Comparison:
     """Add, from joint bootstrap draws of each row's value, P(best) per group and per row.
 
-    A group's value in a draw is its best row's; the winner is the group most
+    A group's value in a draw is its best row's; P(best) of a group is the
+    share of draws in which it is the best group.  The winner is the group most
     often best, and it is clear at ``level`` when that share reaches it.
+
+    Parameters
+    ----------
+    comparison : Comparison
+        What :func:`compare_groups` made of ``rows``.
+    rows : list of dict of str to str
+        The same rows.
+    draws : mapping of str to ndarray, shape (n_draws,)
+        Each row's drawn values, by its ``key`` column (drawn jointly).
+    key : str, default "experiment"
+        The column that names a row's draws.
+    level : float, default 0.95
+        The share of draws a clear winner needs, in (0, 1).
+
+    Returns
+    -------
+    Comparison
+        ``comparison`` with ``probability_best``, ``row_probability_best``,
+        ``winner`` and ``level``.
+
+    Raises
+    ------
+    AnalysisError
+        ``level`` outside (0, 1), or a row without draws.
+
+    Examples
+    --------
+    RD's value per draw is max(e1, e2) = (0.04, 0.03, 0.05, 0.02) against RS's
+    (0.02, 0.05, 0.02, 0.01): RD is best in 3 draws of 4.
+
+    >>> import numpy as np
+    >>> rows = [{"experiment": "e1", "group": "RD"}, {"experiment": "e2", "group": "RD"},
+    ...         {"experiment": "e3", "group": "RS"}]
+    >>> c = compare_groups(rows, [0.04, 0.03, 0.02], "group", "apr")
+    >>> draws = {"e1": np.array([0.04, 0.01, 0.05, 0.02]),
+    ...          "e2": np.array([0.03, 0.03, 0.01, 0.01]),
+    ...          "e3": np.array([0.02, 0.05, 0.02, 0.01])}
+    >>> p = with_probabilities(c, rows, draws)
+    >>> p.probability_best, p.row_probability_best["e1"]
+    ({'RD': 0.75, 'RS': 0.25}, 0.75)
     """
     if not 0 < level < 1:
         raise AnalysisError(f"--level must lie in (0, 1), got {level}")

@@ -67,6 +67,17 @@ TWO_LEVEL, CATEGORICAL, CONTINUOUS = "two-level", "categorical", "continuous"
 def natural_key(text: str) -> tuple[tuple[int, float, str], ...]:
     """Sort key that orders numbers by value, inside text too (T15 < T70 < T125).
 
+    Parameters
+    ----------
+    text : str
+        A level as written.
+
+    Returns
+    -------
+    tuple
+        A key: a whole number sorts by its value; otherwise the text's runs of
+        digits by value and the rest as text.
+
     Examples
     --------
     >>> sorted(["T125", "T15", "T70"], key=natural_key)
@@ -87,6 +98,16 @@ def natural_key(text: str) -> tuple[tuple[int, float, str], ...]:
 def natural_order(distinct: Sequence[str]) -> tuple[str, ...]:
     """Levels in their natural order: by number when every level holds one, else as first seen.
 
+    Parameters
+    ----------
+    distinct : sequence of str
+        The distinct levels, as first seen.
+
+    Returns
+    -------
+    tuple of str
+        The levels in order.
+
     Examples
     --------
     >>> natural_order(["T125", "T15", "T70"]), natural_order(["L", "M", "H"])
@@ -98,7 +119,34 @@ def natural_order(distinct: Sequence[str]) -> tuple[str, ...]:
 
 
 class DesignError(AnalysisError):
-    """A factor value that cannot be coded, with the row (index into the data) and column."""
+    """A factor value that cannot be coded, with the row (index into the data) and column.
+
+    Parameters
+    ----------
+    row : int
+        The row's index into the data (0-based).
+    column : str
+        The factor's column.
+    code : str
+        A short name of the finding, such as ``"one-level"``.
+    message : str
+        What is wrong.
+    hint : str
+        How to fix it.
+
+    Attributes
+    ----------
+    row, column, code, hint
+        As given.
+
+    Examples
+    --------
+    >>> try:
+    ...     code_design({"A": ["1", "1"]}, ["A"])
+    ... except DesignError as error:
+    ...     print(error.row, error.column, error.code)
+    0 A one-level
+    """
 
     def __init__(self, row: int, column: str, code: str, message: str, hint: str) -> None:
         super().__init__(message)
@@ -109,12 +157,32 @@ class DesignError(AnalysisError):
 class FactorCoding:
     """How one factor's values were read.
 
-    ``kind`` is ``"two-level"``, ``"categorical"`` or ``"continuous"``.
-    ``levels`` are the values as written: (low, high) for a two-level factor,
-    all levels (in natural order) otherwise.  ``numeric`` holds them as
-    numbers when they are; ``centre`` is the midpoint (as a number) when the
-    design has centre points, and ``middle`` the text of a symbolic midpoint
-    (``0`` next to ``-``/``+``).
+    Attributes
+    ----------
+    name : str
+        The factor.
+    levels : tuple of str
+        The values as written: (low, high) for a two-level factor, all levels
+        (in natural order) otherwise.
+    numeric : tuple of float or None
+        The levels as numbers, when they are.
+    how : str
+        How the levels were recognised ("numbers", "on/off words", "words",
+        "given", "levels").
+    centre : float or None
+        The midpoint (as a number) when the design has centre points.
+    kind : str
+        ``"two-level"``, ``"categorical"`` or ``"continuous"``.
+    middle : str or None
+        The text of a symbolic midpoint (``0`` next to ``-``/``+``).
+
+    Examples
+    --------
+    Coded units: midpoint (4 + 6) / 2 = 5, one unit = (6 - 4) / 2 = 1.
+
+    >>> coding = FactorCoding("T", ("4", "6"), (4.0, 6.0), "numbers")
+    >>> coding.midpoint, coding.half_range, coding.reading
+    (5.0, 1.0, 'two-level (4 low, 6 high)')
     """
 
     name: str
@@ -167,9 +235,29 @@ class FactorCoding:
 class Design:
     """The coded design: one row per run.
 
-    ``coded[:, j]`` is -1 / 0 / +1 for a two-level factor (0 at centre
-    points), (value - midpoint) / half-range for a continuous one and NaN
-    for a categorical one, whose levels are in ``labels[j]``.
+    Attributes
+    ----------
+    codings : tuple of FactorCoding
+        How each factor was read, in column order.
+    coded : ndarray, shape (runs, k)
+        -1 / 0 / +1 for a two-level factor (0 at centre points),
+        (value - midpoint) / half-range for a continuous one and NaN for a
+        categorical one, whose levels are in ``labels[j]``.
+    labels : tuple of tuple of str
+        Each factor's values as written, run by run.
+    centre : ndarray of bool, shape (runs,)
+        The centre-point runs.
+    notes : list of str
+        How the factors were read, in words.
+
+    Examples
+    --------
+    >>> design = code_design({"A": ["4", "6", "4", "6", "5"], "B": ["-", "-", "+", "+", "0"]},
+    ...                      ["A", "B"])
+    >>> design.coded.tolist()
+    [[-1.0, -1.0], [1.0, -1.0], [-1.0, 1.0], [1.0, 1.0], [0.0, 0.0]]
+    >>> design.centre.tolist(), design.factors, design.all_two_level
+    ([False, False, False, False, True], ('A', 'B'), True)
     """
 
     codings: tuple[FactorCoding, ...]
@@ -190,7 +278,28 @@ class Design:
 
 
 def parse_levels_option(texts: Sequence[str]) -> dict[str, tuple[str, str]]:
-    """``["A=4:6", "B=low:high"]`` -> ``{"A": ("4", "6"), "B": ("low", "high")}``."""
+    """``["A=4:6", "B=low:high"]`` -> ``{"A": ("4", "6"), "B": ("low", "high")}``.
+
+    Parameters
+    ----------
+    texts : sequence of str
+        ``--levels`` values, each ``FACTOR=LOW:HIGH``.
+
+    Returns
+    -------
+    dict of str to tuple of (str, str)
+        (low, high) per factor.
+
+    Raises
+    ------
+    AnalysisError
+        A text not of that form, or two equal levels.
+
+    Examples
+    --------
+    >>> parse_levels_option(["A=4:6", "B=low:high"])
+    {'A': ('4', '6'), 'B': ('low', 'high')}
+    """
     out: dict[str, tuple[str, str]] = {}
     for text in texts:
         name, sep, pair = text.partition("=")
@@ -387,15 +496,30 @@ def code_design(
     categorical: Sequence[str] = (),
     continuous: Sequence[str] = (),
 ) -> Design:
-    """Code the factor columns (values as written, one list per factor, same length).
+    r"""Code the factor columns (values as written, one list per factor, same length).
+
+    A factor of two values is two-level (-1 / +1: numbers by value, on/off
+    words, known word pairs, else alphabetical); three equally spaced numbers
+    (or ``-``/``0``/``+``) are two levels and centre points; more levels are
+    categorical, or one linear column :math:`(x - mid) / half\,range` when
+    ``continuous``.
 
     Parameters
     ----------
-    columns : the values of each factor, as written.
-    factors : the factor names, in the order the model takes them.
-    given : ``{factor: (low, high)}`` from ``--levels``.
-    categorical, continuous : factors read as categorical (even with two
-        levels) or as one linear column (numbers of any count of levels).
+    columns : mapping of str to list of str
+        The values of each factor, as written.
+    factors : sequence of str
+        The factor names, in the order the model takes them.
+    given : mapping of str to (str, str), or None
+        ``{factor: (low, high)}`` from ``--levels``.
+    categorical, continuous : sequence of str
+        Factors read as categorical (even with two levels) or as one linear
+        column (numbers of any count of levels).
+
+    Returns
+    -------
+    Design
+        The coded design.
 
     Raises
     ------
@@ -411,6 +535,9 @@ def code_design(
     ...                      ["m", "t"])
     >>> [c.kind for c in design.codings], design.codings[1].levels
     (['categorical', 'categorical'], ('15', '70', '125'))
+    >>> t = code_design({"t": ["15", "70", "125", "15"]}, ["t"], continuous=["t"])
+    >>> [round(float(v), 6) for v in t.coded[:, 0]]   # (x - 70) / 55
+    [-1.0, 0.0, 1.0, -1.0]
     """
     given = dict(given or {})
     unknown = [name for name in given if name not in factors]
@@ -538,9 +665,40 @@ def average_subsamples(
 ) -> tuple[NDArray[np.float64], dict[str, list[str]], list[int], int]:
     """Average the response over the rows of each unit (several measurements of one run).
 
-    Returns the averaged response, the columns of each unit's first row,
-    those rows' indices, and the number of units.  A unit whose rows
-    disagree on a column (a factor level, the block) is refused.
+    A unit whose rows disagree on a column (a factor level, the block) is
+    refused: its rows are not subsamples of one run.
+
+    Parameters
+    ----------
+    y : ndarray, shape (rows,)
+        The response of each row.
+    units : sequence of str
+        The unit (run) of each row.
+    columns : mapping of str to list of str
+        The other columns (factors, block), row by row.
+
+    Returns
+    -------
+    averaged : ndarray, shape (units,)
+        The mean response of each unit, in the order first seen.
+    kept : dict of str to list of str
+        The columns of each unit's first row.
+    first : list of int
+        Those rows' indices.
+    count : int
+        The number of units.
+
+    Raises
+    ------
+    DesignError
+        A unit whose rows disagree on a column.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> average_subsamples(np.array([1.0, 3.0, 5.0]), ["u1", "u1", "u2"],
+    ...                    {"A": ["on", "on", "off"]})
+    (array([2., 5.]), {'A': ['on', 'off']}, [0, 2], 2)
     """
     order: dict[str, list[int]] = {}
     for row, unit in enumerate(units):
