@@ -165,9 +165,57 @@ def ttest_table(
 ) -> TTestResult:
     """Compare ``value`` between rows whose ``group`` is ``a`` and rows whose ``group`` is ``b``.
 
-    Rows of one group that differ in another text column (several sub-plans,
-    actions ...) are refused unless ``pool``: a t-test of a mixture is rarely
-    what was meant.
+    The test of :func:`collabassess.analysis.ttest.two_sample` (or
+    :func:`~collabassess.analysis.ttest.paired`, rows matched by their
+    ``paired_by`` column) on the two groups' values.  Rows of one group that
+    differ in another text column (several sub-plans, actions ...) are refused
+    unless ``pool``: a t-test of a mixture is rarely what was meant.
+
+    Parameters
+    ----------
+    path : str or Path
+        The CSV file.
+    value : str
+        The numeric column tested.
+    group : str
+        The column that names each row's group.
+    a, b : str
+        The two groups (``12`` also matches ``#12``).
+    where : sequence of str
+        Row filters ``COLUMN=VALUE`` (as ``--where``).
+    paired_by : str or None
+        The column that pairs a row of ``a`` with one of ``b``.
+    welch : bool, default False
+        Welch's unequal-variance test (independent samples only).
+    alternative : {"two-sided", "less", "greater"}
+        The alternative hypothesis about mean(a) - mean(b).
+    alpha : float, default 0.05
+        Significance level.
+    pool : bool, default False
+        Pool rows that differ in another text column.
+
+    Returns
+    -------
+    TTestResult
+        As the t-test returns it.
+
+    Raises
+    ------
+    DataError
+        A missing column, an empty group, a bad number or an unmatched pair,
+        located by file, line and column.
+    AnalysisError
+        ``welch`` with ``paired_by``.
+
+    Examples
+    --------
+    R's ``t.test(len ~ supp, data = ToothGrowth)`` prints t = 1.9153,
+    df = 55.309, p-value = 0.06063:
+
+    >>> r = ttest_table("tests/fixtures/anova/toothgrowth.csv", "len", "supp", "OJ", "VC",
+    ...                 welch=True)
+    >>> round(r.t, 4), round(r.df, 3), round(r.p, 5)
+    (1.9153, 55.309, 0.06063)
     """
     table = read_table(path, [value, group, *([paired_by] if paired_by else [])])
     file = source_of(table)
@@ -252,8 +300,63 @@ def anova_table(
     """Factorial ANOVA of ``response``; with ``by``, one ANOVA per value of that column.
 
     The method as :func:`collabassess.analysis.linear_anova.analyse_design`
-    picks it; ``categorical``/``continuous`` as in ``code_design``;
-    ``controls`` (``FACTOR=LEVEL``) are Dunnett's control levels.
+    picks it: contrasts for a balanced 2^k, least squares otherwise
+    (:math:`F = (SS_T / df_T) / (SS_E / df_E)`).
+
+    Parameters
+    ----------
+    path : str or Path
+        The CSV file.
+    response : str
+        The numeric response column.
+    factors : sequence of str
+        The factor columns.
+    by : str or None
+        One ANOVA per value of this column.
+    where : sequence of str
+        Row filters ``COLUMN=VALUE``.
+    terms : str or None
+        The model, e.g. ``"A,B,A:B"`` (None: the default model).
+    alpha : float, default 0.05
+        Significance level.
+    round_digits : int or None
+        Round the response half-up first (at most 15 decimals).
+    block : str or None
+        A blocking column (its sum of squares is taken out of the error).
+    levels : sequence of str
+        ``FACTOR=LOW:HIGH`` per factor whose levels are given.
+    ss_type : {1, 2, 3}, default 3
+        Type of sums of squares.
+    posthoc : {"tukey", "dunnett"} or None
+        Pairwise comparisons of categorical factors' levels.
+    average_by : str or None
+        A unit column: average its rows (subsamples) first.
+    categorical, continuous : sequence of str
+        As :func:`~collabassess.analysis.design.code_design` takes them.
+    controls : sequence of str
+        ``FACTOR=LEVEL``: Dunnett's control levels.
+
+    Returns
+    -------
+    AnovaResult or dict of str to AnovaResult
+        The table; with ``by``, one per group, in the order first seen.
+
+    Raises
+    ------
+    DataError
+        A missing column, a bad number or no rows left, located.
+    AnalysisError
+        No factors, a bad option, or a design that cannot be analysed.
+
+    Examples
+    --------
+    R's ``summary(aov(weight ~ group, data = PlantGrowth))`` prints
+    F = 4.846 on 2 and 27 df, p = 0.0159:
+
+    >>> table = anova_table("tests/fixtures/anova/plantgrowth.csv", "weight", ["group"])
+    >>> row = table.terms[0]
+    >>> row.df, round(row.F, 3), round(row.p, 4)
+    (2, 4.846, 0.0159)
     """
     if not factors:
         raise AnalysisError("name the factors: --factors A,B,C")
@@ -454,8 +557,51 @@ def compare_table(
 ) -> Comparison:
     """Group ``response`` by the ``by`` column of a CSV and compare the groups.
 
+    See :func:`collabassess.analysis.compare.compare_groups` for the figures.
     With ``draws`` (the CSV of ``evaluate --data --save-draws``), each group's
     and each experiment's probability of being the best comes from them.
+
+    Parameters
+    ----------
+    path : str or Path
+        The CSV file.
+    response : str
+        The numeric column compared.
+    by : str
+        The grouping column.
+    where : sequence of str
+        Row filters ``COLUMN=VALUE``.
+    reference : str or None
+        The reference group (None: the first seen).
+    cost_ratio : float or None
+        Cost relative to the reference, for the verdicts.
+    draws : str, Path or None
+        The bootstrap draws CSV (needs an ``experiment`` column in ``path``).
+    level : float, default 0.95
+        The share of draws a clear winner needs.
+
+    Returns
+    -------
+    Comparison
+        Group summaries, percent differences, best ratios and verdicts.
+
+    Raises
+    ------
+    DataError
+        A missing column or a bad number, located.
+
+    Examples
+    --------
+    PlantGrowth's group means are 5.032 (ctrl), 4.661 (trt1) and 5.526 (trt2),
+    as R's ``tapply(weight, group, mean)`` gives them; trt2 is
+    100 (5.526 - 5.032) / 5.032 = 9.817 % above the control:
+
+    >>> c = compare_table("tests/fixtures/anova/plantgrowth.csv", "weight", "group",
+    ...                   reference="ctrl")
+    >>> [(g.group, round(g.mean, 3)) for g in c.groups]
+    [('ctrl', 5.032), ('trt1', 4.661), ('trt2', 5.526)]
+    >>> round(c.percent_difference["trt2"], 3)
+    9.817
     """
     table = read_table(path, [response, by, *(["experiment"] if draws else [])])
     file = source_of(table)
