@@ -70,16 +70,46 @@ def _product(design: Design, term: Term, rows: NDArray[np.bool_] | slice = slice
 def alias_structure(
     design: Design, terms: Sequence[Term]
 ) -> tuple[list[tuple[Term, int]], list[list[Term]]]:
-    """The defining words (with their sign) and the alias chains of two-level ``terms``.
+    r"""The defining words (with their sign) and the alias chains of two-level ``terms``.
 
-    Computed on the factorial runs (centre points left out).  A full
-    factorial has no words and one-term chains.
+    A word is a term whose coded product :math:`\prod_{f \in W} x_f` is
+    constant over the runs; each term's alias chain is the term times every
+    word (factors in both cancel, :math:`x^2 = 1`).  Computed on the
+    factorial runs (centre points left out).  A full factorial has no words
+    and one-term chains.
+
+    Parameters
+    ----------
+    design : Design
+        The coded two-level design.
+    terms : sequence of tuple of str
+        The terms whose chains are wanted.
+
+    Returns
+    -------
+    words : list of (tuple of str, int)
+        The defining words and their sign (+1 or -1).
+    chains : list of list of tuple of str
+        One chain per term not already placed, lowest order first.
 
     Raises
     ------
     AnalysisError
         The runs are not a regular fraction (their number is not 2^k / 2^p, or
         the words found do not account for them).
+
+    Examples
+    --------
+    The half fraction 2^(3-1) with C = AB: I = ABC, so A = BC, B = AC, C = AB.
+
+    >>> from collabassess.analysis.design import code_design
+    >>> half = code_design({"A": ["-", "+", "-", "+"], "B": ["-", "-", "+", "+"],
+    ...                     "C": ["+", "-", "-", "+"]}, ["A", "B", "C"])
+    >>> words, chains = alias_structure(half, [("A",), ("B",), ("C",)])
+    >>> words
+    [(('A', 'B', 'C'), 1)]
+    >>> [[":".join(t) for t in chain] for chain in chains]
+    [['A', 'B:C'], ['B', 'A:C'], ['C', 'A:B']]
     """
     rows = ~design.centre
     cells = {tuple(r) for r in design.coded[rows].tolist()}
@@ -352,9 +382,33 @@ def _pure_error(
 
 
 def natural_coefficients(design: Design, coded: dict[Term, float]) -> dict[str, float] | None:
-    """Expand the coded polynomial in natural units: x_f = (v_f - m_f) / h_f.
+    r"""Expand the coded polynomial in natural units: x_f = (v_f - m_f) / h_f.
 
-    None when a factor of the model has no numeric levels (words).
+    Each coded term :math:`b_T \prod_{f \in T} x_f` becomes
+    :math:`b_T \prod_{f \in T} (v_f - m_f) / h_f`, multiplied out and
+    collected by the factors kept.
+
+    Parameters
+    ----------
+    design : Design
+        The coded design (midpoints m_f and half-ranges h_f).
+    coded : dict of tuple of str to float
+        Coefficients in coded units; ``()`` is the intercept.
+
+    Returns
+    -------
+    dict of str to float or None
+        Coefficients in natural units, the intercept as ``"Intercept"``; None
+        when a factor of the model has no numeric levels (words).
+
+    Examples
+    --------
+    A at 4 and 6 (m = 5, h = 1): 10 + 2 x = 10 + 2 (v - 5) = 0 + 2 v.
+
+    >>> from collabassess.analysis.design import code_design
+    >>> design = code_design({"A": ["4", "6", "4", "6"]}, ["A"])
+    >>> natural_coefficients(design, {(): 10.0, ("A",): 2.0})
+    {'Intercept': 0.0, 'A': 2.0}
     """
     codings = {c.name: c for c in design.codings}
     if not all(codings[f].numeric is not None for term in coded for f in term):
@@ -427,6 +481,24 @@ def coding_table(design: Design) -> dict[str, dict[str, Any]]:
 
     Every factor has the same keys: ``low`` and ``high`` are None unless it has
     two levels, ``midpoint`` and ``half_range`` None unless its levels are numbers.
+
+    Parameters
+    ----------
+    design : Design
+        The coded design.
+
+    Returns
+    -------
+    dict of str to dict
+        Per factor: ``levels``, ``read_as``, ``kind``, ``low``, ``high``,
+        ``midpoint``, ``half_range``.
+
+    Examples
+    --------
+    >>> from collabassess.analysis.design import code_design
+    >>> table = coding_table(code_design({"A": ["4", "6", "4", "6"]}, ["A"]))
+    >>> table["A"]["midpoint"], table["A"]["half_range"], table["A"]["kind"]
+    (5.0, 1.0, 'two-level')
     """
     out = {}
     for c in design.codings:
@@ -459,20 +531,65 @@ def least_squares_anova(
 ) -> AnovaResult:
     """ANOVA of any factorial design by least squares (see the module docstring).
 
+    The model is fitted by statsmodels' ``ols``; a term's F is
+    :math:`(SS_T / df_T) / (SS_E / df_E)` with :math:`SS_T` of type 1, 2 or 3.
+
     Parameters
     ----------
-    y : (N,) response of each run.
-    design : the coded factors (:func:`collabassess.analysis.design.code_design`).
-    blocks : (N,) block of each run, or None.
-    terms : model terms; default every estimable one (one per alias chain),
-        the highest-order interaction pooled when nothing else is left for error.
-    ss_type : 1, 2 or 3.
-    posthoc : ``"tukey"`` for Tukey's HSD between the levels of every factor not
-        read as continuous, overall and within each level of every other
-        factor, on the residual mean square and df of this model
-        (:mod:`collabassess.analysis.posthoc`); ``"dunnett"`` for Dunnett's test
-        of each level against the control level (``controls[factor]``, else the
-        first level in natural order) on the same error.
+    y : ndarray, shape (N,)
+        Response of each run.
+    design : Design
+        The coded factors (:func:`collabassess.analysis.design.code_design`).
+    response : str, default "response"
+        The response's name in the result.
+    blocks : sequence of str, length N, or None
+        Block of each run.
+    terms : sequence of tuple of str, or None
+        Model terms; default every estimable one (one per alias chain), the
+        highest-order interaction pooled when nothing else is left for error.
+    ss_type : {1, 2, 3}, default 3
+        Type of sums of squares.
+    alpha : float, default 0.05
+        Significance level.
+    posthoc : {"tukey", "dunnett"} or None
+        Comparisons between the levels of every factor not read as continuous.
+    rounded_to : int or None
+        The decimals the response was rounded to (recorded).
+    averaged_by : str or None
+        The unit column subsamples were averaged over (recorded).
+    controls : dict of str to str or None
+        Dunnett's control level per factor.
+
+    Returns
+    -------
+    AnovaResult
+        The table, coefficients, coding, cells and, where they apply, the
+        curvature, lack of fit, aliases and post-hoc rows.
+
+    Raises
+    ------
+    AnalysisError
+        Aliased terms asked for together, missing cells, or no error left.
+
+    Examples
+    --------
+    R's ``summary(aov(breaks ~ wool + tension, data = warpbreaks))`` prints
+    wool 450.7 (F 3.339, p 0.07361) and tension 2034.3 (F 7.537, p 0.00138)
+    on 50 residual df:
+
+    >>> import csv
+    >>> import numpy as np
+    >>> from collabassess.analysis.design import code_design
+    >>> with open("tests/fixtures/anova/warpbreaks.csv") as f:
+    ...     runs = list(csv.DictReader(f))
+    >>> y = np.array([float(r["breaks"]) for r in runs])
+    >>> design = code_design({c: [r[c] for r in runs] for c in ("wool", "tension")},
+    ...                      ["wool", "tension"])
+    >>> table = least_squares_anova(y, design, terms=[("wool",), ("tension",)])
+    >>> [(t.term, round(t.sum_sq, 1), round(t.F, 3), round(t.p, 5)) for t in table.terms]
+    [('wool', 450.7, 3.339, 0.07361), ('tension', 2034.3, 7.537, 0.00138)]
+    >>> table.error["df"]
+    50
     """
     if ss_type not in (1, 2, 3):
         raise AnalysisError(f"--ss-type must be 1, 2 or 3, got {ss_type}")
@@ -724,7 +841,39 @@ def analyse_design(
     asked) by orthogonal contrasts
     (:func:`collabassess.analysis.anova.factorial_anova`); every other by
     least squares (:func:`least_squares_anova`).  Both carry the coding,
-    the notes on how each factor was read and the table of cells.
+    the notes on how each factor was read and the table of cells.  For the
+    contrasts, a coded coefficient is half the effect.
+
+    Parameters
+    ----------
+    y : ndarray, shape (N,)
+        Response of each run (finite).
+    design : Design
+        The coded factors.
+    response, blocks, terms, ss_type, alpha, posthoc, rounded_to, controls
+        As :func:`least_squares_anova` takes them.
+
+    Returns
+    -------
+    AnovaResult
+        The table, by contrasts or by least squares (``method`` says which).
+
+    Raises
+    ------
+    AnalysisError
+        A run without a finite response, or as the method raises.
+
+    Examples
+    --------
+    The 2^2 of :func:`collabassess.stats.anova`: effect of A 10.5, so its
+    coded coefficient is 5.25 and the intercept the mean 28.25:
+
+    >>> import numpy as np
+    >>> from collabassess.analysis.design import code_design
+    >>> design = code_design({"A": ["0", "1", "0", "1"], "B": ["0", "0", "1", "1"]}, ["A", "B"])
+    >>> table = analyse_design(np.array([28.0, 36.0, 18.0, 31.0]), design, terms=[("A",), ("B",)])
+    >>> table.method, table.coefficients
+    ('contrasts', {'Intercept': 28.25, 'A': 5.25, 'B': -3.75})
     """
     y = np.asarray(y, dtype=float)
     if not np.all(np.isfinite(y)):

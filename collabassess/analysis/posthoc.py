@@ -47,6 +47,26 @@ def run_levels(design: Design, j: int) -> list[str | None]:
 
     A two-level factor's runs are named by its low and high levels, whatever
     spelling of the number the run used (4 and 4.0 are one level).
+
+    Parameters
+    ----------
+    design : Design
+        The coded design.
+    j : int
+        The factor's column.
+
+    Returns
+    -------
+    list of str or None
+        One level per run.
+
+    Examples
+    --------
+    >>> from collabassess.analysis.design import code_design
+    >>> design = code_design({"A": ["4", "6", "4", "6", "5"], "B": ["-", "-", "+", "+", "0"]},
+    ...                      ["A", "B"])
+    >>> run_levels(design, 0), run_levels(design, 1)
+    (['4', '6', '4', '6', None], ['-', '-', '+', '+', None])
     """
     coding = design.codings[j]
     if not coding.two_level:
@@ -69,13 +89,43 @@ def _q_critical(level: float, k: int, df: int) -> float:
 def tukey_hsd(
     means: list[float], counts: list[int], ms_error: float, df_error: int, alpha: float
 ) -> list[dict[str, Any]]:
-    """Tukey-Kramer comparisons of k means on the error MS_E with df_E degrees of freedom.
+    r"""Tukey-Kramer comparisons of k means on the error MS_E with df_E degrees of freedom.
 
-    Returns one entry per pair (i < j): the difference ybar_j - ybar_i, its
-    standard error, the adjusted p and the simultaneous 1 - alpha interval.
+    For each pair i < j: :math:`se_{ij} = \sqrt{MS_E (1/n_i + 1/n_j)}`,
+    :math:`p_{ij} = P(Q_{k, df_E} > \sqrt 2 |\bar y_j - \bar y_i| / se_{ij})`
+    and the interval
+    :math:`(\bar y_j - \bar y_i) \mp q_{1-\alpha; k, df_E} se_{ij} / \sqrt 2`.
+
+    Parameters
+    ----------
+    means : list of float
+        The k level means.
+    counts : list of int
+        The runs behind each mean.
+    ms_error : float
+        The model's residual mean square.
+    df_error : int
+        Its degrees of freedom.
+    alpha : float
+        The family-wise significance level.
+
+    Returns
+    -------
+    list of dict
+        Per pair (i < j): ``mean_difference`` ybar_j - ybar_i, ``se``,
+        ``p_adjusted``, the simultaneous 1 - alpha ``ci`` and ``differs``.
 
     Examples
     --------
+    R's ``TukeyHSD(aov(weight ~ group, data = PlantGrowth))`` prints, for
+    trt2 - trt1, diff 0.865, lwr 0.1737839, upr 1.5562161, p adj 0.0120064:
+
+    >>> means, ms_error = [5.032, 4.661, 5.526], 10.49209 / 27
+    >>> last = tukey_hsd(means, [10, 10, 10], ms_error, 27, 0.05)[2]
+    >>> round(last["mean_difference"], 3), [round(v, 4) for v in last["ci"]]
+    (0.865, [0.1738, 1.5562])
+    >>> round(last["p_adjusted"], 5)
+    0.01201
     >>> [round(v, 4) for v in tukey_hsd([10.0, 14.0], [5, 5], 4.0, 8, 0.05)[0]["ci"]]
     [1.0831, 6.9169]
     """
@@ -111,12 +161,48 @@ def dunnett(
     alpha: float,
     rng: np.random.Generator,
 ) -> list[dict[str, Any]]:
-    """Dunnett's comparisons of means[1:] with the control means[0] on the error MS_E, df_E.
+    r"""Dunnett's comparisons of means[1:] with the control means[0] on the error MS_E, df_E.
+
+    :math:`t_i = (\bar y_i - \bar y_0) / \sqrt{MS_E (1/n_i + 1/n_0)}`, jointly
+    multivariate t on df_E with correlations
+    :math:`\rho_{ij} = 1 / \sqrt{(1 + n_0/n_i)(1 + n_0/n_j)}`; the adjusted p
+    is :math:`P(\max_j |T_j| \ge |t_i|)` and the interval uses the c with
+    :math:`P(\max_j |T_j| < c) = 1 - \alpha` (quasi-Monte Carlo, seeded from
+    ``rng``: an error of about 1e-3).
+
+    Parameters
+    ----------
+    means : list of float
+        The control's mean first, then the other levels'.
+    counts : list of int
+        The runs behind each mean.
+    ms_error : float
+        The model's residual mean square.
+    df_error : int
+        Its degrees of freedom.
+    alpha : float
+        The family-wise significance level.
+    rng : numpy.random.Generator
+        Seeds the integrals.
+
+    Returns
+    -------
+    list of dict
+        Per level i >= 1: ``mean_difference`` ybar_i - ybar_0, ``se``,
+        ``p_adjusted``, ``ci`` and ``differs``.
 
     Examples
     --------
+    PlantGrowth against its control, as ``scipy.stats.dunnett`` gives it
+    (p = 0.323 and 0.153):
+
+    >>> import numpy as np
+    >>> rows = dunnett([5.032, 4.661, 5.526], [10, 10, 10], 10.49209 / 27, 27, 0.05,
+    ...                np.random.default_rng(0))
+    >>> [round(row["p_adjusted"], 2) for row in rows], [bool(row["differs"]) for row in rows]
+    ([0.32, 0.15], [False, False])
     >>> rows = dunnett([10.0, 14.0, 10.5], [5, 5, 5], 4.0, 12, 0.05, np.random.default_rng(0))
-    >>> [row["differs"] for row in rows], round(rows[0]["mean_difference"], 1)
+    >>> [bool(row["differs"]) for row in rows], round(rows[0]["mean_difference"], 1)
     ([True, False], 4.0)
     """
     from scipy.optimize import brentq
@@ -203,6 +289,47 @@ def posthoc_rows(
     have no levels to compare.  ``controls`` names Dunnett's control level
     per factor (default: the first level in natural order).  Each row names
     its ``test`` and carries the error it used (``ms_error``, ``df_error``).
+
+    Parameters
+    ----------
+    design : Design
+        The coded design.
+    y : ndarray, shape (N,)
+        Response of each run.
+    ms_error : float
+        The whole model's residual mean square.
+    df_error : int
+        Its degrees of freedom.
+    alpha : float
+        The family-wise significance level.
+    test : {"tukey", "dunnett"}
+        The comparison.
+    controls : dict of str to str or None
+        Dunnett's control level per factor.
+
+    Returns
+    -------
+    list of dict
+        One row per comparison: ``factor``, ``within`` (the slice), levels
+        ``a`` and ``b`` with their means, and the figures of :func:`tukey_hsd`.
+
+    Raises
+    ------
+    AnalysisError
+        A control that is not a level of its factor.
+
+    Examples
+    --------
+    >>> import csv
+    >>> import numpy as np
+    >>> from collabassess.analysis.design import code_design
+    >>> with open("tests/fixtures/anova/plantgrowth.csv") as f:
+    ...     runs = list(csv.DictReader(f))
+    >>> y = np.array([float(r["weight"]) for r in runs])
+    >>> design = code_design({"group": [r["group"] for r in runs]}, ["group"])
+    >>> row = posthoc_rows(design, y, 10.49209 / 27, 27, 0.05, "tukey")[2]
+    >>> row["a"], row["b"], round(row["p_adjusted"], 5)
+    ('trt1', 'trt2', 0.01201)
     """
     rng = np.random.default_rng(20)  # seeds Dunnett's quasi-Monte Carlo integrals
     controls = controls or {}
@@ -247,6 +374,31 @@ def cell_table(
 
     Cells come in the natural order of their levels (centre points form a
     cell of their own).
+
+    Parameters
+    ----------
+    design : Design
+        The coded design.
+    y : ndarray, shape (N,)
+        Response of each run.
+    fitted : ndarray, shape (N,)
+        The model's fitted value of each run.
+
+    Returns
+    -------
+    list of dict
+        Per cell: ``levels``, ``n``, ``mean`` and ``fitted``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from collabassess.analysis.design import code_design
+    >>> design = code_design({"m": ["2", "1", "2", "1"]}, ["m"])
+    >>> y, fitted = np.array([5.0, 1.0, 7.0, 3.0]), np.array([6.0, 2.0, 6.0, 2.0])
+    >>> for cell in cell_table(design, y, fitted):
+    ...     print(cell)
+    {'levels': {'m': '1'}, 'n': 2, 'mean': 2.0, 'fitted': 2.0}
+    {'levels': {'m': '2'}, 'n': 2, 'mean': 6.0, 'fitted': 6.0}
     """
     groups: dict[tuple[str, ...], list[int]] = {}
     for r in range(len(y)):
