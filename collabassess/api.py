@@ -819,29 +819,11 @@ def plan_more_trials(
     Examples
     --------
     An experiment whose check passed 30 times in 30 against one that passed
-    every other time: the first is best in every imagined future already.
+    every other time (``tests/fixtures/trials``): the first is best in every
+    imagined future already.
 
-    >>> import tempfile, pathlib
-    >>> spec = from_dict({
-    ...     "version": 1, "task": {"name": "one-check"},
-    ...     "agents": {"R": {"type": "robot", "manipulators": ["arm"]}},
-    ...     "actions": {"S": {"kind": "setup", "time": 2.0},
-    ...                 "T": {"kind": "troubleshooting", "time": 8.0},
-    ...                 "A": {"time": 1.0}, "E": {"time": 0.5},
-    ...                 "C": {"time": 0.5, "success": 0.9, "detection": True}},
-    ...     "task_plans": {"P": {"agent": "R", "sequence": ["A", "C", "E"]}}})
-    >>> def episodes(name, outcomes):
-    ...     rows = [f"{name},1,S,2.0,1"]
-    ...     for k, ok in enumerate(outcomes, 1):
-    ...         rows += [f"{name},{k},A,1.0,1", f"{name},{k},C,0.5,{ok}"]
-    ...         rows += [f"{name},{k},E,0.5,1"] if ok else [f"{name},{k},T,8.0,1",
-    ...                                                    f"{name},{k},S,2.0,1"]
-    ...     return rows
-    >>> folder = pathlib.Path(tempfile.mkdtemp())
-    >>> csv = folder / "runs.csv"
-    >>> _ = csv.write_text("\n".join(["experiment,replicate,action,time,success",
-    ...                               *episodes("good", [1] * 30), *episodes("bad", [1, 0] * 15)]))
-    >>> plan = plan_more_trials(spec, csv, simulations=40)
+    >>> plan = plan_more_trials("tests/fixtures/trials/one-check.yaml",
+    ...                         "tests/fixtures/trials/runs.csv", simulations=40)
     >>> plan.extra, plan.contenders
     (0, ['good'])
     """

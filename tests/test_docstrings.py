@@ -17,14 +17,22 @@ import warnings
 from types import ModuleType
 
 import pytest
+from numpydoc import docscrape
 
-numpydoc_docscrape = pytest.importorskip("numpydoc.docscrape")
+from tests.conftest import ROOT
 
+#: Every module of the analysis package is documented, a new one included.
+ANALYSIS_MODULES = sorted(
+    f"collabassess.analysis.{path.stem}"
+    for path in (ROOT / "collabassess" / "analysis").glob("*.py")
+    if path.stem != "__init__"
+)
 DOCUMENTED_MODULES = [
     "collabassess.stats",
     "collabassess.api",
     "collabassess.economics.cashflow",
     "collabassess.markov.chain",
+    *ANALYSIS_MODULES,
 ]
 
 
@@ -47,10 +55,10 @@ def _missing_sections(obj: object) -> list[str]:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # numpydoc warns about sections it does not know
         if inspect.isclass(obj):
-            doc = numpydoc_docscrape.ClassDoc(obj, config={"show_class_members": False})
+            doc = docscrape.ClassDoc(obj, config={"show_class_members": False})
             wanted = [("Parameters", "Attributes"), ("Examples",)]
         else:
-            doc = numpydoc_docscrape.FunctionDoc(obj)
+            doc = docscrape.FunctionDoc(obj)
             wanted = [("Returns", "Yields"), ("Examples",)]
             if _takes_parameters(obj):
                 wanted.insert(0, ("Parameters",))
@@ -66,8 +74,10 @@ def test_public_names_have_numpydoc_sections(module_name: str) -> None:
     assert not gaps, f"{module_name}: missing numpydoc sections {gaps}"
 
 
+@pytest.mark.slow  # about a minute in all: every example evaluates a spec or fits a model
 @pytest.mark.parametrize("module_name", DOCUMENTED_MODULES)
-def test_docstring_examples_run(module_name: str) -> None:
+def test_docstring_examples_run(module_name: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(ROOT)  # the examples read specs/ and tests/fixtures/ by relative path
     module = importlib.import_module(module_name)
     result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
     examples = sum(bool(_examples(obj)) for _, obj in _public_objects(module))

@@ -85,7 +85,47 @@ def variant_figures(
     variant: Mapping[str, bool] | None = None,
     options: EvaluationOptions | None = None,
 ) -> MoneyFigures:
-    """APR and money of one variant (factors not named are off)."""
+    """APR and money of one variant (factors not named are off).
+
+    :math:`NPV = T A F - I` with F the cash flow per second
+    (:func:`~collabassess.economics.cashflow.cash_flow_per_second`), T the
+    seconds per period and A the annuity factor.
+
+    Parameters
+    ----------
+    spec : Spec
+        A checked spec.
+    task_plan : str
+        The task plan.
+    variant : mapping of str to bool or None
+        The variant (factors not named: off).
+    options : EvaluationOptions or None
+        The semantics (default: the thesis's).
+
+    Returns
+    -------
+    MoneyFigures
+        APR, NPV, payback, cost per part, cash flow per second and investment
+        (the money None without economics).
+
+    Raises
+    ------
+    SelectionError
+        An unknown task plan or factor.
+
+    Examples
+    --------
+    The NPV is T A F - I, as the annuity factor gives it:
+
+    >>> from collabassess.api import load
+    >>> from collabassess.economics.cashflow import annuity_factor
+    >>> spec = load("specs/kitting.yaml")
+    >>> money = variant_figures(spec, "kitting", {"CAM2": True})
+    >>> econ = spec.model.economics
+    >>> T, A = econ.seconds_per_period, annuity_factor(econ.interest_rate, econ.periods)
+    >>> round(money.npv, 2) == round(T * A * money.cash_flow_per_second - money.investment, 2)
+    True
+    """
     levels = _levels(spec, task_plan, variant)
     return _figures(_evaluated(spec, task_plan, levels, options or EvaluationOptions()))
 
@@ -103,12 +143,35 @@ def changed_action_spec(
     The new value is checked as the spec's own would be (bounds; r < 1 only on
     a detection action).
 
+    Parameters
+    ----------
+    spec : Spec
+        A checked spec.
+    action : str
+        The action that changes.
+    time, success : float or None
+        Its new base time (s) or success rate; exactly one is given.
+
+    Returns
+    -------
+    spec : Spec
+        A copy of the spec with the action changed.
+    change : ActionChange
+        The field changed, its value before and after.
+
     Raises
     ------
     SelectionError
         An action the spec does not have.
     AnalysisError
         Neither or both of time and success, or a value the spec could not hold.
+
+    Examples
+    --------
+    >>> from collabassess.api import load
+    >>> changed, change = changed_action_spec(load("specs/kitting.yaml"), "Inspect", time=3.0)
+    >>> change.field, change.before, change.after, changed.model.actions["Inspect"].time
+    ('time', 4.0, 3.0, 3.0)
     """
     actions = spec.model.actions
     if action not in actions:
@@ -145,10 +208,41 @@ def action_whatif(
 ) -> VariantWhatIf:
     """APR and money of a variant before and after one action's time or success changes.
 
+    Parameters
+    ----------
+    spec : Spec
+        A checked spec.
+    task_plan : str
+        The task plan.
+    action : str
+        The action that changes (it must be part of the variant).
+    variant : mapping of str to bool or None
+        The variant (factors not named: off).
+    options : EvaluationOptions or None
+        The semantics.
+    time, success : float or None
+        The action's new base time (s) or success rate; exactly one.
+
+    Returns
+    -------
+    VariantWhatIf
+        The variant's figures ``before`` and ``after``, and the change.
+
     Raises
     ------
     SelectionError, AnalysisError
         Unknown names; an action the variant does not use; a value that cannot be used.
+
+    Examples
+    --------
+    The after-figures are those of the edited spec evaluated afresh:
+
+    >>> from collabassess.api import load
+    >>> spec = load("specs/kitting.yaml")
+    >>> w = action_whatif(spec, "kitting", "Inspect", time=3.0)
+    >>> changed, _ = changed_action_spec(spec, "Inspect", time=3.0)
+    >>> w.after.apr == variant_figures(changed, "kitting").apr, w.after.apr > w.before.apr
+    (True, True)
     """
     options = options or EvaluationOptions()
     levels = _levels(spec, task_plan, variant)
@@ -203,14 +297,53 @@ def strategy_whatif(
 ) -> StrategyWhatIf:
     """Strategy ``strategy`` off and on in a variant: APR, NPV and the exact break-evens.
 
-    With ``action`` (and its new ``time`` or ``success``), both sides use the
-    spec with that action changed.
+    NPV is linear in the strategy's investment (slope -1) and running cost
+    (slope -T A), so the break-evens are
+    :math:`I^* = I_S + (NPV_{on} - NPV_{off})` and
+    :math:`c^* = c_S + (NPV_{on} - NPV_{off}) / (T A)`.  With ``action`` (and
+    its new ``time`` or ``success``), both sides use the spec with that action
+    changed.
+
+    Parameters
+    ----------
+    spec : Spec
+        A checked spec.
+    task_plan : str
+        The task plan.
+    strategy : str
+        The strategy compared off and on (a factor of the plan).
+    variant : mapping of str to bool or None
+        The other factors (not named: off); must not name ``strategy``.
+    options : EvaluationOptions or None
+        The semantics.
+    action : str or None
+        An action changed on both sides.
+    time, success : float or None
+        The action's new base time (s) or success rate.
+
+    Returns
+    -------
+    StrategyWhatIf
+        ``off`` and ``on`` figures, the break-even investment and running cost
+        (None without economics), and the payback of the strategy's investment.
 
     Raises
     ------
     SelectionError, AnalysisError
         Unknown names; a strategy that is not a factor of the plan (or always on);
         an action what-if that cannot be made.
+
+    Examples
+    --------
+    >>> from collabassess.api import load
+    >>> w = strategy_whatif(load("specs/kitting.yaml"), "kitting", "CAM2")
+    >>> gain = w.on.npv - w.off.npv
+    >>> round(w.breakeven_investment, 2) == round(w.investment + gain, 2)
+    True
+    >>> slope = -w.npv_per_running_cost   # T A
+    >>> round(w.breakeven_running_cost_per_second, 9) == round(
+    ...     w.running_cost_per_second + gain / slope, 9)
+    True
     """
     options = options or EvaluationOptions()
     levels = _strategy_levels(spec, task_plan, strategy, variant)

@@ -60,6 +60,20 @@ class TTestRequest:
     A test the user asked for (``--ttest``) is ``required``: too few times in a
     sample is an error that names it.  A study's own test (a case study's)
     is skipped with a note instead.
+
+    Attributes
+    ----------
+    subplan : str
+        The sub-plan whose episode times are compared, e.g. ``"SP1"``.
+    a, b : str
+        The two experiments.
+    required : bool, default True
+        Whether too few times is an error (else a note).
+
+    Examples
+    --------
+    >>> TTestRequest.parse("SP1:e1:e2")
+    TTestRequest(subplan='SP1', a='e1', b='e2', required=True)
     """
 
     subplan: str
@@ -78,7 +92,22 @@ class TTestRequest:
 
 @dataclass(frozen=True)
 class WhatIfRequest:
-    """What-if on sub-plan ``subplan`` of an experiment (measured) or a task plan (nominal)."""
+    """What-if on sub-plan ``subplan`` of an experiment (measured) or a task plan (nominal).
+
+    Attributes
+    ----------
+    source : str
+        An experiment or a task plan.
+    subplan : str
+        The sub-plan, ``"SPj"``.
+    success : float or None
+        Its new success rate (None: unchanged).
+
+    Examples
+    --------
+    >>> WhatIfRequest.parse("R2:sp2:1.0")
+    WhatIfRequest(source='R2', subplan='SP2', success=1.0)
+    """
 
     source: str
     subplan: str
@@ -101,12 +130,41 @@ class WhatIfRequest:
 class StudyAssessment:
     """Everything known about a study: nominal evaluation, and with data its cross-analysis.
 
-    ``baselines`` holds, per task plan, the variant with every factor off (the
-    plan as written), which the report draws.  ``verdict`` is the decision over
-    the spec's variants, ``measured_verdict`` over the experiments (with data);
-    ``probability_best`` each experiment's P(best) from its bootstrap draws;
-    ``losses`` where the time goes in the first :data:`LOSS_VARIANTS` variants of
-    the ranking (thesis semantics only).
+    Attributes
+    ----------
+    spec : Spec
+        The study's spec.
+    evaluation : Evaluation
+        Every plan and variant, evaluated.
+    ranking : list of RankedVariant
+        Every variant, best first.
+    dominance : Dominance
+        The best variant of each configuration.
+    baselines : dict of str to SelectedVariant
+        Per task plan, the variant with every factor off (the plan as written),
+        which the report draws.
+    measured : MeasuredStudy or None
+        The experiments, with data.
+    options : EvaluationOptions
+        The semantics of every chain.
+    anova, anova_skipped, ttests, whatifs, strategy_effects, configuration, notes
+        The cross-analysis (with data) and the what-ifs asked for.
+    levers : list of VariantSensitivity
+        The improvement levers of each configuration's best variant.
+    verdict, measured_verdict : Verdict or None
+        The decision over the spec's variants, and over the experiments.
+    probability_best : dict of str to float
+        Each experiment's P(best) from its bootstrap draws.
+    losses : list of VariantDecision
+        Where the time goes in the first :data:`LOSS_VARIANTS` variants of the
+        ranking (thesis semantics only).
+
+    Examples
+    --------
+    >>> from collabassess.api import load
+    >>> study = assess_study(load("specs/rrc-internal.yaml"))
+    >>> study.measured is None, [r.task_plan for r in study.ranking]
+    (True, ['R2'])
     """
 
     spec: Spec
@@ -179,8 +237,50 @@ def assess_study(
 ) -> StudyAssessment:
     """Evaluate every plan and variant; with data, add the cross-analysis of step 5.
 
-    ``options`` picks the semantics of every chain (nominal, measured, what-if);
-    ``rank_by`` what the ranking orders by (see :mod:`collabassess.engine.ranking`).
+    Parameters
+    ----------
+    spec : Spec
+        A checked spec (at most :data:`STUDY_VARIANT_LIMIT` variants).
+    data : str, Path, CsvText or None
+        The experiment CSV (None: the nominal evaluation only).
+    factors : sequence of str or None
+        The ANOVA's factors (None: every factor the experiments name).
+    by : str, default "task_plan"
+        One ANOVA per value of this column.
+    ttests : sequence of TTestRequest
+        Sub-plan time t-tests between experiments.
+    whatifs : sequence of WhatIfRequest
+        What-ifs on experiments or task plans.
+    alpha : float, default 0.05
+        Significance level of the tests.
+    progress : callable (done, total, what) or None
+        Told as the experiments are measured.
+    options : EvaluationOptions or None
+        The semantics of every chain (nominal, measured, what-if).
+    rank_by : str, default "apr"
+        What the ranking orders by (see :mod:`collabassess.engine.ranking`).
+
+    Returns
+    -------
+    StudyAssessment
+        The evaluation, ranking, verdicts and, with data, the cross-analysis.
+
+    Raises
+    ------
+    LimitError
+        More variants than :data:`STUDY_VARIANT_LIMIT`.
+    DataError, AnalysisError
+        A located finding about the data, or an analysis that cannot be made.
+
+    Examples
+    --------
+    The study's best variant is the evaluation's (the thesis Figure 3.4 robot,
+    APR 0.103651 1/s; see :func:`collabassess.api.variant_results`):
+
+    >>> from collabassess.api import load
+    >>> study = assess_study(load("specs/rrc-internal.yaml"))
+    >>> round(study.ranking[0].apr, 6), round(study.dominance.best["R2"].apr, 6)
+    (0.103651, 0.103651)
     """
     options = options or EvaluationOptions()
     variants = sum(p.selection.count for p in plan_sweep(spec))
@@ -227,10 +327,27 @@ def assess_study(
 def experiment_id(names: Sequence[str], given: str) -> str:
     """The experiment ``given`` names: itself, or ``#given`` (``#`` starts a shell comment).
 
+    Parameters
+    ----------
+    names : sequence of str
+        The experiments of the data.
+    given : str
+        The name as the user typed it.
+
+    Returns
+    -------
+    str
+        The experiment's name in the data.
+
     Raises
     ------
     AnalysisError
         No experiment has that name.
+
+    Examples
+    --------
+    >>> experiment_id(["#12", "e2"], "12"), experiment_id(["#12", "e2"], "e2")
+    ('#12', 'e2')
     """
     for candidate in (given, f"#{given}"):
         if candidate in names:

@@ -111,14 +111,35 @@ def whatif_concurrent(
     options: EvaluationOptions | None = None,
     points: int = 101,
 ) -> WhatIf:
-    """The what-if under the concurrent semantics, each point an exact chain solve.
+    r"""The what-if under the concurrent semantics, each point an exact chain solve.
 
     The new strategy adds dt to the action that closes sub-plan j (its
     detection action; the last action for the last sub-plan) and sets that
     action's success so that the sub-plan's r becomes r_new.  APR(dt) has no
-    closed form here: the break-even dt* is the root of APR(dt) - APR_base
-    (Brent's method), searched down to minus the action's time when even no
-    extra time does not pay off (nan when saving all of it would not either).
+    closed form here: the break-even dt* is the root of
+    :math:`APR(\Delta t) - APR_{base}` (Brent's method), searched down to
+    minus the action's time when even no extra time does not pay off (nan
+    when saving all of it would not either).
+
+    Parameters
+    ----------
+    chosen : SelectedVariant
+        The variant (:func:`collabassess.api.select`).
+    j : int
+        The sub-plan that changes, from 0.
+    success_new : float or None
+        Its new success rate in [0, 1] (None: unchanged).
+    max_delta : float or None
+        The end of the curve's dt axis, > 0 (None: twice dt*, at least tau_j).
+    options : EvaluationOptions or None
+        The evaluation (default: the concurrent semantics).
+    points : int, default 101
+        Points on the curve.
+
+    Returns
+    -------
+    WhatIf
+        Base APR, APR at dt = 0, dt*, the curve and the region of dt*(r).
 
     Raises
     ------
@@ -126,6 +147,24 @@ def whatif_concurrent(
         A sub-plan that does not exist, an r_new outside [0, 1], or an r_new that
         the closing action cannot give (above 1, or a change on a sub-plan that
         ends without a detection action).
+
+    Examples
+    --------
+    A plan of one lane, where the concurrent chain's APR equals the thesis's
+    closed form (renewal-reward depends on the means only): P1 of the
+    single-arm spec has SP1 = 4 s (r = 0.95) and SP2 = 4.9 s, so the base
+    APR is 0.95 / 9.005 and dt* = 9.005 / 0.95 - 8.9 = 0.578947 s, as
+    :func:`collabassess.analysis.whatif.whatif` finds it:
+
+    >>> from collabassess.api import select
+    >>> from collabassess.engine.concurrent import EvaluationOptions
+    >>> chosen = select("specs/non-collaboration.yaml", "P1")
+    >>> concurrent = EvaluationOptions(semantics="concurrent")
+    >>> w = whatif_concurrent(chosen, 0, 1.0, options=concurrent, points=3)
+    >>> round(w.apr_base, 6), round(w.breakeven_delta_t, 6)
+    (0.105497, 0.578947)
+    >>> [round(p["apr"], 6) for p in w.curve]   # 1 / (8.9 + dt), dt = 0, 2, 4
+    [0.11236, 0.091743, 0.077519]
     """
     options = options or EvaluationOptions(semantics="concurrent")
     m = len(chosen.tau)
