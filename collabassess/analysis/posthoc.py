@@ -194,8 +194,18 @@ def dunnett(
     Examples
     --------
     PlantGrowth against its control, as ``scipy.stats.dunnett`` gives it
-    (p = 0.323 and 0.153):
+    from the raw data (p = 0.323 and 0.153):
 
+    >>> import csv
+    >>> from scipy import stats
+    >>> with open("tests/fixtures/anova/plantgrowth.csv") as f:
+    ...     runs = list(csv.DictReader(f))
+    >>> weight = {g: [float(r["weight"]) for r in runs if r["group"] == g]
+    ...           for g in ("ctrl", "trt1", "trt2")}
+    >>> reference = stats.dunnett(weight["trt1"], weight["trt2"], control=weight["ctrl"],
+    ...                           random_state=0)
+    >>> [round(float(p), 2) for p in reference.pvalue]
+    [0.32, 0.15]
     >>> import numpy as np
     >>> rows = dunnett([5.032, 4.661, 5.526], [10, 10, 10], 10.49209 / 27, 27, 0.05,
     ...                np.random.default_rng(0))
