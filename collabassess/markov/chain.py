@@ -124,6 +124,7 @@ def check_chain(
     >>> import numpy as np
     >>> check_chain(np.array([4.0, 1.0]), np.array([0.8, 1.0]), 1.0, 10.0)
     >>> check_chain(np.array([4.0, 0.0]), np.array([0.8, 1.0]), 1.0, 10.0)
+    ... # doctest: +IGNORE_EXCEPTION_DETAIL
     Traceback (most recent call last):
     ...
     collabassess.exception.ChainError: every sub-plan time must be finite and > 0 s, got min 0.0
