@@ -1,16 +1,17 @@
-"""Every public name of the documented modules has a numpydoc docstring whose examples run.
+"""Every public name of the documented modules has a numpydoc docstring with examples.
 
 A public name is one in the module's ``__all__`` that the module itself
 defines (re-exports are documented where they are defined; constants have no
 docstring of their own).  A function needs Parameters (when it takes any),
 Returns or Yields, and Examples; a class needs Parameters or Attributes, and
-Examples.  The sections are read by numpydoc's own parser, so a misspelt
-heading or a missing underline counts as missing.
+Examples; the Examples hold at least one ``>>>`` line.  The sections are read
+by numpydoc's own parser, so a misspelt heading or a missing underline counts
+as missing.  The examples themselves run in tests/test_doctests.py, with every
+other module's.
 """
 
 from __future__ import annotations
 
-import doctest
 import importlib
 import inspect
 import warnings
@@ -62,7 +63,10 @@ def _missing_sections(obj: object) -> list[str]:
             wanted = [("Returns", "Yields"), ("Examples",)]
             if _takes_parameters(obj):
                 wanted.insert(0, ("Parameters",))
-    return [" or ".join(group) for group in wanted if not any(doc[s] for s in group)]
+    missing = [" or ".join(group) for group in wanted if not any(doc[s] for s in group)]
+    if doc["Examples"] and not any(line.lstrip().startswith(">>>") for line in doc["Examples"]):
+        missing.append("an example to run (>>>)")  # prose alone is not checked by doctest
+    return missing
 
 
 @pytest.mark.parametrize("module_name", DOCUMENTED_MODULES)
@@ -72,23 +76,6 @@ def test_public_names_have_numpydoc_sections(module_name: str) -> None:
     assert public, f"{module_name} defines no public function or class"
     gaps = {name: missing for name, obj in public if (missing := _missing_sections(obj))}
     assert not gaps, f"{module_name}: missing numpydoc sections {gaps}"
-
-
-@pytest.mark.slow  # about a minute in all: every example evaluates a spec or fits a model
-@pytest.mark.parametrize("module_name", DOCUMENTED_MODULES)
-def test_docstring_examples_run(module_name: str, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.chdir(ROOT)  # the examples read specs/ and tests/fixtures/ by relative path
-    module = importlib.import_module(module_name)
-    result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
-    examples = sum(bool(_examples(obj)) for _, obj in _public_objects(module))
-    assert result.failed == 0
-    assert result.attempted >= examples > 0
-
-
-def _examples(obj: object) -> str:
-    return "\n".join(
-        line for line in (inspect.getdoc(obj) or "").splitlines() if line.lstrip().startswith(">>>")
-    )
 
 
 def test_a_missing_section_is_seen() -> None:
@@ -105,3 +92,24 @@ def test_a_missing_section_is_seen() -> None:
         return 2 * x
 
     assert _missing_sections(undocumented) == ["Returns or Yields", "Examples"]
+
+    def told(x: float) -> float:
+        """Twice x.
+
+        Parameters
+        ----------
+        x : float
+            A number.
+
+        Returns
+        -------
+        float
+            2 x.
+
+        Examples
+        --------
+        Twice 2 is 4.
+        """
+        return 2 * x
+
+    assert _missing_sections(told) == ["an example to run (>>>)"]

@@ -238,14 +238,13 @@ def present_value(cash_flow: ArrayLike, inputs: EconomicInputs) -> NDArray[np.fl
 
     Examples
     --------
-    0.05 currency/s over 25 hourly periods at 0.4 %, as numpy-financial's
-    ``npv`` gives it:
+    0.05 currency/s over 25 hourly periods at 0.4 %: the discounted sum
+    written out (numpy-financial's ``npv(0.004, [180] * 25)`` gives it too):
 
-    >>> import numpy_financial as npf
     >>> inputs = EconomicInputs(1.2, 0.004, 90000.0, 0.004, 24, 3600.0)
     >>> round(float(present_value(0.05, inputs)), 6)
     4291.290267
-    >>> round(float(npf.npv(0.004, [0.05 * 3600] * 25)), 6)
+    >>> round(sum(0.05 * 3600 / 1.004**t for t in range(25)), 6)
     4291.290267
     """
     per_period = np.asarray(cash_flow, dtype=float) * inputs.seconds_per_period
@@ -276,11 +275,12 @@ def capital_recovery_factor(interest_rate: float, periods: int) -> float:
 
     Examples
     --------
-    Equals numpy-financial's ``-pmt(i, N, 1)``, and stays exact as i -> 0:
+    The payment whose N discounted instalments (t = 1..N) repay 1, as
+    numpy-financial's ``-pmt(0.05, 10, 1)`` gives it; it stays exact as i -> 0:
 
-    >>> import numpy_financial as npf
-    >>> round(capital_recovery_factor(0.05, 10), 12), round(float(-npf.pmt(0.05, 10, 1)), 12)
-    (0.129504574965, 0.129504574965)
+    >>> crf = capital_recovery_factor(0.05, 10)
+    >>> round(crf, 12), round(sum(crf / 1.05**t for t in range(1, 11)), 12)
+    (0.129504574965, 1.0)
     >>> capital_recovery_factor(0.0, 4), round(capital_recovery_factor(1e-17, 4), 12)
     (0.25, 0.25)
     """
@@ -322,11 +322,10 @@ def discounted_payback(
     At 10 %: 47.908 by t = 5 and 53.553 by t = 6 (numpy-financial's ``npv``
     of 6 and 7 flows), so 5 + (50 - 47.908) / (53.553 - 47.908) = 5.3706:
 
-    >>> import numpy_financial as npf
     >>> discounted_payback(10 / 3600, EconomicInputs(1.0, 0.0, 55.0, 0.0, 24, 3600.0))
     array([4.5])
-    >>> low, high = npf.npv(0.1, [10.0] * 6), npf.npv(0.1, [10.0] * 7)
-    >>> round(float(5 + (50 - low) / (high - low)), 4)
+    >>> low, high = (sum(10 / 1.1**t for t in range(n)) for n in (6, 7))
+    >>> round(5 + (50 - low) / (high - low), 4)
     5.3706
     >>> inputs = EconomicInputs(1.0, 0.0, 50.0, 0.1, 24, 3600.0)
     >>> round(float(discounted_payback(10 / 3600, inputs)[0]), 4)
@@ -384,14 +383,16 @@ def irr(cash_flow: float, inputs: EconomicInputs) -> float:
 
     Examples
     --------
-    The same root as numpy-financial's ``irr`` of the flows:
+    The flows -90, 10, ..., 10 (t = 0..24) discounted at the IRR sum to 0;
+    numpy-financial's ``irr`` finds the same root:
 
-    >>> import numpy_financial as npf
     >>> inputs = EconomicInputs(1.0, 0.0, 100.0, 0.01, 24, 3600.0)
-    >>> round(irr(10 / 3600, inputs), 10)
+    >>> rate = irr(10 / 3600, inputs)
+    >>> round(rate, 10)
     0.0997749597
-    >>> round(float(npf.irr([-100 + 10] + [10] * 24)), 10)
-    0.0997749597
+    >>> flows = [-100 + 10] + [10] * 24
+    >>> abs(sum(f / (1 + rate) ** t for t, f in enumerate(flows))) < 1e-9
+    True
     """
     from scipy.optimize import brentq
 
