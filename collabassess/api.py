@@ -117,8 +117,8 @@ def spec_files(paths: Sequence[str | Path]) -> list[Path]:
     Returns
     -------
     list of Path
-        The files to check: named files first in the order given, each
-        folder's specs sorted by path.
+        The files to check, in the order given; a folder's specs sorted by
+        path.
 
     Examples
     --------

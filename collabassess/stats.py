@@ -243,7 +243,7 @@ def anova(
     ss_type : {1, 2, 3}, default 3
         Type of sums of squares (1: in the order of ``factors``).
     posthoc : {"tukey", "dunnett"} or None
-        Pairwise comparisons of each categorical factor's levels.
+        Comparisons between the levels of every factor not read as continuous.
 
     Returns
     -------
@@ -313,7 +313,7 @@ def compare(
     response : str, default "apr"
         The response's name in the result.
     reference : str or None
-        The reference group (None: the first group in natural order).
+        The reference group (None: the first group seen).
     cost_ratio : float or None
         Cost of a group relative to the reference, for the verdicts.
 

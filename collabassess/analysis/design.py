@@ -75,8 +75,8 @@ def natural_key(text: str) -> tuple[tuple[int, float, str], ...]:
     Returns
     -------
     tuple
-        A key: a whole number sorts by its value; otherwise the text's runs of
-        digits by value and the rest as text.
+        A key: a number sorts by its value; other text by its runs of digits
+        (by value) and the rest (as text).
 
     Examples
     --------

@@ -328,7 +328,7 @@ def anova_table(
     ss_type : {1, 2, 3}, default 3
         Type of sums of squares.
     posthoc : {"tukey", "dunnett"} or None
-        Pairwise comparisons of categorical factors' levels.
+        Comparisons between the levels of every factor not read as continuous.
     average_by : str or None
         A unit column: average its rows (subsamples) first.
     categorical, continuous : sequence of str
