@@ -52,7 +52,7 @@ HorizonOption = Annotated[
         "--horizon",
         metavar="DURATION",
         help="Also give the good products N(T) in this horizon (8h, 90min, 3600s): E[N], sd, "
-        "P(N >= --target) and E[time to the first product]. Thesis semantics.",
+        "P(N >= --target) and E[time to the first product]. Either semantics.",
     ),
 ]
 StartOption = Annotated[
@@ -71,7 +71,7 @@ SharesOption = Annotated[
     typer.Option(
         "--shares",
         help="Also give where the time goes: setup, troubleshooting, productive and wasted "
-        "shares, the OEE split and each agent's busy and idle share. Thesis semantics.",
+        "shares, the OEE split and each agent's busy and idle share. Either semantics.",
     ),
 ]
 
@@ -93,7 +93,7 @@ class DecisionFlags:
         Raises
         ------
         UsageProblem
-            A bad or lonely flag, the concurrent semantics, --data or Parquet.
+            A bad or lonely flag, --data or Parquet (either semantics is computed).
         """
         from collabassess.engine.decision import DecisionRequest
         from collabassess.units import parse_duration
@@ -105,10 +105,6 @@ class DecisionFlags:
             if not self.shares:
                 return None
         which = "--horizon" if self.horizon is not None else "--shares"
-        if semantics != "thesis":
-            raise UsageProblem(
-                f"{which} is computed for the thesis semantics only; drop --semantics concurrent"
-            )
         if data is not None:
             raise UsageProblem(f"{which} is for the spec's variants; it has no effect with --data")
         if output_format == "parquet":

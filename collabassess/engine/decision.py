@@ -1,10 +1,11 @@
 """The decision, not just the rate: parts in a horizon and where the time goes, per variant.
 
-For each evaluated variant (thesis semantics) this reads its chain parameters
-off the evaluation and asks :mod:`collabassess.markov.transient` for the
-products in a horizon and :mod:`collabassess.markov.shares` for the time
+For each evaluated variant this asks :mod:`collabassess.markov.transient` for
+the products in a horizon and :mod:`collabassess.markov.shares` for the time
 shares, the OEE split and the busy share of every lane executor and of every
-person that robot actions are bonded to.
+person that robot actions are bonded to: under the thesis semantics from the
+chain parameters on the evaluation, under the concurrent one from the
+variant's concurrent chain (its generator, with the product transitions marked).
 """
 
 from __future__ import annotations
@@ -14,13 +15,26 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from collabassess.engine.evaluate import Evaluation, PlanEvaluation
-from collabassess.exception import ChainError
+from collabassess.engine.concurrent import solve_variant
+from collabassess.engine.evaluate import Evaluation, PlanEvaluation, variant_network
 from collabassess.levels import variant_label
 from collabassess.markov.chain import ChainParameters
-from collabassess.markov.shares import busy_shares, oee_split, time_shares
-from collabassess.markov.transient import DEFAULT_TRUNCATION, Start, parts_in_horizon
-from collabassess.results import AgentShare, VariantDecision
+from collabassess.markov.shares import (
+    busy_shares,
+    concurrent_busy_shares,
+    concurrent_oee_split,
+    concurrent_time_shares,
+    oee_split,
+    time_shares,
+)
+from collabassess.markov.transient import (
+    DEFAULT_TRUNCATION,
+    Start,
+    chain_parts_in_horizon,
+    concurrent_counting_chain,
+    parts_in_horizon,
+)
+from collabassess.results import AgentShare, OeeSplit, PartsInHorizon, TimeShares, VariantDecision
 from collabassess.taskspec.models import SpecModel
 
 __all__ = ["DecisionRequest", "agent_shares", "evaluation_decisions", "variant_decision"]
@@ -51,6 +65,20 @@ def _executor_name(plan: PlanEvaluation, lane: str) -> str:
     return f"{executor.agent}.{executor.manipulator}" if executor.manipulator else executor.agent
 
 
+def _owners(model: SpecModel, plan: PlanEvaluation, row: int) -> dict[str, list[str]]:
+    """The actions of each lane executor and of each person robot actions are bonded to."""
+    group, _ = plan.group_of(row)
+    owners: dict[str, list[str]] = {}
+    for lane, sequence in group.reduction.structure.lanes:
+        owners.setdefault(_executor_name(plan, lane), []).extend(sequence)
+    for segment in group.reduction.segments:
+        for action in segment.actions:
+            bonded = model.actions[action].bonded_to
+            if bonded:
+                owners.setdefault(bonded, []).append(action)
+    return owners
+
+
 def agent_shares(model: SpecModel, plan: PlanEvaluation, row: int) -> dict[str, AgentShare]:
     """Busy and idle share of each lane executor and each bonded person of variant ``row``.
 
@@ -60,13 +88,7 @@ def agent_shares(model: SpecModel, plan: PlanEvaluation, row: int) -> dict[str, 
     """
     group, k = plan.group_of(row)
     where = {a: j for j, seg in enumerate(group.reduction.segments) for a in seg.actions}
-    owners: dict[str, list[str]] = {}
-    for lane, sequence in group.reduction.structure.lanes:
-        owners.setdefault(_executor_name(plan, lane), []).extend(sequence)
-    for action in where:
-        bonded = model.actions[action].bonded_to
-        if bonded:
-            owners.setdefault(bonded, []).append(action)
+    owners = _owners(model, plan, row)
     times = np.zeros((len(owners), group.subplan_count))
     for i, owned in enumerate(owners.values()):
         for action in owned:
@@ -76,23 +98,51 @@ def agent_shares(model: SpecModel, plan: PlanEvaluation, row: int) -> dict[str, 
     return dict(zip(owners, shares, strict=True))
 
 
+def _concurrent_decision(
+    model: SpecModel, plan: PlanEvaluation, row: int, request: DecisionRequest
+) -> tuple[PartsInHorizon | None, TimeShares | None, OeeSplit | None, dict[str, AgentShare] | None]:
+    """The figures of variant ``row`` from its concurrent chain (built again here)."""
+    group, k = plan.group_of(row)
+    net = variant_network(plan, group, k, model)
+    solved = solve_variant(net, plan.options.max_states)
+    pi = solved.solution.stationary
+    horizon = shares = oee = agents = None
+    if request.horizon is not None:
+        horizon = chain_parts_in_horizon(
+            concurrent_counting_chain(solved.chain), pi, request.horizon, request.start,
+            request.target, eps=request.truncation,
+        )  # fmt: skip
+    if request.shares:
+        shares = concurrent_time_shares(solved.chain, pi)
+        oee = concurrent_oee_split(solved.solution.apr, shares)
+        owners = _owners(model, plan, row)
+        index = {a: i for i, a in enumerate(net.actions)}
+        owned = [[index[a] for a in actions if a in index] for actions in owners.values()]
+        agents = dict(zip(owners, concurrent_busy_shares(solved.chain, pi, owned), strict=True))
+    return horizon, shares, oee, agents
+
+
 def variant_decision(
     model: SpecModel, plan: PlanEvaluation, row: int, request: DecisionRequest
 ) -> VariantDecision:
     """The horizon and/or the shares of variant ``row`` of an evaluated plan.
 
+    Under the thesis semantics from the chain of sub-plans (closed forms); under the
+    concurrent one from the variant's concurrent chain, built again (exact for
+    phase-type times: its states must stay within ``max_states``).
+
     Raises
     ------
     ChainError
-        The plan was evaluated under the concurrent semantics (these figures are
-        for the thesis chain only), or a bad horizon, start or target.
+        A bad horizon, start or target; under the concurrent semantics a chain
+        with more states than ``max_states`` or an action with cv 0.
     """
-    if plan.options.semantics != "thesis":
-        raise ChainError(
-            "parts in a horizon and time shares are computed for the thesis semantics only"
-        )
-    params = _params(plan, row)
     variant = plan.variant_dict(row)
+    label = variant_label(plan.plan_id, variant)
+    if plan.options.semantics != "thesis":
+        figures = _concurrent_decision(model, plan, row, request)
+        return VariantDecision(plan.plan_id, variant, label, *figures)
+    params = _params(plan, row)
     horizon = None
     if request.horizon is not None:
         horizon = parts_in_horizon(
@@ -103,9 +153,7 @@ def variant_decision(
         shares = time_shares(params)
         oee = oee_split(params, shares)
         agents = agent_shares(model, plan, row)
-    return VariantDecision(
-        plan.plan_id, variant, variant_label(plan.plan_id, variant), horizon, shares, oee, agents
-    )
+    return VariantDecision(plan.plan_id, variant, label, horizon, shares, oee, agents)
 
 
 def evaluation_decisions(

@@ -48,6 +48,7 @@ from collabassess.plan.variants import (
     structural_strategies,
 )
 from collabassess.results import PlanSummary
+from collabassess.taskspec.models import SpecModel
 from collabassess.taskspec.spec import Spec
 
 __all__ = [
@@ -63,6 +64,7 @@ __all__ = [
     "plan_economic_inputs",
     "plan_levels",
     "selected_plans",
+    "variant_network",
 ]
 
 
@@ -269,11 +271,14 @@ def _groups(
     return groups
 
 
-def _timed_network(spec: Spec, plan: PlanEvaluation, group: StructureGroup, k: int) -> TimedNetwork:
+def variant_network(
+    plan: PlanEvaluation, group: StructureGroup, k: int, model: SpecModel
+) -> TimedNetwork:
+    """The timed action network of variant ``k`` of a structure group (concurrent semantics)."""
     times = {a: float(v[k]) for a, v in group.action_times.items()}
     successes = {a: float(v[k]) for a, v in group.action_success.items()}
     return timed_network(
-        spec.model,
+        model,
         group.reduction,
         times,
         successes,
@@ -294,7 +299,7 @@ def _per_variant(spec: Spec, plan: PlanEvaluation, answers: AnswerCache | None) 
     simulated: list[MonteCarloResult | None] = [None] * rows
     for group in plan.groups:
         for k, row in enumerate(group.rows):
-            net = _timed_network(spec, plan, group, k)
+            net = variant_network(plan, group, k, spec.model)
             if plan.options.semantics == "concurrent":
                 key = (plan.plan_id, int(plan.rows[row]))
                 answer = answers.get(key) if answers is not None else None

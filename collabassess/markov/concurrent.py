@@ -59,6 +59,7 @@ __all__ = [
     "build_chain",
     "count_states",
     "network_from_lists",
+    "running_actions",
     "solve_chain",
     "solve_chain_explicit",
 ]
@@ -712,4 +713,27 @@ def network_from_lists(
         fit_many(np.where(time_a > 0, time_a, 0.0), np.asarray(cv, dtype=float)),
         float(setup_time),
         float(troubleshooting_time),
+    )
+
+
+def running_actions(chain: ConcurrentChain) -> sparse.csr_matrix:
+    """Which actions run in each state: a 0/1 matrix (states, actions).
+
+    An action runs in a running state from the moment it is enabled until it
+    completes (or the attempt aborts); zero-time actions never run, and nothing
+    runs in setup or troubleshooting.
+    """
+    from scipy import sparse
+
+    names = chain.states
+    if not isinstance(names, _Names):
+        raise ChainError("the chain does not list its running states")
+    rows: list[int] = []
+    cols: list[int] = []
+    for k, (done, _) in enumerate(names.order):
+        running = names.builder.enabled(done)
+        rows += [k + 2] * len(running)
+        cols += running
+    return sparse.csr_matrix(
+        (np.ones(len(rows)), (rows, cols)), shape=(chain.state_count, names.builder.n)
     )

@@ -45,9 +45,18 @@ from collabassess.markov.chain import (
     attempt_time,
     stationary_closed_form,
 )
+from collabassess.markov.concurrent import ConcurrentChain, running_actions
 from collabassess.results import AgentShare, OeeSplit, TimeShares
 
-__all__ = ["busy_shares", "oee_split", "success_to_end", "time_shares"]
+__all__ = [
+    "busy_shares",
+    "concurrent_busy_shares",
+    "concurrent_oee_split",
+    "concurrent_time_shares",
+    "oee_split",
+    "success_to_end",
+    "time_shares",
+]
 
 
 def success_to_end(r: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -116,3 +125,83 @@ def busy_shares(params: ChainParameters, lane_times: ArrayLike) -> list[AgentSha
     )
     busy = times @ reach / attempt
     return [AgentShare(float(b), float(1.0 - b)) for b in busy]
+
+
+def _attempt_outcomes(chain: ConcurrentChain) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(g_s, b_s): the chance that the attempt running in state s ends in a product, or fails.
+
+    Inside an attempt the chain moves along ``forward`` (rates F) with exit rates
+    lambda, so on the running states (diag(lambda) - F) g = c and
+    (diag(lambda) - F) b = f, with c the product rate and f the total failure
+    rate of each state; b is solved for, not taken as 1 - g, so it keeps its
+    relative precision when every check nearly always passes.
+    """
+    from scipy import sparse
+    from scipy.sparse.linalg import splu
+
+    running = slice(2, chain.state_count)
+    system = (sparse.diags(chain.exit_rates) - chain.forward).tocsc()[running, running]
+    factor = splu(system.tocsc())
+    fail_rate = np.asarray(chain.failures.sum(axis=1), dtype=float).ravel()
+    good, bad = np.zeros(chain.state_count), np.zeros(chain.state_count)
+    good[running] = factor.solve(np.asarray(chain.completion[running], dtype=float))
+    bad[running] = factor.solve(fail_rate[running])
+    return good, bad
+
+
+def concurrent_time_shares(chain: ConcurrentChain, stationary: ArrayLike) -> TimeShares:
+    """Setup, troubleshooting, productive and wasted shares of a concurrent chain (sum 1).
+
+    productive = sum_s pi_s g_s and wasted = sum_s pi_s b_s over the running states,
+    g and b from :func:`_attempt_outcomes`: by renewal-reward, as for the thesis chain.
+    """
+    pi = np.asarray(stationary, dtype=float)
+    good, bad = _attempt_outcomes(chain)
+    return TimeShares(
+        setup=float(pi[chain.setup_state]),
+        troubleshooting=float(pi[chain.troubleshooting_state]),
+        productive=float(pi @ good),
+        wasted=float(pi @ bad),
+    )
+
+
+def concurrent_oee_split(apr: float, shares: TimeShares) -> OeeSplit:
+    """Availability and quality as for the thesis chain; performance 1 by definition.
+
+    The ideal cycle is the mean makespan of an attempt whose every check passes,
+    E[M], with the actions' own random times.  Times do not depend on the checks'
+    outcomes, so an attempt that ends well lasts M in distribution and, by
+    renewal-reward, productive = APR E[M]: E[M] = productive / APR, and
+    performance = APR E[M] / productive = 1.  The concurrent chain has no speed
+    factor apart from the plan itself; lanes waiting on each other show in the
+    agents' idle shares, not here.
+    """
+    working = shares.productive + shares.wasted
+    quality = shares.productive / working if working > 0 else 0.0
+    ideal = apr / shares.productive if shares.productive > 0 and apr > 0 else 0.0
+    oee = working * quality
+    return OeeSplit(
+        availability=working, performance=1.0, quality=quality, oee=oee, ideal_rate=ideal
+    )
+
+
+def concurrent_busy_shares(
+    chain: ConcurrentChain, stationary: ArrayLike, owned: list[list[int]]
+) -> list[AgentShare]:
+    """Busy and idle shares of agents owning actions (indices into the chain's actions).
+
+    busy_o = sum_s pi_s 1{some action of o runs in s}: an agent is busy while any
+    action it owns is running, whatever else runs beside it.
+    """
+    from scipy import sparse
+
+    pi = np.asarray(stationary, dtype=float)
+    runs = running_actions(chain)
+    out = []
+    for actions in owned:
+        member = np.zeros(runs.shape[1])
+        member[actions] = 1.0
+        busy_state = (runs @ sparse.csr_matrix(member[:, None])).toarray().ravel() > 0
+        busy = float(pi[busy_state].sum())
+        out.append(AgentShare(busy, 1.0 - busy))
+    return out

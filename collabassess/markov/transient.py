@@ -38,8 +38,10 @@ exact method would take more than :data:`EXACT_MAX_STEPS` steps.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
+from functools import partial
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -48,14 +50,26 @@ from collabassess.exception import ChainError
 from collabassess.markov.chain import ChainParameters, stationary_closed_form
 from collabassess.results import PartsInHorizon
 
+if TYPE_CHECKING:  # scipy is imported where a counting chain is solved
+    from scipy import sparse
+
+    from collabassess.markov.concurrent import ConcurrentChain
+
 __all__ = [
     "DEFAULT_TRUNCATION",
     "EXACT_MAX_CELLS",
     "EXACT_MAX_STEPS",
     "CountDistribution",
+    "CountingChain",
+    "Method",
     "PartsInHorizon",
     "RenewalMoments",
     "Start",
+    "Uniformised",
+    "chain_count_distribution",
+    "chain_parts_in_horizon",
+    "chain_renewal_moments",
+    "concurrent_counting_chain",
     "count_distribution",
     "first_passage_moments",
     "first_product_time",
@@ -73,6 +87,8 @@ EXACT_MAX_CELLS = 20_000_000
 
 #: Where the horizon starts: in S0 before setup (``cold``) or in the stationary distribution.
 Start = Literal["cold", "steady"]
+#: How N(T) is found: exact where it fits (``auto``), always exact, or the renewal limit.
+Method = Literal["auto", "exact", "renewal"]
 
 
 @dataclass(frozen=True)
@@ -112,6 +128,57 @@ class CountDistribution:
     rate: float
     poisson_neglected: float
     count_neglected: float
+
+
+@dataclass(frozen=True)
+class Uniformised:
+    """One uniformised step P = P0 + z P1 (dense, s x s): P1 the steps that make a product.
+
+    Rows of P0 + P1 sum to 1; a step takes an Exp(``rate``) time (Lambda, 1/s).
+    """
+
+    p0: NDArray[np.float64]
+    p1: NDArray[np.float64]
+    rate: float
+
+
+@dataclass(frozen=True)
+class CountingChain:
+    """A CTMC whose marked transitions each complete one product (rates in 1/s, sparse).
+
+    ``others[i, j]`` (i != j) is the rate of the transitions from i to j that make
+    no product; ``products[i, j]`` that of the ones that make one (i == j allowed: a
+    product that restarts in the state it left).  Every product must restart the
+    chain in one distribution, whatever state it leaves from (true of the thesis
+    chain, where it restarts in S1, and of the concurrent one, where it restarts
+    in the start distribution of an attempt): then the times between products are
+    independent and identically distributed, a renewal process.  ``cold`` is the
+    state a cold start begins in (setup).
+    """
+
+    others: sparse.csr_matrix
+    products: sparse.csr_matrix
+    cold: int
+
+    @property
+    def state_count(self) -> int:
+        """s, the number of states."""
+        return int(self.others.shape[0])
+
+    def leaving(self) -> NDArray[np.float64]:
+        """The total rate out of each state, product self-loops included (1/s)."""
+        return np.asarray(self.others.sum(axis=1) + self.products.sum(axis=1)).ravel()
+
+    def uniformised(self) -> Uniformised:
+        """P0 and P1 with Lambda the largest rate out (dense; only for small chains)."""
+        leave = self.leaving()
+        lam = float(leave.max())
+        p0 = np.asarray(self.others.toarray(), dtype=float) / lam
+        p1 = np.asarray(self.products.toarray(), dtype=float) / lam
+        np.fill_diagonal(p0, 0.0)
+        # The self-loop completes each row to 1, as in step_matrices.
+        p0[np.diag_indices_from(p0)] = 1.0 - p0.sum(axis=1) - p1.sum(axis=1)
+        return Uniformised(p0, p1, lam)
 
 
 def step_matrices(params: ChainParameters) -> tuple[NDArray[np.float64], float, float]:
@@ -282,13 +349,10 @@ def _polynomial_product(
 
 
 def _power_times(
-    vector: NDArray[np.float64], p0: NDArray[np.float64], p1: float, m: int, power: int, keep: int
+    vector: NDArray[np.float64], step: Uniformised, power: int, keep: int
 ) -> NDArray[np.float64]:
     """Row vector v P^power, P = P0 + z P1 in z, by binary powering (degree keep: overflow)."""
-    s = p0.shape[0]
-    base = np.zeros((2, s, s))
-    base[0] = p0
-    base[1, m, 1] = p1
+    base = np.stack([step.p0, step.p1])
     out = vector
     while power:
         if power & 1:
@@ -300,17 +364,52 @@ def _power_times(
 
 
 def _window_sum(
-    v: NDArray[np.float64], p0: NDArray[np.float64], p1: float, m: int, weights: NDArray[np.float64]
+    v: NDArray[np.float64], step: Uniformised, weights: NDArray[np.float64]
 ) -> NDArray[np.float64]:
     """sum_k w_k v P^k over the Poisson window, v of shape (keep + 1, s), the last row overflow."""
     total: NDArray[np.float64] = weights[0] * v
     for w in weights[1:]:
-        nxt = v @ p0
-        nxt[1:, 1] += v[:-1, m] * p1
-        nxt[-1, 1] += v[-1, m] * p1
+        nxt = v @ step.p0
+        counted = v @ step.p1
+        nxt[1:] += counted[:-1]
+        nxt[-1] += counted[-1]
         v = nxt
         total += w * v
     return total
+
+
+def _count_probabilities(
+    step: Uniformised,
+    start_vector: NDArray[np.float64],
+    seconds: float,
+    eps: float,
+    max_count: int,
+    cap: int,
+) -> CountDistribution:
+    """P(N(T) = n), n <= max_count, doubling max_count up to ``cap`` until the rest is <= eps."""
+    s = step.p0.shape[0]
+    left, right, weights, outside = _poisson_window(step.rate * seconds, eps)
+    start = start_vector.reshape(1, 1, s)
+    while True:
+        keep = max_count + 1
+        v = _power_times(start, step, left, keep)[:, 0]
+        v = np.concatenate([v, np.zeros((keep + 1 - len(v), s))])
+        total = _window_sum(v, step, weights)
+        probabilities = total[:keep].sum(axis=1)
+        dropped = float(total[keep].sum())
+        if dropped <= eps or max_count >= cap:
+            return CountDistribution(probabilities, right, left, step.rate, outside, dropped)
+        max_count = min(cap, 2 * max_count)
+
+
+def _count_guess(moments: RenewalMoments, seconds: float, cap: int) -> int:
+    """The largest count kept at first: the renewal mean plus ten sd (and 20), at most cap."""
+    guess = 0.0
+    if math.isfinite(moments.mean):
+        guess = seconds / moments.mean + 10 * math.sqrt(
+            seconds * moments.variance / moments.mean**3 + 1
+        )
+    return int(min(cap, guess + 20))
 
 
 def count_distribution(
@@ -328,47 +427,82 @@ def count_distribution(
     """
     p0, p1, lam = step_matrices(params)
     m, s = len(params.tau), p0.shape[0]
-    left, right, weights, outside = _poisson_window(lam * seconds, eps)
-    cap = 1 + right // m
+    counted = np.zeros((s, s))
+    counted[m, 1] = p1
+    _, right, _, _ = _poisson_window(lam * seconds, eps)
+    cap = 1 + right // m  # a product takes at least m steps
     if max_count is None:
-        moments = renewal_moments(params)
-        guess = 0.0
-        if math.isfinite(moments.mean):
-            guess = seconds / moments.mean + 10 * math.sqrt(
-                seconds * moments.variance / moments.mean**3 + 1
-            )
-        max_count = int(min(cap, guess + 20))
-    start_vector = np.zeros((1, 1, s))
-    start_vector[0, 0] = stationary_closed_form(params) if start == "steady" else np.eye(s)[0]
-    while True:
-        keep = max_count + 1
-        v = _power_times(start_vector, p0, p1, m, left, keep)[:, 0]
-        v = np.concatenate([v, np.zeros((keep + 1 - len(v), s))])
-        total = _window_sum(v, p0, p1, m, weights)
-        probabilities = total[:keep].sum(axis=1)
-        dropped = float(total[keep].sum())
-        if dropped <= eps or max_count >= cap:
-            return CountDistribution(probabilities, right, left, lam, outside, dropped)
-        max_count = min(cap, 2 * max_count)
+        max_count = _count_guess(renewal_moments(params), seconds, cap)
+    start_vector = stationary_closed_form(params) if start == "steady" else np.eye(s)[0]
+    return _count_probabilities(
+        Uniformised(p0, counted, lam), start_vector, seconds, eps, max_count, cap
+    )
 
 
-def _method_choice(params: ChainParameters, seconds: float, eps: float) -> str | None:
-    """Why the exact method is not used (None: it is)."""
+def _method_choice(
+    rate: float, states: int, moments: RenewalMoments, seconds: float, eps: float
+) -> str | None:
+    """Why the exact method is not used (None: it is), for Lambda = ``rate`` and s ``states``."""
     from scipy.stats import poisson
 
-    _, p1, lam = step_matrices(params)
-    right = int(poisson.isf(eps / 2, lam * seconds)) if lam * seconds > 0 else 0
+    right = int(poisson.isf(eps / 2, rate * seconds)) if rate * seconds > 0 else 0
     if right > EXACT_MAX_STEPS:
         return f"uniformisation would need {right:,} steps > {EXACT_MAX_STEPS:,}"
-    moments = renewal_moments(params)
-    if math.isfinite(moments.mean) and p1 > 0:
+    if math.isfinite(moments.mean):
         counts = seconds / moments.mean + 10 * math.sqrt(
             seconds * moments.variance / moments.mean**3
         )
-        cells = (counts + 21) * (len(params.tau) + 2) ** 2
+        cells = (counts + 21) * states**2
         if cells > EXACT_MAX_CELLS:
             return f"the product counter would need {cells:,.0f} cells > {EXACT_MAX_CELLS:,}"
     return None
+
+
+def _checked_request(seconds: float, start: str, target: int | None) -> None:
+    if not (math.isfinite(seconds) and seconds > 0):
+        raise ChainError(f"the horizon must be a finite time > 0 s, got {seconds!r}")
+    if start not in ("cold", "steady"):
+        raise ChainError(f"the start must be 'cold' or 'steady', got {start!r}")
+    if target is not None and target < 0:
+        raise ChainError(f"the target must be a count >= 0, got {target}")
+
+
+def _horizon(
+    moments: RenewalMoments,
+    seconds: float,
+    start: Start,
+    target: int | None,
+    reason: str | None,
+    exact: Callable[[], CountDistribution] | None,
+    eps: float,
+) -> PartsInHorizon:
+    """The figures from the renewal limit (``exact`` None, with ``reason``) or the count law."""
+    first = moments.first_cold if start == "cold" else moments.first_steady
+    if not math.isfinite(moments.mean):
+        p_none = None if target is None else float(target == 0)
+        return PartsInHorizon(
+            seconds, start, 0.0, 0.0, target, p_none, math.inf,
+            "no good product can come (a success rate is 0)", 0, 0.0, 0.0, 0.0,
+        )  # fmt: skip
+    renewal_mean, renewal_sd = _renewal_mean_sd(moments, seconds, start)
+    if exact is None:
+        p_renewal = None if target is None else _normal_at_least(target, renewal_mean, renewal_sd)
+        text = "renewal limit (CLT)" + (f": {reason}" if reason else "")
+        return PartsInHorizon(
+            seconds, start, renewal_mean, renewal_sd, target, p_renewal, first, text, 0,
+            math.nan, renewal_mean, renewal_sd,
+        )  # fmt: skip
+    dist = exact()
+    n = np.arange(len(dist.probabilities))
+    mean = float(n @ dist.probabilities)
+    sd = math.sqrt(max(0.0, float(((n - mean) ** 2) @ dist.probabilities)))
+    p_at_least = None if target is None else min(1.0, float(dist.probabilities[target:].sum()))
+    neglected = dist.poisson_neglected + dist.count_neglected
+    text = f"uniformisation ({dist.steps:,} steps, truncation {eps:.0e})"
+    return PartsInHorizon(
+        seconds, start, mean, sd, target, p_at_least, first, text, dist.steps, neglected,
+        renewal_mean, renewal_sd,
+    )  # fmt: skip
 
 
 def parts_in_horizon(
@@ -378,7 +512,7 @@ def parts_in_horizon(
     target: int | None = None,
     *,
     eps: float = DEFAULT_TRUNCATION,
-    method: Literal["auto", "exact", "renewal"] = "auto",
+    method: Method = "auto",
 ) -> PartsInHorizon:
     """E[N(T)], sd, P(N(T) >= target) and E[time to first product] for a horizon T (s).
 
@@ -392,40 +526,16 @@ def parts_in_horizon(
     ChainError
         ``seconds`` not finite and > 0, ``start`` unknown or ``target`` negative.
     """
-    if not (math.isfinite(seconds) and seconds > 0):
-        raise ChainError(f"the horizon must be a finite time > 0 s, got {seconds!r}")
-    if start not in ("cold", "steady"):
-        raise ChainError(f"the start must be 'cold' or 'steady', got {start!r}")
-    if target is not None and target < 0:
-        raise ChainError(f"the target must be a count >= 0, got {target}")
+    _checked_request(seconds, start, target)
     moments = renewal_moments(params)
-    first = moments.first_cold if start == "cold" else moments.first_steady
-    if not math.isfinite(moments.mean):
-        p_none = None if target is None else float(target == 0)
-        return PartsInHorizon(
-            seconds, start, 0.0, 0.0, target, p_none, math.inf,
-            "no good product can come (a success rate is 0)", 0, 0.0, 0.0, 0.0,
-        )  # fmt: skip
-    renewal_mean, renewal_sd = _renewal_mean_sd(moments, seconds, start)
-    reason = _method_choice(params, seconds, eps) if method == "auto" else None
-    if method == "renewal" or reason is not None:
-        p_renewal = None if target is None else _normal_at_least(target, renewal_mean, renewal_sd)
-        text = "renewal limit (CLT)" + (f": {reason}" if reason else "")
-        return PartsInHorizon(
-            seconds, start, renewal_mean, renewal_sd, target, p_renewal, first, text, 0,
-            math.nan, renewal_mean, renewal_sd,
-        )  # fmt: skip
-    dist = count_distribution(params, seconds, start, eps=eps)
-    n = np.arange(len(dist.probabilities))
-    mean = float(n @ dist.probabilities)
-    sd = math.sqrt(max(0.0, float(((n - mean) ** 2) @ dist.probabilities)))
-    p_at_least = None if target is None else min(1.0, float(dist.probabilities[target:].sum()))
-    neglected = dist.poisson_neglected + dist.count_neglected
-    text = f"uniformisation ({dist.steps:,} steps, truncation {eps:.0e})"
-    return PartsInHorizon(
-        seconds, start, mean, sd, target, p_at_least, first, text, dist.steps, neglected,
-        renewal_mean, renewal_sd,
-    )  # fmt: skip
+    reason = None
+    if method == "auto" and math.isfinite(moments.mean):
+        _, _, lam = step_matrices(params)
+        reason = _method_choice(lam, len(params.tau) + 2, moments, seconds, eps)
+    exact: Callable[[], CountDistribution] | None = None
+    if method == "exact" or (method == "auto" and reason is None):
+        exact = partial(count_distribution, params, seconds, start, eps=eps)
+    return _horizon(moments, seconds, start, target, reason, exact, eps)
 
 
 def _renewal_mean_sd(moments: RenewalMoments, seconds: float, start: Start) -> tuple[float, float]:
@@ -445,3 +555,130 @@ def _normal_at_least(target: int, mean: float, sd: float) -> float:
     from scipy.stats import norm
 
     return float(norm.sf((target - 0.5 - mean) / sd))
+
+
+def chain_renewal_moments(chain: CountingChain, stationary: NDArray[np.float64]) -> RenewalMoments:
+    """The time X between two products of a counting chain, from its generator (s, s^2).
+
+    Killed at its next product, the chain has the sub-generator T = A0 - diag(q)
+    (A0 the rates of ``others``, q the total rates out, products included), so the
+    time to the next product from each state is phase-type with
+
+        h = (-T)^{-1} 1,    E[T_i^2] = 2 ((-T)^{-1} h)_i,
+
+    two sparse solves.  A product restarts the chain in alpha = pi A1 / (pi A1 1)
+    (A1 the product rates, pi ``stationary``), so mu = alpha h (= 1 / APR),
+    E[X^2] = 2 alpha (-T)^{-1} h, the cold delay is h at ``chain.cold`` and the
+    steady one pi h (= E[X^2] / (2 mu), the stationary renewal's forward time).
+    Infinite when no product can come.
+    """
+    from scipy import sparse
+    from scipy.sparse.linalg import splu
+
+    pi = np.asarray(stationary, dtype=float)
+    flow = np.asarray(chain.products.T @ pi, dtype=float).ravel()
+    if not float(flow.sum()) > 0:
+        return RenewalMoments(math.inf, math.inf, math.inf, math.inf)
+    restart = flow / flow.sum()
+    others = chain.others.tolil()
+    others.setdiag(0.0)
+    killed = (sparse.diags(chain.leaving()) - others.tocsr()).tocsc()
+    factor = splu(killed)
+    h = np.asarray(factor.solve(np.ones(chain.state_count)), dtype=float)
+    second = 2 * np.asarray(factor.solve(h), dtype=float)
+    mean, second_moment = float(restart @ h), float(restart @ second)
+    return RenewalMoments(mean, second_moment - mean**2, float(h[chain.cold]), float(pi @ h))
+
+
+def chain_count_distribution(
+    chain: CountingChain,
+    seconds: float,
+    start_vector: NDArray[np.float64],
+    *,
+    eps: float = DEFAULT_TRUNCATION,
+    moments: RenewalMoments,
+) -> CountDistribution:
+    """P(N(T) = n) of a counting chain by the uniformisation of :func:`count_distribution`.
+
+    A step makes at most one product, so no more than R + 1 counts are kept; the
+    first guess of the largest is the renewal mean plus ten sd, as for the thesis.
+    """
+    step = chain.uniformised()
+    _, right, _, _ = _poisson_window(step.rate * seconds, eps)
+    cap = right + 1
+    max_count = _count_guess(moments, seconds, cap)
+    return _count_probabilities(step, start_vector, seconds, eps, max_count, cap)
+
+
+def chain_parts_in_horizon(
+    chain: CountingChain,
+    stationary: NDArray[np.float64],
+    seconds: float,
+    start: Start = "cold",
+    target: int | None = None,
+    *,
+    eps: float = DEFAULT_TRUNCATION,
+    method: Method = "auto",
+) -> PartsInHorizon:
+    """:func:`parts_in_horizon` for any counting chain (``stationary`` its pi).
+
+    The same methods and the same choice between them: exact uniformisation unless it
+    would need more than :data:`EXACT_MAX_STEPS` steps or :data:`EXACT_MAX_CELLS`
+    counter cells ((counts + 21) s^2, the dense step of s states), else the renewal
+    limit with the moments of :func:`chain_renewal_moments`.
+
+    Raises
+    ------
+    ChainError
+        ``seconds`` not finite and > 0, ``start`` unknown or ``target`` negative.
+    """
+    _checked_request(seconds, start, target)
+    moments = chain_renewal_moments(chain, stationary)
+    reason = None
+    if method == "auto" and math.isfinite(moments.mean):
+        rate = float(chain.leaving().max())
+        reason = _method_choice(rate, chain.state_count, moments, seconds, eps)
+    exact: Callable[[], CountDistribution] | None = None
+    if method == "exact" or (method == "auto" and reason is None):
+        begin = np.asarray(stationary, dtype=float)
+        if start == "cold":
+            begin = np.eye(chain.state_count)[chain.cold]
+        exact = partial(chain_count_distribution, chain, seconds, begin, eps=eps, moments=moments)
+    return _horizon(moments, seconds, start, target, reason, exact, eps)
+
+
+def concurrent_counting_chain(chain: ConcurrentChain) -> CountingChain:
+    """The concurrent chain with its product transitions marked (cold start: setup).
+
+    A state s completes products at rate c_s (``chain.completion``), and each product
+    restarts the next attempt in its start distribution e (``chain.start`` on the
+    running states; a start check that fails sends it to troubleshooting with the
+    rest, 1 - sum e).  So the product rates are A1 = c e^T, rank one, and the other
+    transitions are the generator's off-diagonal rates less A1's (the generator
+    merges both and drops product self-loops).  What the subtraction leaves below
+    1e-12 of the state's rate out is a product transition's rounding, and is dropped.
+    """
+    from scipy import sparse
+
+    restart = np.array(chain.start, dtype=float)
+    restart[chain.troubleshooting_state] = max(0.0, 1.0 - float(restart.sum()))
+    rows, cols = np.flatnonzero(chain.completion), np.flatnonzero(restart)
+    n = chain.state_count
+    products = sparse.csr_matrix(
+        (
+            np.outer(chain.completion[rows], restart[cols]).ravel(),
+            (np.repeat(rows, len(cols)), np.tile(cols, len(rows))),
+        ),
+        shape=(n, n),
+    )
+    merged = chain.generator.tolil()
+    merged.setdiag(0.0)
+    rest = products.tolil()
+    rest.setdiag(0.0)
+    others = (merged.tocsr() - rest.tocsr()).tocoo()
+    scale = np.asarray(abs(chain.generator.diagonal()), dtype=float)
+    keep = others.data > 1e-12 * scale[others.row]
+    others = sparse.csr_matrix(
+        (others.data[keep], (others.row[keep], others.col[keep])), shape=(n, n)
+    )
+    return CountingChain(others, products, chain.setup_state)
