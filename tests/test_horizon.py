@@ -372,7 +372,6 @@ def test_parse_duration() -> None:
         (["--target", "3"], "--target needs --horizon"),
         (["--from", "steady"], "--from needs --horizon"),
         (["--horizon", "1h", "--target", "-1"], "--target must be"),
-        (["--horizon", "1h", "--semantics", "concurrent"], "thesis semantics only"),
         (["--shares", "-f", "parquet", "-o", "x.parquet"], "use -f csv"),
     ],
 )

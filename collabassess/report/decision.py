@@ -176,7 +176,16 @@ def _horizon_table(decisions: list[VariantDecision]) -> DecisionTable:
     return DecisionTable(title, header, rows, f"Computed by {h.method}.")
 
 
-def shares_tables(decisions: list[VariantDecision]) -> list[DecisionTable]:
+#: What the OEE note adds under the concurrent semantics, where one factor has no loss to show.
+CONCURRENT_PERFORMANCE_NOTE = (
+    " Concurrent semantics: performance is 1 by construction (the ideal cycle is the mean"
+    " makespan of an attempt whose checks pass); lanes waiting for each other show as idle time."
+)
+
+
+def shares_tables(
+    decisions: list[VariantDecision], semantics: str = "thesis"
+) -> list[DecisionTable]:
     """Where the time goes (shares and the OEE split), then who is busy (one row per agent)."""
     header = ["variant", "setup %", "trouble %", "productive %", "wasted %"]
     header += ["avail.", "perf.", "quality", "OEE"]
@@ -195,7 +204,8 @@ def shares_tables(decisions: list[VariantDecision]) -> list[DecisionTable]:
             "Where the time goes (long-run shares)",
             header,
             shares,
-            "OEE = availability x performance x quality (docs/model.md, where the time goes).",
+            "OEE = availability x performance x quality (docs/model.md, where the time goes)."
+            + (CONCURRENT_PERFORMANCE_NOTE if semantics == "concurrent" else ""),
         ),
         DecisionTable(
             "Who is busy (long-run shares)", ["variant", "agent", "busy %", "idle %"], agents
@@ -203,14 +213,14 @@ def shares_tables(decisions: list[VariantDecision]) -> list[DecisionTable]:
     ]
 
 
-def _tables(decisions: list[VariantDecision]) -> list[DecisionTable]:
+def _tables(decisions: list[VariantDecision], semantics: str) -> list[DecisionTable]:
     """The horizon table and the shares tables, those asked for."""
     first = decisions[0] if decisions else None
     tables = []
     if first is not None and first.horizon is not None:
         tables.append(_horizon_table(decisions))
     if first is not None and first.time_shares is not None:
-        tables += shares_tables(decisions)
+        tables += shares_tables(decisions, semantics)
     return tables
 
 
@@ -227,7 +237,8 @@ def decision_table(
     from rich.table import Table
 
     console = table_console(replace(style, width=min(style.width, DECISION_WIDTH)))
-    for t in _tables(list(evaluation_decisions(evaluation, request))):
+    decisions = list(evaluation_decisions(evaluation, request))
+    for t in _tables(decisions, evaluation.options.semantics):
         table = Table(title=t.title, title_justify="left")
         for i, name in enumerate(t.header):
             text = i == 0 or name == "agent"
@@ -256,7 +267,8 @@ def markdown_table(t: DecisionTable, level: str = "##") -> list[str]:
 def decision_markdown(evaluation: Evaluation, request: DecisionRequest) -> str:
     """The evaluation's Markdown, then a section per decision table."""
     lines = []
-    for t in _tables(list(evaluation_decisions(evaluation, request))):
+    decisions = list(evaluation_decisions(evaluation, request))
+    for t in _tables(decisions, evaluation.options.semantics):
         lines += ["", *markdown_table(t)]
     return render_markdown(evaluation).rstrip("\n") + "\n" + "\n".join(lines) + "\n"
 

@@ -1,0 +1,254 @@
+"""Parts in a horizon and where the time goes under the concurrent semantics.
+
+Oracles: Storm's cumulative reward ``R{"products"}=? [C<=T]`` on the concurrent PRISM
+export, a Monte Carlo of the timed network (each action's Coxian time drawn by
+:func:`collabassess.markov.montecarlo.draw_times`), and the thesis chain where the two
+semantics coincide (one lane).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from collabassess.markov.chain import ChainParameters
+from collabassess.markov.concurrent import (
+    ActionNetwork,
+    attempt_statistics,
+    build_chain,
+    network_from_lists,
+    solve_chain,
+)
+from collabassess.markov.montecarlo import draw_times
+from collabassess.markov.shares import (
+    concurrent_busy_shares,
+    concurrent_oee_split,
+    concurrent_time_shares,
+)
+from collabassess.markov.transient import (
+    chain_parts_in_horizon,
+    chain_renewal_moments,
+    concurrent_counting_chain,
+    parts_in_horizon,
+    renewal_moments,
+)
+from tests.conftest import SPECS, run_cli
+from tests.test_horizon import _storm_check
+from tests.test_prism_concurrent import random_network
+
+#: Two lanes that meet at a check, with a fallible check on each lane (cv below, at, above 1).
+TWO_LANES = network_from_lists(
+    ["a", "b", "c", "d", "e"],
+    [(), (0,), (), (2,), (1, 3)],
+    [2.0, 1.0, 3.0, 0.5, 1.5],
+    [1.0, 0.9, 1.0, 0.85, 0.95],
+    [False, True, False, True, True],
+    [0.8, 1.0, 1.5, 1.0, 0.6],
+    1.2,
+    5.0,
+)
+
+
+def _solved(net: ActionNetwork):  # type: ignore[no-untyped-def]
+    chain = build_chain(net)
+    return chain, solve_chain(chain)
+
+
+def _storm_agrees(nets: list[ActionNetwork], horizons: tuple[float, ...], tmp: Path) -> None:
+    from collabassess.export.prism import concurrent_prism_model
+
+    for net in nets:
+        chain, solution = _solved(net)
+        counting = concurrent_counting_chain(chain)
+        text = concurrent_prism_model(net)
+        for seconds in horizons:
+            ours = chain_parts_in_horizon(counting, solution.stationary, seconds, "cold")
+            assert ours.method.startswith("uniformisation")
+            storm = _storm_check(text, f'R{{"products"}}=? [ C<={seconds!r} ]', tmp)
+            assert ours.expected == pytest.approx(storm, rel=1e-6, abs=1e-9), (net, seconds)
+
+
+def test_expected_products_equal_storm_on_two_lanes(tmp_path: Path) -> None:
+    _storm_agrees([TWO_LANES], (7.5,), tmp_path)
+
+
+@pytest.mark.slow
+def test_expected_products_equal_storm_on_random_networks(tmp_path: Path) -> None:
+    rng = np.random.default_rng(19)
+    _storm_agrees([TWO_LANES] + [random_network(rng) for _ in range(3)], (7.5, 120.0), tmp_path)
+
+
+def test_one_lane_equals_the_thesis_chain() -> None:
+    """One lane of exponential actions, each a check, the last certain: the thesis chain."""
+    tau, r = [2.0, 5.0, 3.0], [0.9, 0.8, 1.0]
+    net = network_from_lists(
+        ["a", "b", "c"], [(), (0,), (1,)], tau, r, [True] * 3, [1.0] * 3, 1.5, 6.0
+    )
+    chain, solution = _solved(net)
+    counting = concurrent_counting_chain(chain)
+    thesis = ChainParameters.of(tau, r, 1.5, 6.0)
+    for start in ("cold", "steady"):
+        for method in ("exact", "renewal"):
+            ours = chain_parts_in_horizon(
+                counting, solution.stationary, 400.0, start, 60, method=method
+            )
+            theirs = parts_in_horizon(thesis, 400.0, start, 60, method=method)
+            assert ours.expected == pytest.approx(theirs.expected, rel=1e-10)
+            assert ours.sd == pytest.approx(theirs.sd, rel=1e-9)
+            assert ours.p_at_least == pytest.approx(theirs.p_at_least, rel=1e-8, abs=1e-12)
+            assert ours.first_product_time == pytest.approx(theirs.first_product_time, rel=1e-10)
+    closed = renewal_moments(thesis)
+    generic = chain_renewal_moments(counting, solution.stationary)
+    assert generic.mean == pytest.approx(closed.mean, rel=1e-12)
+    assert generic.variance == pytest.approx(closed.variance, rel=1e-10)
+
+
+def test_renewal_moments_agree_with_the_stationary_solution() -> None:
+    chain, solution = _solved(TWO_LANES)
+    m = chain_renewal_moments(concurrent_counting_chain(chain), solution.stationary)
+    assert m.mean * solution.apr == pytest.approx(1.0, rel=1e-12)
+    # Started in steady state, the wait is the stationary renewal's forward time.
+    assert m.first_steady == pytest.approx((m.variance + m.mean**2) / (2 * m.mean), rel=1e-10)
+    steady = chain_parts_in_horizon(
+        concurrent_counting_chain(chain), solution.stationary, 300.0, "steady", method="exact"
+    )
+    assert steady.expected == pytest.approx(300.0 * solution.apr, rel=1e-10)
+    # The exact law approaches the renewal limit at a long horizon.
+    far = chain_parts_in_horizon(
+        concurrent_counting_chain(chain), solution.stationary, 3000.0, "cold", method="exact"
+    )
+    assert far.expected == pytest.approx(far.renewal_expected, rel=1e-9)
+    assert far.sd == pytest.approx(far.renewal_sd, rel=2e-2)
+
+
+def _attempts(net: ActionNetwork, size: int, rng: np.random.Generator):  # type: ignore[no-untyped-def]
+    """Start and finish of every action, the end of each attempt, and whether it made a product."""
+    n = len(net.actions)
+    start, finish = np.zeros((n, size)), np.zeros((n, size))
+    for i, preds in enumerate(net.predecessors):
+        if preds:
+            start[i] = finish[list(preds)].max(axis=0)
+        cv = net.phase_types[i].cv() if net.time[i] > 0 else 0.0
+        finish[i] = start[i] + draw_times(rng, float(net.time[i]), cv, size, "phase-type")
+    fails = net.detection[:, None] & (rng.random((n, size)) >= net.success[:, None])
+    abort = np.where(fails, finish, np.inf).min(axis=0)
+    good = ~np.isfinite(abort)
+    end = np.where(good, finish.max(axis=0), abort)
+    return start, finish, end, good
+
+
+def simulate_counts(net: ActionNetwork, seconds: float, runs: int, seed: int) -> np.ndarray:
+    """N(T) of ``runs`` simulated shifts from a cold start (setup first)."""
+    rng = np.random.default_rng(seed)
+    clock = rng.exponential(net.setup_time, runs)
+    count = np.zeros(runs, dtype=int)
+    alive = clock < seconds
+    while alive.any():
+        idx = np.flatnonzero(alive)
+        _, _, end, good = _attempts(net, len(idx), rng)
+        clock[idx] += end
+        count[idx] += good & (clock[idx] <= seconds)
+        recover = rng.exponential(net.troubleshooting_time, len(idx)) + rng.exponential(
+            net.setup_time, len(idx)
+        )
+        clock[idx] += np.where(good, 0.0, recover)
+        alive[idx] = clock[idx] < seconds
+    return count
+
+
+def test_monte_carlo_of_the_timed_network_contains_the_mean() -> None:
+    chain, solution = _solved(TWO_LANES)
+    counting = concurrent_counting_chain(chain)
+    runs = 20_000
+    for seconds in (20.0, 200.0):
+        counts = simulate_counts(TWO_LANES, seconds, runs, seed=int(seconds))
+        h = chain_parts_in_horizon(counting, solution.stationary, seconds, "cold", 5)
+        se = counts.std() / math.sqrt(runs)
+        assert abs(counts.mean() - h.expected) < 4 * se
+        assert h.p_at_least is not None
+        share = float(np.mean(counts >= 5))
+        assert abs(share - h.p_at_least) < 4 * math.sqrt(h.p_at_least * (1 - h.p_at_least) / runs)
+
+
+def test_time_shares_and_busy_shares_match_monte_carlo() -> None:
+    chain, solution = _solved(TWO_LANES)
+    pi = solution.stationary
+    shares = concurrent_time_shares(chain, pi)
+    total_share = shares.setup + shares.troubleshooting + shares.productive + shares.wasted
+    assert total_share == pytest.approx(1.0, abs=1e-12)
+    owners = [[0, 1], [2, 3], [4], [1, 3]]  # two lanes, the joining check, two checks at once
+    busy = concurrent_busy_shares(chain, pi, owners)
+    rng = np.random.default_rng(2026)
+    size = 400_000
+    start, finish, end, good = _attempts(TWO_LANES, size, rng)
+    recover = ~good
+    setup = np.where(recover, rng.exponential(TWO_LANES.setup_time, size), 0.0)
+    trouble = np.where(recover, rng.exponential(TWO_LANES.troubleshooting_time, size), 0.0)
+    total = end.sum() + setup.sum() + trouble.sum()
+    ran_from, ran_to = np.minimum(start, end), np.minimum(finish, end)
+    simulated = {
+        "setup": setup.sum() / total,
+        "troubleshooting": trouble.sum() / total,
+        "productive": end[good].sum() / total,
+        "wasted": end[~good].sum() / total,
+    }
+    for key, value in simulated.items():
+        assert getattr(shares, key) == pytest.approx(value, abs=4e-3), key
+    for owned, share in zip(owners, busy, strict=True):
+        a, b = owned if len(owned) == 2 else (owned[0], owned[0])
+        union = (ran_to[a] - ran_from[a]) + (ran_to[b] - ran_from[b])
+        overlap = np.clip(
+            np.minimum(ran_to[a], ran_to[b]) - np.maximum(ran_from[a], ran_from[b]), 0, None
+        )
+        union = union - overlap if a != b else ran_to[a] - ran_from[a]
+        assert share.busy == pytest.approx(union.sum() / total, abs=4e-3), owned
+        assert share.busy + share.idle == 1.0
+
+
+def test_oee_ideal_cycle_is_the_mean_makespan_of_a_passing_attempt() -> None:
+    chain, solution = _solved(TWO_LANES)
+    shares = concurrent_time_shares(chain, solution.stationary)
+    oee = concurrent_oee_split(solution.apr, shares)
+    certain = network_from_lists(
+        TWO_LANES.actions, TWO_LANES.predecessors, TWO_LANES.time, np.ones(5),
+        TWO_LANES.detection, [f.cv() for f in TWO_LANES.phase_types], 1.2, 5.0,
+    )  # fmt: skip
+    makespan = attempt_statistics(build_chain(certain)).attempt_time
+    assert 1 / oee.ideal_rate == pytest.approx(makespan, rel=1e-10)
+    assert oee.performance == 1.0
+    product = oee.availability * oee.performance * oee.quality
+    assert product == pytest.approx(oee.oee, rel=1e-12)
+    assert oee.oee == pytest.approx(solution.apr / oee.ideal_rate, rel=1e-10)
+
+
+def test_cli_gives_horizon_and_shares_under_concurrent() -> None:
+    spec = str(SPECS / "hrc-direct.yaml")
+    done = run_cli(
+        "evaluate", spec, "-q", "--semantics", "concurrent", "--horizon", "1h", "--target", "300",
+        "--shares", "-f", "json",
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout)["results"][0]
+    # The worked example of docs/model.md (concurrent section).
+    h, shares, agents = result["horizon"], result["time_shares"], result["agents"]
+    assert result["apr"] == pytest.approx(0.0865859, rel=1e-6)
+    assert (h["expected"], h["sd"]) == (
+        pytest.approx(311.177, abs=1e-3),
+        pytest.approx(7.79378, abs=1e-5),
+    )
+    assert h["renewal"]["sd"] == pytest.approx(7.79340, abs=1e-5)
+    assert h["steps"] == 9166 and h["p_at_least"]["p"] == pytest.approx(0.932083, abs=1e-6)
+    assert h["first_product_time"] == pytest.approx(13.0492, abs=1e-4)
+    shown = [shares[k] for k in ("setup", "troubleshooting", "productive", "wasted")]
+    assert shown == pytest.approx([0.00678, 0.02711, 0.94835, 0.01776], abs=1e-5)
+    assert agents["R1.arm"]["busy"] == pytest.approx(0.6837, abs=1e-4)
+    assert agents["H1"]["busy"] == pytest.approx(0.7388, abs=1e-4)
+    assert result["oee"]["performance"] == 1.0
+    thesis_run = run_cli("evaluate", spec, "-q", "--horizon", "1h", "-f", "json")
+    assert thesis_run.returncode == 0
+    thesis = json.loads(thesis_run.stdout)["results"][0]["horizon"]
+    assert thesis["expected"] != result["horizon"]["expected"]
