@@ -57,6 +57,7 @@ from collabassess.cli.sensitivity_options import (
 
 if TYPE_CHECKING:
     from collabassess.engine.concurrent import EvaluationOptions
+    from collabassess.engine.decision import DecisionRequest
     from collabassess.parallel import Runner
     from collabassess.report.streamed import SweepRequest
     from collabassess.taskspec.spec import Spec
@@ -407,7 +408,8 @@ def _input_draws_refusals(request: _Request) -> None:
         ("--all", request.every_variant),
         ("--scheduler", request.scheduler),
         ("-f parquet", request.output_format == "parquet"),
-        ("--horizon/--target/--shares", request.decision != DecisionFlags()),
+        ("--target", request.decision.target is not None),
+        ("--shares", request.decision.shares),
     ):
         if given:
             raise UsageProblem(f"--input-draws does not combine with {flag} yet")
@@ -437,7 +439,7 @@ def _run(request: _Request) -> int:
 
     check_rank_by(spec, request.rank_by)  # before a streamed output writes anything
     if request.input_draws is not None:
-        return _with_input_draws(request, spec, options)
+        return _with_input_draws(request, spec, options, decision)
     _suggest_input_draws(spec, quiet=request.quiet)
     from collabassess.report.streamed import SweepRequest
 
@@ -545,7 +547,9 @@ def _suggest_input_draws(spec: Spec, *, quiet: bool) -> None:
         )
 
 
-def _with_input_draws(request: _Request, spec: Spec, options: EvaluationOptions) -> int:
+def _with_input_draws(
+    request: _Request, spec: Spec, options: EvaluationOptions, decision: DecisionRequest | None
+) -> int:
     import numpy as np
 
     from collabassess.engine.inputs import input_uncertainty
@@ -567,6 +571,8 @@ def _with_input_draws(request: _Request, spec: Spec, options: EvaluationOptions)
         rank_by=request.rank_by,
         seed=request.seed,
         unnamed_off=request.variant is not None,
+        horizon=None if decision is None else decision.horizon,
+        start="cold" if decision is None else decision.start,
     )
     from dataclasses import replace
 

@@ -6,7 +6,9 @@ command uses ``value``; this module draws all ranged inputs jointly and
 independently ``N`` times (triangular(low, value, high) by default, uniform or
 beta-PERT on request), evaluates every variant under the thesis semantics
 with each draw's inputs, and summarises per variant the median and the
-percentile interval [q((1 - L)/2), q((1 + L)/2)] of APR and NPV, the
+percentile interval [q((1 - L)/2), q((1 + L)/2)] of APR and NPV (and, with
+a horizon T, of the parts per shift E[N(T)]: the mean count, so the interval
+is the inputs' uncertainty about it, not the shift-to-shift spread), the
 probability that the variant is the best (largest APR, or NPV with
 ``rank_by="npv"``) over the joint draws, and P(A better than B) for the two
 most often best.
@@ -39,6 +41,7 @@ from collabassess.engine.evaluate import (
 from collabassess.engine.uncertainty import DEFAULT_CI_LEVEL, percentile_interval
 from collabassess.exception import AnalysisError
 from collabassess.levels import variant_words
+from collabassess.markov.transient import Start, expected_products_batch
 from collabassess.taskspec.models import RANGE_SUFFIX, InputRange, SpecModel, ranged_fields
 from collabassess.taskspec.spec import Spec
 
@@ -191,6 +194,10 @@ class VariantSpread:
     npv_median: float | None
     npv_interval: tuple[float, float] | None
     probability_best: float
+    #: With a horizon: E[N(T)] at the values, and its median and interval over the draws.
+    parts_nominal: float | None = None
+    parts_median: float | None = None
+    parts_interval: tuple[float, float] | None = None
 
     @property
     def label(self) -> str:
@@ -226,6 +233,9 @@ class InputUncertainty:
     samples: dict[str, NDArray[np.float64]]
     #: The nominal evaluation (every input at its value), as without ranges.
     evaluation: Evaluation
+    #: The horizon T (s) of the parts per shift E[N(T)] (None: not asked for), and its start.
+    horizon: float | None = None
+    start: Start = "cold"
 
 
 def _figures(plans: list[PlanEvaluation]) -> dict[tuple[str, int], tuple[float, float | None]]:
@@ -241,22 +251,48 @@ def _figures(plans: list[PlanEvaluation]) -> dict[tuple[str, int], tuple[float, 
     return out
 
 
+#: A horizon T (s) and where it starts.
+Horizon = tuple[float, Start]
+
+
+def _parts(plans: list[PlanEvaluation], horizon: Horizon) -> list[float]:
+    """E[N(T)] of every variant, in the order of :func:`_figures` (T and start: ``horizon``)."""
+    out: list[float] = []
+    for plan in plans:
+        parts = np.empty(len(plan.apr))
+        for group in plan.groups:
+            parts[group.rows] = expected_products_batch(
+                group.tau, group.r, group.setup_time, group.troubleshooting_time, *horizon
+            )
+        out += parts.tolist()
+    return out
+
+
 def _draw_figures(
     spec: Spec,
     values: NDArray[np.float64],
     inputs: list[RangedInput],
     evaluate: Callable[[Spec], list[PlanEvaluation]],
-) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
-    """APR and NPV (draws, variants) of every variant, one evaluation per draw."""
+    horizon: Horizon | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64] | None, NDArray[np.float64] | None]:
+    """APR, NPV and E[N(T)] (draws, variants) of every variant, one evaluation per draw."""
     apr: list[list[float]] = []
     npv: list[list[float]] = []
+    parts: list[list[float]] = []
     for row in values:
         drawn = Spec(model_with(spec.model, inputs, row), spec.source, spec.warnings)
-        figures = _figures(evaluate(drawn))
+        plans = evaluate(drawn)
+        figures = _figures(plans)
         apr.append([a for a, _ in figures.values()])
         npv.append([n if n is not None else np.nan for _, n in figures.values()])
+        if horizon is not None:
+            parts.append(_parts(plans, horizon))
     npv_array = np.array(npv, float)
-    return np.array(apr, float), None if np.isnan(npv_array).all() else npv_array
+    return (
+        np.array(apr, float),
+        None if np.isnan(npv_array).all() else npv_array,
+        np.array(parts, float) if horizon is not None else None,
+    )
 
 
 def _evaluator(
@@ -293,6 +329,8 @@ def input_uncertainty(
     rank_by: str = "apr",
     seed: int | None = None,
     unnamed_off: bool = False,
+    horizon: float | None = None,
+    start: Start = "cold",
 ) -> InputUncertainty:
     """APR and NPV intervals and P(best) of every variant over ``draws`` joint input draws.
 
@@ -314,6 +352,11 @@ def input_uncertainty(
         than B) compare NPVs, otherwise APRs.
     seed
         Recorded in the result (the draws come from ``rng``).
+    horizon, start
+        With a horizon T (s): also the parts per shift E[N(T)] of every variant,
+        per draw, from a ``cold`` start (setup first; the block matrix exponential
+        of :func:`~collabassess.markov.transient.expected_products_batch`) or a
+        ``steady`` one (T APR exactly), with their median and interval.
 
     Returns
     -------
@@ -351,7 +394,9 @@ def input_uncertainty(
     evaluate = _evaluator(spec, task_plans, variant_filter, options, unnamed_off)
     nominal_plans = evaluate(spec)
     nominal = _figures(nominal_plans)
-    apr, npv = _draw_figures(spec, draw_inputs(inputs, draws, rng), inputs, evaluate)
+    shift: Horizon | None = None if horizon is None else (horizon, start)
+    apr, npv, parts = _draw_figures(spec, draw_inputs(inputs, draws, rng), inputs, evaluate, shift)
+    nominal_parts = None if shift is None else _parts(nominal_plans, shift)
     keys = list(nominal)
     plans = {p.plan_id: p for p in nominal_plans}
     variants = [plans[p].variant_dict(row) for p, row in keys]
@@ -369,6 +414,9 @@ def input_uncertainty(
             npv_median=None if npv is None else float(np.median(npv[:, j])),
             npv_interval=None if npv is None else percentile_interval(npv[:, j], level),
             probability_best=p_best[labels[j]],
+            parts_nominal=None if nominal_parts is None else nominal_parts[j],
+            parts_median=None if parts is None else float(np.median(parts[:, j])),
+            parts_interval=None if parts is None else percentile_interval(parts[:, j], level),
         )
         for j, key in enumerate(keys)
     ]
@@ -382,6 +430,8 @@ def input_uncertainty(
         _better(samples, p_best, level),
         samples,
         Evaluation(spec, nominal_plans, options, rank_by=rank_by),
+        horizon,
+        start,
     )
 
 

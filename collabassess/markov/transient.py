@@ -47,7 +47,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from collabassess.exception import ChainError
-from collabassess.markov.chain import ChainParameters, stationary_closed_form
+from collabassess.markov.chain import ChainParameters, apr_closed_form, stationary_closed_form
 from collabassess.results import PartsInHorizon
 
 if TYPE_CHECKING:  # scipy is imported where a counting chain is solved
@@ -71,6 +71,8 @@ __all__ = [
     "chain_renewal_moments",
     "concurrent_counting_chain",
     "count_distribution",
+    "expected_products",
+    "expected_products_batch",
     "first_passage_moments",
     "first_product_time",
     "parts_in_horizon",
@@ -682,3 +684,86 @@ def concurrent_counting_chain(chain: ConcurrentChain) -> CountingChain:
         (others.data[keep], (others.row[keep], others.col[keep])), shape=(n, n)
     )
     return CountingChain(others, products, chain.setup_state)
+
+
+#: Taylor terms of the scaled block exponential (norm <= 1/2: truncation below 1e-19).
+_TAYLOR_TERMS = 18
+
+
+def _batched_expm(blocks: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The exponential of each matrix of a stack (n, k, k): scale by 2^-j, Taylor, square j times.
+
+    j makes every scaled max-row-sum norm <= 1/2, so the Taylor tail (18 terms, by
+    Horner) is below 1e-22; squaring a block whose exponential is (sub)stochastic
+    keeps the error near j ulps.  scipy's ``expm`` works one matrix at a time with
+    a Pade approximant: on the thousands of small chains of an input-draw run that
+    costs far more than one stacked product per squaring.
+    """
+    norm = float(np.abs(blocks).sum(axis=2).max()) if blocks.size else 0.0
+    squarings = max(0, math.ceil(math.log2(norm / 0.5))) if norm > 0.5 else 0
+    scaled = blocks / 2.0**squarings
+    eye = np.broadcast_to(np.eye(blocks.shape[1]), blocks.shape)
+    out = eye + scaled / _TAYLOR_TERMS
+    for n in range(_TAYLOR_TERMS - 1, 0, -1):
+        out = eye + np.matmul(scaled, out) / n
+    for _ in range(squarings):
+        out = np.matmul(out, out)
+    return np.asarray(out, dtype=float)
+
+
+def expected_products_batch(
+    tau: NDArray[np.float64],
+    r: NDArray[np.float64],
+    setup_time: NDArray[np.float64],
+    troubleshooting_time: NDArray[np.float64],
+    seconds: float,
+    start: Start = "cold",
+) -> NDArray[np.float64]:
+    """E[N(T)] of many thesis chains at once (rows of ``tau`` and ``r``, shape (n, m)).
+
+    From the stationary distribution E[N(T)] = T APR exactly.  From a cold start,
+    with Q the generator and c the rate of good products out of each state
+    (r_m / tau_m at Sm),
+
+        E[N(T)] = e_0 (integral_0^T exp(Q t) dt) c,
+
+    the top-right block of exp([[Q, c], [0, 0]] T) (Van Loan's block exponential),
+    an (m + 3)-square matrix exponential per chain, all in one stack.  Exact
+    (no truncation of a sum); the uniformised count law is its oracle in the tests.
+
+    Raises
+    ------
+    ChainError
+        ``seconds`` not finite and > 0, or ``start`` unknown.
+    """
+    _checked_request(seconds, start, None)
+    tau, r = np.atleast_2d(tau).astype(float), np.atleast_2d(r).astype(float)
+    t0, t_r = np.asarray(setup_time, dtype=float), np.asarray(troubleshooting_time, dtype=float)
+    if start == "steady":
+        return seconds * np.asarray(apr_closed_form(tau, r, t0, t_r), dtype=float).reshape(-1)
+    n, m = tau.shape
+    s = m + 2
+    block = np.zeros((n, s + 1, s + 1))
+    rows = np.arange(n)
+    block[rows, 0, 1] = 1 / t0
+    block[rows, s - 1, 0] = 1 / t_r
+    for j in range(1, m):
+        block[rows, j, j + 1] = r[:, j - 1] / tau[:, j - 1]
+        block[rows, j, s - 1] = (1 - r[:, j - 1]) / tau[:, j - 1]
+    # Out of Sm every completion returns to S1 (a good one counted in column s).
+    block[rows, m, 1] += 1 / tau[:, m - 1]
+    block[rows, m, s] = r[:, m - 1] / tau[:, m - 1]
+    generator = block[:, :s, :s]
+    # The diagonal: minus the rate out (a self-loop S1 -> S1 when m = 1 cancels itself).
+    generator[:, np.arange(s), np.arange(s)] -= generator.sum(axis=2)
+    return np.maximum(0.0, _batched_expm(block * seconds)[:, 0, s])
+
+
+def expected_products(params: ChainParameters, seconds: float, start: Start = "cold") -> float:
+    """E[N(T)] of one thesis chain (:func:`expected_products_batch` of one row)."""
+    return float(
+        expected_products_batch(
+            params.tau[None, :], params.r[None, :], np.array([params.setup_time]),
+            np.array([params.troubleshooting_time]), seconds, start,
+        )[0]
+    )  # fmt: skip

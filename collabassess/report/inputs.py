@@ -26,6 +26,9 @@ INPUT_CSV_COLUMNS = (
     "input_npv_low",
     "input_npv_high",
     "input_p_best",
+    "input_parts_median",
+    "input_parts_low",
+    "input_parts_high",
 )
 
 
@@ -42,6 +45,10 @@ def _variant_dict(v: VariantSpread) -> dict[str, Any]:
         "npv_low": None if v.npv_interval is None else v.npv_interval[0],
         "npv_high": None if v.npv_interval is None else v.npv_interval[1],
         "probability_best": v.probability_best,
+        "parts_nominal": v.parts_nominal,
+        "parts_median": v.parts_median,
+        "parts_low": None if v.parts_interval is None else v.parts_interval[0],
+        "parts_high": None if v.parts_interval is None else v.parts_interval[1],
     }
 
 
@@ -52,6 +59,7 @@ def input_uncertainty_dict(u: InputUncertainty) -> dict[str, Any]:
         "level": u.level,
         "seed": u.seed,
         "best_by": u.best_by,
+        "horizon": None if u.horizon is None else {"seconds": u.horizon, "from": u.start},
         "inputs": [
             {
                 "input": i.name,
@@ -76,6 +84,11 @@ def input_uncertainty_dict(u: InputUncertainty) -> dict[str, Any]:
     }
 
 
+def _duration(seconds: float) -> str:
+    hours = seconds / 3600
+    return f"{hours:g} h" if hours >= 1 else f"{seconds:g} s"
+
+
 def _per_hour(interval: tuple[float, float]) -> str:
     return f"[{3600 * interval[0]:.2f}, {3600 * interval[1]:.2f}]"
 
@@ -84,8 +97,15 @@ def _money(interval: tuple[float, float] | None) -> str:
     return "" if interval is None else f"  NPV [{interval[0]:,.0f}, {interval[1]:,.0f}]"
 
 
+def _parts(v: VariantSpread) -> str:
+    if v.parts_interval is None or v.parts_median is None:
+        return ""
+    low, high = v.parts_interval
+    return f"  parts {v.parts_median:,.1f} [{low:,.1f}, {high:,.1f}]"
+
+
 def input_uncertainty_lines(u: InputUncertainty) -> str:
-    """The text section: per variant the APR (1/h) and NPV intervals and P(best)."""
+    """The text section: per variant the APR (1/h), NPV and parts-per-shift intervals, P(best)."""
     level = f"{100 * u.level:g} %"
     lines = [
         "",
@@ -95,7 +115,12 @@ def input_uncertainty_lines(u: InputUncertainty) -> str:
     for v in sorted(u.variants, key=lambda v: -v.probability_best):
         lines.append(
             f"  {v.label}: APR {3600 * v.apr_median:.2f}/h {_per_hour(v.apr_interval)}"
-            f"{_money(v.npv_interval)}  P(best) {100 * v.probability_best:.1f} %"
+            f"{_money(v.npv_interval)}{_parts(v)}  P(best) {100 * v.probability_best:.1f} %"
+        )
+    if u.horizon is not None:
+        lines.append(
+            f"  parts = E[N(T)] in {_duration(u.horizon)} from a {u.start} start: the mean "
+            "count, its interval over the inputs (not the shift-to-shift spread)"
         )
     if u.better is not None:
         better = u.better
@@ -112,10 +137,12 @@ def input_uncertainty_lines(u: InputUncertainty) -> str:
 
 
 def _csv_cells(v: VariantSpread) -> list[str]:
-    npv = v.npv_interval
+    npv, parts = v.npv_interval, v.parts_interval
     cells: list[float | None] = [v.apr_median, *v.apr_interval]
     cells += [v.npv_median, *npv] if npv is not None else [None] * 3
-    return [*("" if c is None else repr(float(c)) for c in cells), repr(v.probability_best)]
+    cells.append(v.probability_best)
+    cells += [v.parts_median, *parts] if parts is not None else [None] * 3
+    return ["" if c is None else repr(float(c)) for c in cells]
 
 
 def _with_columns(text: str, u: InputUncertainty) -> str:

@@ -282,6 +282,7 @@ _INPUT_UNCERTAINTY = obj(
         "level": NUMBER,
         "seed": nullable(INTEGER),
         "best_by": {"enum": ["apr", "npv"]},
+        "horizon": nullable(obj({"seconds": NUMBER, "from": {"enum": ["cold", "steady"]}})),
         "inputs": array(
             obj(
                 {
@@ -307,6 +308,10 @@ _INPUT_UNCERTAINTY = obj(
                     "npv_low": NUMBER,
                     "npv_high": NUMBER,
                     "probability_best": NUMBER,
+                    "parts_nominal": NUMBER,
+                    "parts_median": NUMBER,
+                    "parts_low": NUMBER,
+                    "parts_high": NUMBER,
                 }
             )
         ),
