@@ -245,7 +245,8 @@ def test_input_draws_on_the_cli(tmp_path: Any) -> None:
     header, *rows = as_csv.stdout.splitlines()
     assert header.endswith(
         ",input_apr_median,input_apr_low,input_apr_high,input_npv_median,"
-        "input_npv_low,input_npv_high,input_p_best"
+        "input_npv_low,input_npv_high,input_p_best,input_parts_median,input_parts_low,"
+        "input_parts_high"
     )
     assert len(rows) == 2
     refused = run_cli("evaluate", spec, "--input-draws", "40", "--semantics", "concurrent")
