@@ -252,3 +252,12 @@ def test_cli_gives_horizon_and_shares_under_concurrent() -> None:
     assert thesis_run.returncode == 0
     thesis = json.loads(thesis_run.stdout)["results"][0]["horizon"]
     assert thesis["expected"] != result["horizon"]["expected"]
+
+
+def test_a_chain_too_large_is_refused_with_what_to_do() -> None:
+    done = run_cli(
+        "evaluate", str(SPECS / "hrc-direct.yaml"), "-q", "--semantics", "concurrent",
+        "--max-states", "10", "--shares",
+    )  # fmt: skip
+    assert done.returncode != 0 and "Traceback" not in done.stderr
+    assert "exact chain" in done.stderr and "--semantics thesis" in done.stderr

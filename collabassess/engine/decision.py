@@ -17,6 +17,7 @@ import numpy as np
 
 from collabassess.engine.concurrent import solve_variant
 from collabassess.engine.evaluate import Evaluation, PlanEvaluation, variant_network
+from collabassess.exception import StateSpaceTooLarge
 from collabassess.levels import variant_label
 from collabassess.markov.chain import ChainParameters
 from collabassess.markov.shares import (
@@ -104,7 +105,15 @@ def _concurrent_decision(
     """The figures of variant ``row`` from its concurrent chain (built again here)."""
     group, k = plan.group_of(row)
     net = variant_network(plan, group, k, model)
-    solved = solve_variant(net, plan.options.max_states)
+    try:
+        solved = solve_variant(net, plan.options.max_states)
+    except StateSpaceTooLarge:
+        raise StateSpaceTooLarge(
+            f"{variant_label(plan.plan_id, plan.variant_dict(row))}: the horizon and time "
+            "shares under the concurrent semantics come from the variant's exact chain, which "
+            f"has more than {plan.options.max_states:,} states; raise --max-states, give the "
+            "actions larger cvs (fewer phases), or use --semantics thesis for these figures"
+        ) from None
     pi = solved.solution.stationary
     horizon = shares = oee = agents = None
     if request.horizon is not None:
