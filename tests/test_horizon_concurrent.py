@@ -261,3 +261,17 @@ def test_a_chain_too_large_is_refused_with_what_to_do() -> None:
     )  # fmt: skip
     assert done.returncode != 0 and "Traceback" not in done.stderr
     assert "exact chain" in done.stderr and "--semantics thesis" in done.stderr
+
+
+def test_a_shift_of_a_two_lane_plan_takes_the_renewal_limit_by_work() -> None:
+    from collabassess.engine.check import load_spec
+    from collabassess.engine.concurrent import EvaluationOptions
+    from collabassess.engine.decision import DecisionRequest, variant_decision
+    from collabassess.engine.evaluate import evaluate_spec
+
+    spec = load_spec(SPECS / "hrc-direct.yaml")
+    evaluation = evaluate_spec(spec, options=EvaluationOptions(semantics="concurrent"))
+    shift = variant_decision(spec.model, evaluation.plans[0], 0, DecisionRequest(horizon=28800.0))
+    assert shift.horizon is not None
+    assert shift.horizon.method.startswith("renewal limit (CLT): uniformisation would take about")
+    assert shift.horizon.expected == pytest.approx(28800 * evaluation.plans[0].apr[0], rel=1e-3)

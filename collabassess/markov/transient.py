@@ -59,6 +59,7 @@ __all__ = [
     "DEFAULT_TRUNCATION",
     "EXACT_MAX_CELLS",
     "EXACT_MAX_STEPS",
+    "EXACT_MAX_WORK",
     "CountDistribution",
     "CountingChain",
     "Method",
@@ -86,6 +87,9 @@ DEFAULT_TRUNCATION = 1e-12
 EXACT_MAX_STEPS = 2_000_000
 #: Above this many counter-polynomial entries, (N_max + 1) s^2, the renewal limit is used.
 EXACT_MAX_CELLS = 20_000_000
+#: For a counting chain of many states (the concurrent one): above this estimated work
+#: (multiply-adds, a few seconds) the renewal limit is used.
+EXACT_MAX_WORK = 1e9
 
 #: Where the horizon starts: in S0 before setup (``cold``) or in the stationary distribution.
 Start = Literal["cold", "steady"]
@@ -442,9 +446,19 @@ def count_distribution(
 
 
 def _method_choice(
-    rate: float, states: int, moments: RenewalMoments, seconds: float, eps: float
+    rate: float,
+    states: int,
+    moments: RenewalMoments,
+    seconds: float,
+    eps: float,
+    max_work: float | None = None,
 ) -> str | None:
-    """Why the exact method is not used (None: it is), for Lambda = ``rate`` and s ``states``."""
+    """Why the exact method is not used (None: it is), for Lambda = ``rate`` and s ``states``.
+
+    With ``max_work``, also when the estimated multiply-adds exceed it: (R - L) window
+    steps of a (counts, s) by (s, s) product, plus log2 L polynomial squarings of
+    about counts s^3 each.
+    """
     from scipy.stats import poisson
 
     right = int(poisson.isf(eps / 2, rate * seconds)) if rate * seconds > 0 else 0
@@ -457,6 +471,10 @@ def _method_choice(
         cells = (counts + 21) * states**2
         if cells > EXACT_MAX_CELLS:
             return f"the product counter would need {cells:,.0f} cells > {EXACT_MAX_CELLS:,}"
+        left = int(poisson.ppf(eps / 2, rate * seconds)) if rate * seconds > 0 else 0
+        work = (right - left) * cells + math.log2(left + 2) * (counts + 21) * states**3
+        if max_work is not None and work > max_work:
+            return f"uniformisation would take about {work:,.0f} multiply-adds > {max_work:,.0f}"
     return None
 
 
@@ -625,9 +643,11 @@ def chain_parts_in_horizon(
     """:func:`parts_in_horizon` for any counting chain (``stationary`` its pi).
 
     The same methods and the same choice between them: exact uniformisation unless it
-    would need more than :data:`EXACT_MAX_STEPS` steps or :data:`EXACT_MAX_CELLS`
-    counter cells ((counts + 21) s^2, the dense step of s states), else the renewal
-    limit with the moments of :func:`chain_renewal_moments`.
+    would need more than :data:`EXACT_MAX_STEPS` steps, :data:`EXACT_MAX_CELLS`
+    counter cells ((counts + 21) s^2, the dense step of s states) or, as the work
+    grows with s^3 where the thesis chain has a handful of states, more than
+    :data:`EXACT_MAX_WORK` multiply-adds; else the renewal limit with the moments
+    of :func:`chain_renewal_moments`.
 
     Raises
     ------
@@ -639,7 +659,7 @@ def chain_parts_in_horizon(
     reason = None
     if method == "auto" and math.isfinite(moments.mean):
         rate = float(chain.leaving().max())
-        reason = _method_choice(rate, chain.state_count, moments, seconds, eps)
+        reason = _method_choice(rate, chain.state_count, moments, seconds, eps, EXACT_MAX_WORK)
     exact: Callable[[], CountDistribution] | None = None
     if method == "exact" or (method == "auto" and reason is None):
         begin = np.asarray(stationary, dtype=float)
