@@ -372,13 +372,26 @@ def _power_times(
 def _window_sum(
     v: NDArray[np.float64], step: Uniformised, weights: NDArray[np.float64]
 ) -> NDArray[np.float64]:
-    """sum_k w_k v P^k over the Poisson window, v of shape (keep + 1, s), the last row overflow."""
+    """sum_k w_k v P^k over the Poisson window, v of shape (keep + 1, s), the last row overflow.
+
+    A P1 with at most s entries (one in the thesis chain) is applied entry by entry,
+    which costs less than a second dense product per step.
+    """
+    sources, targets = np.nonzero(step.p1)
+    values = step.p1[sources, targets].tolist()
+    entries = list(zip(sources.tolist(), targets.tolist(), values, strict=True))
+    few = len(entries) <= step.p0.shape[0]
     total: NDArray[np.float64] = weights[0] * v
     for w in weights[1:]:
         nxt = v @ step.p0
-        counted = v @ step.p1
-        nxt[1:] += counted[:-1]
-        nxt[-1] += counted[-1]
+        if few:
+            for i, j, value in entries:
+                nxt[1:, j] += v[:-1, i] * value
+                nxt[-1, j] += v[-1, i] * value
+        else:
+            counted = v @ step.p1
+            nxt[1:] += counted[:-1]
+            nxt[-1] += counted[-1]
         v = nxt
         total += w * v
     return total
