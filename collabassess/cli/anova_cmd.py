@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
@@ -22,7 +23,7 @@ from collabassess.cli.options import (
 )
 from collabassess.cli.output import check_output, emit
 
-__all__ = ["AnovaFormat", "anova", "register"]
+__all__ = ["AnovaFormat", "AnovaRequest", "anova", "register", "run_anova"]
 
 
 class AnovaFormat(StrEnum):
@@ -166,50 +167,118 @@ def anova(
     A factor is two-level (with centre points where every factor of a run is
     at its midpoint), else categorical, unless --categorical/--continuous say.
     """
+    request = AnovaRequest(
+        csv=csv,
+        factors=factors,
+        response=response,
+        by=by,
+        where=tuple(where or ()),
+        terms=terms,
+        alpha=alpha,
+        round_digits=round_digits,
+        plot=plot,
+        block=block,
+        levels=tuple(levels or ()),
+        ss_type=ss_type,
+        posthoc=posthoc,
+        control=tuple(control or ()),
+        categorical=categorical,
+        continuous=continuous,
+        average_by=average_by,
+        output_format=output_format,
+        output=output,
+        force=force,
+        quiet=quiet,
+    )
+    raise typer.Exit(run_anova(request))
 
-    def body() -> int:
-        check_output(output, force=force)  # a bad -o is refused before the work
-        from collabassess.analysis.from_csv import anova_table
-        from collabassess.report import analysis as render
 
-        def listed(text: str | None) -> list[str]:
-            return [f.strip() for f in (text or "").split(",") if f.strip()]
+@dataclass(frozen=True, kw_only=True)
+class AnovaRequest:
+    """What ``anova`` was asked: one field per option, the command line's defaults."""
 
-        names = listed(factors)
-        result = anova_table(
-            csv,
-            response,
-            names,
-            by=by,
-            where=where or (),
-            terms=terms,
-            alpha=alpha,
-            round_digits=round_digits,
-            block=block,
-            levels=levels or (),
-            ss_type=ss_type,
-            posthoc=posthoc,
-            average_by=average_by,
-            categorical=listed(categorical),
-            continuous=listed(continuous),
-            controls=control or (),
-        )
-        if output_format is AnovaFormat.json:
-            text = render.anova_json(result)
-        elif output_format is AnovaFormat.markdown:
-            text = render.anova_markdown(result, by)
-        else:
-            text = render.anova_text(result, by)
-        emit(text, output, force=force, quiet=quiet)
-        if plot is not None:
-            from collabassess.report.plots import anova_group_plots
+    csv: Path
+    factors: str
+    response: str = "apr"
+    by: str | None = None
+    where: tuple[str, ...] = ()
+    terms: str | None = None
+    alpha: float = 0.05
+    round_digits: int | None = None
+    plot: Path | None = None
+    block: str | None = None
+    levels: tuple[str, ...] = ()
+    ss_type: int = 3
+    posthoc: str | None = None
+    control: tuple[str, ...] = ()
+    categorical: str | None = None
+    continuous: str | None = None
+    average_by: str | None = None
+    output_format: AnovaFormat = AnovaFormat.text
+    output: Path | None = None
+    force: bool = False
+    quiet: bool = False
 
-            groups = result if isinstance(result, dict) else {"": result}
-            for path in anova_group_plots(groups, plot, force=force, by=by or ""):
-                said(f"wrote {path}", quiet=quiet)
-        return EXIT_OK
 
-    raise typer.Exit(run_command(body))
+def run_anova(request: AnovaRequest) -> int:
+    """Run ``anova`` as asked; the exit code (errors are reported on stderr).
+
+    Parameters
+    ----------
+    request : AnovaRequest
+        The options, by keyword.
+
+    Returns
+    -------
+    int
+        0 on success, 2 for unusable input.
+    """
+    return run_command(lambda: _anova(request))
+
+
+def _listed(text: str | None) -> list[str]:
+    return [f.strip() for f in (text or "").split(",") if f.strip()]
+
+
+def _anova(request: AnovaRequest) -> int:
+    check_output(request.output, force=request.force)  # a bad -o is refused before the work
+    from collabassess.analysis.from_csv import anova_table
+    from collabassess.report import analysis as render
+
+    result = anova_table(
+        request.csv,
+        request.response,
+        _listed(request.factors),
+        by=request.by,
+        where=request.where,
+        terms=request.terms,
+        alpha=request.alpha,
+        round_digits=request.round_digits,
+        block=request.block,
+        levels=request.levels,
+        ss_type=request.ss_type,
+        posthoc=request.posthoc,
+        average_by=request.average_by,
+        categorical=_listed(request.categorical),
+        continuous=_listed(request.continuous),
+        controls=request.control,
+    )
+    if request.output_format is AnovaFormat.json:
+        text = render.anova_json(result)
+    elif request.output_format is AnovaFormat.markdown:
+        text = render.anova_markdown(result, request.by)
+    else:
+        text = render.anova_text(result, request.by)
+    emit(text, request.output, force=request.force, quiet=request.quiet)
+    if request.plot is not None:
+        from collabassess.report.plots import anova_group_plots
+
+        groups = result if isinstance(result, dict) else {"": result}
+        for path in anova_group_plots(
+            groups, request.plot, force=request.force, by=request.by or ""
+        ):
+            said(f"wrote {path}", quiet=request.quiet)
+    return EXIT_OK
 
 
 def register(app: typer.Typer) -> None:

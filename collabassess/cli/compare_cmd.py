@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated
 
@@ -20,7 +21,7 @@ from collabassess.cli.options import (
 )
 from collabassess.cli.output import check_output, emit_result
 
-__all__ = ["compare", "register"]
+__all__ = ["CompareRequest", "compare", "register", "run_compare"]
 
 
 def compare(
@@ -67,36 +68,84 @@ def compare(
     quiet: QuietOption = False,
 ) -> None:
     """Compare groups: means, % difference to the reference, best rows and their ratio."""
+    request = CompareRequest(
+        csv=csv,
+        by=by,
+        response=response,
+        where=tuple(where or ()),
+        reference=reference,
+        cost_ratio=cost_ratio,
+        draws=draws,
+        level=level,
+        output_format=output_format,
+        output=output,
+        force=force,
+        quiet=quiet,
+    )
+    raise typer.Exit(run_compare(request))
 
-    def body() -> int:
-        check_output(output, force=force)  # a bad -o is refused before the work
-        from collabassess.analysis.from_csv import compare_table
-        from collabassess.report.analysis import compare_text
-        from collabassess.report.serialize import comparison_dict
 
-        result = compare_table(
-            csv,
-            response,
-            by,
-            where=where or (),
-            reference=reference,
-            cost_ratio=cost_ratio,
-            draws=draws,
-            level=level,
-        )
-        emit_result(
-            result,
-            output_format is TextOrJson.json,
-            compare_text,
-            comparison_dict,
-            output,
-            kind="compare",
-            force=force,
-            quiet=quiet,
-        )
-        return EXIT_OK
+@dataclass(frozen=True, kw_only=True)
+class CompareRequest:
+    """What ``compare`` was asked: one field per option, the command line's defaults."""
 
-    raise typer.Exit(run_command(body))
+    csv: Path
+    by: str
+    response: str = "apr"
+    where: tuple[str, ...] = ()
+    reference: str | None = None
+    cost_ratio: float | None = None
+    draws: Path | None = None
+    level: float = 0.95
+    output_format: TextOrJson = TextOrJson.text
+    output: Path | None = None
+    force: bool = False
+    quiet: bool = False
+
+
+def run_compare(request: CompareRequest) -> int:
+    """Run ``compare`` as asked; the exit code (errors are reported on stderr).
+
+    Parameters
+    ----------
+    request : CompareRequest
+        The options, by keyword.
+
+    Returns
+    -------
+    int
+        0 on success, 2 for unusable input.
+    """
+    return run_command(lambda: _compare(request))
+
+
+def _compare(request: CompareRequest) -> int:
+    check_output(request.output, force=request.force)  # a bad -o is refused before the work
+    from collabassess.analysis.from_csv import compare_table
+    from collabassess.report.analysis import compare_text
+    from collabassess.report.serialize import comparison_dict
+
+    result = compare_table(
+        request.csv,
+        request.response,
+        request.by,
+        where=request.where,
+        reference=request.reference,
+        cost_ratio=request.cost_ratio,
+        draws=request.draws,
+        level=request.level,
+    )
+    emit_result(
+        result,
+        request.output_format is TextOrJson.json,
+        compare_text,
+        comparison_dict,
+        request.output,
+        kind="compare",
+        force=request.force,
+        quiet=request.quiet,
+    )
+    return EXIT_OK
 
 
 def register(app: typer.Typer) -> None:

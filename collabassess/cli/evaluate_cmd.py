@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass, replace
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
 from enum import StrEnum
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
@@ -59,9 +60,17 @@ if TYPE_CHECKING:
     from collabassess.engine.concurrent import EvaluationOptions
     from collabassess.parallel import Runner
     from collabassess.report.streamed import SweepRequest
+    from collabassess.results import MeasuredStudy
     from collabassess.taskspec.spec import Spec
 
-__all__ = ["EvaluationFormat", "evaluate", "load_spec_or_bundled", "register"]
+__all__ = [
+    "EvaluateRequest",
+    "EvaluationFormat",
+    "evaluate",
+    "load_spec_or_bundled",
+    "register",
+    "run_evaluate",
+]
 
 
 class EvaluationFormat(StrEnum):
@@ -208,81 +217,88 @@ def evaluate(
     ] = None,
 ) -> None:
     """Evaluate every task plan and strategy variant of a spec, or measured experiments."""
-    request = _Request(
-        spec,
-        output_format.value,
-        output,
-        force,
-        quiet,
-        task_plan or [],
-        where or [],
-        variant,
-        data,
-        bag_map,
-        subplan_times,
-        semantics,
-        cv,
-        max_states,
-        monte_carlo,
-        seed,
-        distribution,
-        method,
-        precision,
-        budget,
-        strict,
-        ignore or [],
-        top,
-        every_variant,
-        scheduler,
-        ci_level,
-        draws,
-        save_draws,
-        DecisionFlags(horizon, start, target, shares),
-        rank_by.value,
-        sensitivity,
-        plot,
-        input_draws,
+    request = EvaluateRequest(
+        spec=spec,
+        output_format=output_format.value,
+        output=output,
+        force=force,
+        quiet=quiet,
+        task_plans=tuple(task_plan or ()),
+        where=tuple(where or ()),
+        variant=variant,
+        data=data,
+        bag_map=bag_map,
+        subplan_times=subplan_times,
+        semantics=semantics,
+        cv=cv,
+        max_states=max_states,
+        monte_carlo=monte_carlo,
+        seed=seed,
+        distribution=distribution,
+        method=method,
+        precision=precision,
+        budget=budget,
+        strict=strict,
+        ignore=tuple(ignore or ()),
+        top=top,
+        every_variant=every_variant,
+        scheduler=scheduler,
+        ci_level=ci_level,
+        draws=draws,
+        save_draws=save_draws,
+        decision=DecisionFlags(horizon=horizon, start=start, target=target, shares=shares),
+        rank_by=rank_by.value,
+        sensitivity=sensitivity,
+        plot=plot,
+        input_draws=input_draws,
     )
-    raise typer.Exit(run_command(lambda: _run(request)))
+    raise typer.Exit(run_evaluate(request))
 
 
-@dataclass(frozen=True)
-class _Request:
-    spec: Path | None
-    output_format: str
-    output: Path | None
-    force: bool
-    quiet: bool
-    task_plans: list[str]
-    where: list[str]
-    variant: str | None
-    data: Path | None
-    bag_map: Path | None
-    subplan_times: Path | None
-    semantics: Semantics
-    cv: float | None
-    max_states: int
-    monte_carlo: int | None
-    seed: int
-    distribution: Distribution
-    method: Method
-    precision: float
-    budget: float | None
-    strict: bool
-    ignore: list[str]
-    top: int | None
-    every_variant: bool
-    scheduler: str | None
-    ci_level: float | None
-    draws: int | None
-    save_draws: Path | None
-    decision: DecisionFlags
+@dataclass(frozen=True, kw_only=True)
+class EvaluateRequest:
+    """What ``evaluate`` was asked: one field per option, the command line's defaults.
+
+    Built by keyword (by the command line, or by a test or script that calls
+    :func:`run_evaluate` directly); the values are checked when it runs.
+    """
+
+    spec: Path | None = None
+    output_format: str = "text"
+    output: Path | None = None
+    force: bool = False
+    quiet: bool = False
+    task_plans: tuple[str, ...] = ()
+    where: tuple[str, ...] = ()
+    variant: str | None = None
+    data: Path | None = None
+    bag_map: Path | None = None
+    subplan_times: Path | None = None
+    semantics: Semantics = Semantics.thesis
+    cv: float | None = None
+    max_states: int = MAX_STATES
+    monte_carlo: int | None = None
+    seed: int = 2026
+    distribution: Distribution = Distribution.phase_type
+    method: Method = Method.auto
+    precision: float = 1e-3
+    budget: float | None = None
+    strict: bool = False
+    ignore: tuple[str, ...] = ()
+    top: int | None = None
+    every_variant: bool = False
+    scheduler: str | None = None
+    ci_level: float | None = None
+    draws: int | None = None
+    save_draws: Path | None = None
+    decision: DecisionFlags = field(default_factory=DecisionFlags)
     rank_by: str = "apr"
     sensitivity: bool = False
     plot: Path | None = None
     input_draws: int | None = None
 
     def options(self) -> EvaluationOptions:
+        """The library's evaluation options (a bad value is refused naming its flag)."""
         return evaluation_options(
             self.semantics,
             self.cv,
@@ -296,6 +312,22 @@ class _Request:
         )
 
 
+def run_evaluate(request: EvaluateRequest) -> int:
+    """Run ``evaluate`` as asked; the exit code (errors are reported on stderr).
+
+    Parameters
+    ----------
+    request : EvaluateRequest
+        The options, by keyword.
+
+    Returns
+    -------
+    int
+        0 on success, 1 for warnings under ``strict``, 2 for unusable input.
+    """
+    return run_command(lambda: _run(request))
+
+
 def load_spec_or_bundled(spec_path: Path | None) -> Spec:
     """The spec at ``spec_path``, or the bundled peg-in-hole study when None."""
     from collabassess.engine.check import load_spec
@@ -306,7 +338,7 @@ def load_spec_or_bundled(spec_path: Path | None) -> Spec:
     return load_spec(spec_path)
 
 
-def _levels(flag: str, texts: list[str]) -> dict[str, bool]:
+def _levels(flag: str, texts: Sequence[str]) -> dict[str, bool]:
     from collabassess.levels import parse_variant_text
 
     levels: dict[str, bool] = {}
@@ -318,7 +350,7 @@ def _levels(flag: str, texts: list[str]) -> dict[str, bool]:
     return levels
 
 
-def _bag_refusals(request: _Request) -> None:
+def _bag_refusals(request: EvaluateRequest) -> None:
     if request.bag_map is not None and request.data is None:
         raise UsageProblem("--map reads a ROS bag given to --data: add --data BAG")
     if request.data is None:
@@ -336,7 +368,7 @@ def _bag_refusals(request: _Request) -> None:
         )
 
 
-def _refusals(request: _Request) -> None:
+def _refusals(request: EvaluateRequest) -> None:
     _bag_refusals(request)
     from collabassess.cli.output import check_output
 
@@ -367,7 +399,7 @@ def _refusals(request: _Request) -> None:
         _data_refusals(request)
 
 
-def _interval_refusals(request: _Request) -> None:
+def _interval_refusals(request: EvaluateRequest) -> None:
     interval_flags: tuple[object, ...] = (request.ci_level, request.draws, request.save_draws)
     if request.input_draws is not None:
         _input_draws_refusals(request)
@@ -380,7 +412,7 @@ def _interval_refusals(request: _Request) -> None:
         raise UsageProblem(f"--draws must be at least 100, got {request.draws}")
 
 
-def _data_refusals(request: _Request) -> None:
+def _data_refusals(request: EvaluateRequest) -> None:
     for flag, given in (
         ("--where", request.where),
         ("--variant", request.variant),
@@ -398,7 +430,7 @@ def _data_refusals(request: _Request) -> None:
         raise UsageProblem("-f parquet is for sweeps; with --data use -f csv")
 
 
-def _input_draws_refusals(request: _Request) -> None:
+def _input_draws_refusals(request: EvaluateRequest) -> None:
     assert request.input_draws is not None
     if request.input_draws < 1:
         raise UsageProblem(f"--input-draws must be at least 1, got {request.input_draws}")
@@ -413,45 +445,25 @@ def _input_draws_refusals(request: _Request) -> None:
             raise UsageProblem(f"--input-draws does not combine with {flag} yet")
 
 
-def _run(request: _Request) -> int:
+def _run(request: EvaluateRequest) -> int:
     _refusals(request)
     check_sensitivity(request.sensitivity, request.plot, request.data, request.output_format)
     decision = request.decision.request(
         request.semantics.value, request.data, request.output_format
     )
     options = request.options()
-    spec = load_spec_or_bundled(request.spec)
-    if options.semantics == "concurrent":
-        from collabassess.engine.check import with_run_gaps
-
-        spec = with_run_gaps(spec, options)
-    shown = report_warnings(spec.warnings, request.ignore, quiet=request.quiet)
-    if shown and request.strict:
+    spec = _spec_with_warnings(request, options)
+    if spec is None:
         return EXIT_FINDINGS
-    # What --ignore drops is not shown again in the verdict, nor listed in the JSON.
-    spec = replace(spec, warnings=tuple(without_ignored(spec.warnings, request.ignore)))
     if request.data is not None:
         return _evaluate_data(request, spec, options)
     from collabassess.engine.ranking import check_rank_by
-    from collabassess.engine.sweep import DEFAULT_TOP
 
     check_rank_by(spec, request.rank_by)  # before a streamed output writes anything
     if request.input_draws is not None:
         return _with_input_draws(request, spec, options)
     _suggest_input_draws(spec, quiet=request.quiet)
-    from collabassess.report.streamed import SweepRequest
-
-    chosen = _levels("--variant", [request.variant] if request.variant else [])
-    sweep = SweepRequest(
-        spec,
-        request.task_plans or None,
-        chosen or _levels("--where", request.where) or None,
-        options,
-        unnamed_off=request.variant is not None,
-        top=request.top or DEFAULT_TOP,
-        every_variant=request.every_variant,
-        rank_by=request.rank_by,
-    )
+    sweep = _sweep_request(request, spec, options)
     if request.sensitivity:
         from collabassess.cli.sensitivity_options import levers_sweep
 
@@ -476,7 +488,40 @@ def _run(request: _Request) -> int:
     return _sweep(request, sweep)
 
 
-def _sweep(request: _Request, sweep: SweepRequest) -> int:
+def _spec_with_warnings(request: EvaluateRequest, options: EvaluationOptions) -> Spec | None:
+    """The spec, its warnings shown; None when ``--strict`` stops at a shown warning."""
+    spec = load_spec_or_bundled(request.spec)
+    if options.semantics == "concurrent":
+        from collabassess.engine.check import with_run_gaps
+
+        spec = with_run_gaps(spec, options)
+    shown = report_warnings(spec.warnings, request.ignore, quiet=request.quiet)
+    if shown and request.strict:
+        return None
+    # What --ignore drops is not shown again in the verdict, nor listed in the JSON.
+    return replace(spec, warnings=tuple(without_ignored(spec.warnings, request.ignore)))
+
+
+def _sweep_request(
+    request: EvaluateRequest, spec: Spec, options: EvaluationOptions
+) -> SweepRequest:
+    from collabassess.engine.sweep import DEFAULT_TOP
+    from collabassess.report.streamed import SweepRequest
+
+    chosen = _levels("--variant", [request.variant] if request.variant else [])
+    return SweepRequest(
+        spec,
+        list(request.task_plans) or None,
+        chosen or _levels("--where", request.where) or None,
+        options,
+        unnamed_off=request.variant is not None,
+        top=request.top or DEFAULT_TOP,
+        every_variant=request.every_variant,
+        rank_by=request.rank_by,
+    )
+
+
+def _sweep(request: EvaluateRequest, sweep: SweepRequest) -> int:
     from collabassess.parallel import connect_runner
     from collabassess.report.streamed import check_output_limits
 
@@ -512,7 +557,7 @@ def _sweep(request: _Request, sweep: SweepRequest) -> int:
     return EXIT_OK
 
 
-def _stream(request: _Request, sweep: SweepRequest, runner: Runner, to_stdout: bool) -> None:
+def _stream(request: EvaluateRequest, sweep: SweepRequest, runner: Runner, to_stdout: bool) -> None:
     from collabassess.cli.progress import progress_bar
     from collabassess.fileio import atomic_writer
     from collabassess.report.streamed import stream_sweep
@@ -545,7 +590,7 @@ def _suggest_input_draws(spec: Spec, *, quiet: bool) -> None:
         )
 
 
-def _with_input_draws(request: _Request, spec: Spec, options: EvaluationOptions) -> int:
+def _with_input_draws(request: EvaluateRequest, spec: Spec, options: EvaluationOptions) -> int:
     import numpy as np
 
     from collabassess.engine.inputs import input_uncertainty
@@ -561,7 +606,7 @@ def _with_input_draws(request: _Request, spec: Spec, options: EvaluationOptions)
         request.input_draws,
         rng=np.random.default_rng(request.seed),
         level=request.ci_level if request.ci_level is not None else DEFAULT_CI_LEVEL,
-        task_plans=request.task_plans or None,
+        task_plans=list(request.task_plans) or None,
         variant_filter=levels,
         options=options,
         rank_by=request.rank_by,
@@ -581,48 +626,11 @@ def _with_input_draws(request: _Request, spec: Spec, options: EvaluationOptions)
     return EXIT_OK
 
 
-def _evaluate_data(request: _Request, spec: Spec, options: EvaluationOptions) -> int:
-    from collabassess.data.experiments import Uncertainty, measure_experiments
-    from collabassess.engine.uncertainty import DEFAULT_CI_LEVEL, DEFAULT_DRAWS
+def _evaluate_data(request: EvaluateRequest, spec: Spec, options: EvaluationOptions) -> int:
+    from collabassess.engine.verdict import decide
     from collabassess.report import measured
 
-    assert request.data is not None
-    from collabassess.parallel import connect_runner
-
-    uncertainty = Uncertainty(
-        request.ci_level if request.ci_level is not None else DEFAULT_CI_LEVEL,
-        request.draws if request.draws is not None else DEFAULT_DRAWS,
-        request.seed,
-    )
-    task_plans = request.task_plans or None
-    runner = connect_runner(request.scheduler)
-    try:
-        if request.bag_map is not None:
-            from collabassess.data.rosbag import measure_bag
-
-            study, notes = measure_bag(
-                spec,
-                request.data,
-                request.bag_map,
-                options=options,
-                task_plans=task_plans,
-                uncertainty=uncertainty,
-                runner=runner,
-            )
-            report_warnings(notes, request.ignore, quiet=request.quiet)
-        else:
-            study = measure_experiments(
-                spec,
-                request.data,
-                options=options,
-                task_plans=task_plans,
-                uncertainty=uncertainty,
-                runner=runner,
-            )
-    finally:
-        runner.close()
-    from collabassess.engine.verdict import decide
-
+    study = _measure(request, spec, options)
     verdict = decide(study, spec) if study.experiments else None
     renderers = {
         "json": lambda: measured.measured_json(study, spec.file, verdict, spec.warnings),
@@ -645,6 +653,47 @@ def _evaluate_data(request: _Request, spec: Spec, options: EvaluationOptions) ->
         )
     emit(text, request.output, force=request.force, quiet=request.quiet)
     return EXIT_OK
+
+
+def _measure(request: EvaluateRequest, spec: Spec, options: EvaluationOptions) -> MeasuredStudy:
+    """The experiments of ``--data`` (a CSV, or a ROS bag read through ``--map``) measured."""
+    from collabassess.data.experiments import Uncertainty, measure_experiments
+    from collabassess.engine.uncertainty import DEFAULT_CI_LEVEL, DEFAULT_DRAWS
+    from collabassess.parallel import connect_runner
+
+    assert request.data is not None
+    uncertainty = Uncertainty(
+        request.ci_level if request.ci_level is not None else DEFAULT_CI_LEVEL,
+        request.draws if request.draws is not None else DEFAULT_DRAWS,
+        request.seed,
+    )
+    task_plans = list(request.task_plans) or None
+    runner = connect_runner(request.scheduler)
+    try:
+        if request.bag_map is None:
+            return measure_experiments(
+                spec,
+                request.data,
+                options=options,
+                task_plans=task_plans,
+                uncertainty=uncertainty,
+                runner=runner,
+            )
+        from collabassess.data.rosbag import measure_bag
+
+        study, notes = measure_bag(
+            spec,
+            request.data,
+            request.bag_map,
+            options=options,
+            task_plans=task_plans,
+            uncertainty=uncertainty,
+            runner=runner,
+        )
+        report_warnings(notes, request.ignore, quiet=request.quiet)
+        return study
+    finally:
+        runner.close()
 
 
 def register(app: typer.Typer) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
@@ -24,7 +25,14 @@ from collabassess.cli.options import (
 )
 from collabassess.cli.output import check_output, emit
 
-__all__ = ["ExportTarget", "GraphChoice", "export", "register"]
+__all__ = [
+    "ExportRequest",
+    "ExportTarget",
+    "GraphChoice",
+    "export",
+    "register",
+    "run_export",
+]
 
 
 class ExportTarget(StrEnum):
@@ -59,19 +67,70 @@ def export(
     max_states: MaxStatesOption = MAX_STATES,
 ) -> None:
     """Export one variant: PRISM ctmc with reward "products" (LRA = APR), DOT or Mermaid."""
+    request = ExportRequest(
+        spec=spec,
+        to=to,
+        task_plan=task_plan,
+        variant=variant,
+        graph=graph,
+        output=output,
+        force=force,
+        quiet=quiet,
+        semantics=semantics,
+        cv=cv,
+        max_states=max_states,
+    )
+    raise typer.Exit(run_export(request))
 
-    def body() -> int:
-        check_output(output, force=force)  # a bad -o is refused before the work
-        from collabassess.api import export_variant
 
-        options = evaluation_options(semantics, cv, max_states)
-        text = export_variant(
-            spec, to.value, task_plan=task_plan, variant=variant, graph=graph.value, options=options
-        )
-        emit(text, output, force=force, quiet=quiet)
-        return EXIT_OK
+@dataclass(frozen=True, kw_only=True)
+class ExportRequest:
+    """What ``export`` was asked: one field per option, the command line's defaults."""
 
-    raise typer.Exit(run_command(body))
+    spec: Path
+    to: ExportTarget
+    task_plan: str | None = None
+    variant: str | None = None
+    graph: GraphChoice = GraphChoice.plan
+    output: Path | None = None
+    force: bool = False
+    quiet: bool = False
+    semantics: Semantics = Semantics.thesis
+    cv: float | None = None
+    max_states: int = MAX_STATES
+
+
+def run_export(request: ExportRequest) -> int:
+    """Run ``export`` as asked; the exit code (errors are reported on stderr).
+
+    Parameters
+    ----------
+    request : ExportRequest
+        The options, by keyword.
+
+    Returns
+    -------
+    int
+        0 on success, 2 for unusable input.
+    """
+    return run_command(lambda: _export(request))
+
+
+def _export(request: ExportRequest) -> int:
+    check_output(request.output, force=request.force)  # a bad -o is refused before the work
+    from collabassess.api import export_variant
+
+    options = evaluation_options(request.semantics, request.cv, request.max_states)
+    text = export_variant(
+        request.spec,
+        request.to.value,
+        task_plan=request.task_plan,
+        variant=request.variant,
+        graph=request.graph.value,
+        options=options,
+    )
+    emit(text, request.output, force=request.force, quiet=request.quiet)
+    return EXIT_OK
 
 
 def register(app: typer.Typer) -> None:

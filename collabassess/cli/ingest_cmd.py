@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated
 
@@ -17,7 +18,7 @@ from collabassess.cli.options import (
 )
 from collabassess.cli.output import emit
 
-__all__ = ["ingest", "register"]
+__all__ = ["IngestRequest", "ingest", "register", "run_ingest"]
 
 
 def ingest(
@@ -40,29 +41,53 @@ def ingest(
     quiet: QuietOption = False,
 ) -> None:
     """Turn a ROS bag into the experiment CSV that evaluate --data reads."""
-    raise typer.Exit(run_command(lambda: _ingest(bag, bag_map, spec, output, force, quiet)))
+    request = IngestRequest(
+        bag=bag, bag_map=bag_map, spec=spec, output=output, force=force, quiet=quiet
+    )
+    raise typer.Exit(run_ingest(request))
 
 
-def _ingest(
-    bag: Path,
-    bag_map: Path | None,
-    spec: Path | None,
-    output: Path | None,
-    force: bool,
-    quiet: bool,
-) -> int:
+@dataclass(frozen=True, kw_only=True)
+class IngestRequest:
+    """What ``ingest`` was asked: one field per option, the command line's defaults."""
+
+    bag: Path
+    bag_map: Path | None = None
+    spec: Path | None = None
+    output: Path | None = None
+    force: bool = False
+    quiet: bool = False
+
+
+def run_ingest(request: IngestRequest) -> int:
+    """Run ``ingest`` as asked; the exit code (errors are reported on stderr).
+
+    Parameters
+    ----------
+    request : IngestRequest
+        The options, by keyword.
+
+    Returns
+    -------
+    int
+        0 on success, 2 for unusable input.
+    """
+    return run_command(lambda: _ingest(request))
+
+
+def _ingest(request: IngestRequest) -> int:
     from collabassess.data.rosbag import ingest_bag
 
-    if bag_map is None:
+    if request.bag_map is None:
         raise UsageProblem("ingest needs --map MAP: which topic is which spec action (docs/ros.md)")
     loaded = None
-    if spec is not None:
+    if request.spec is not None:
         from collabassess.engine.check import load_spec
 
-        loaded = load_spec(spec)
-    ingested = ingest_bag(bag, bag_map, loaded)
-    report_warnings(ingested.notes, [], quiet=quiet)
-    emit(ingested.csv.text, output, force=force, quiet=quiet)
+        loaded = load_spec(request.spec)
+    ingested = ingest_bag(request.bag, request.bag_map, loaded)
+    report_warnings(ingested.notes, [], quiet=request.quiet)
+    emit(ingested.csv.text, request.output, force=request.force, quiet=request.quiet)
     return EXIT_OK
 
 

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -31,7 +31,10 @@ from collabassess.cli.options import (
     without_ignored,
 )
 
-__all__ = ["register", "report"]
+if TYPE_CHECKING:
+    from collabassess.engine.concurrent import EvaluationOptions
+
+__all__ = ["ReportRequest", "register", "report", "run_report"]
 
 
 def report(
@@ -105,54 +108,134 @@ def report(
 
     With --html also report.html, one self-contained page to hand on; with --pdf its print.
     """
+    request = ReportRequest(
+        spec=spec,
+        output=output,
+        data=data,
+        factors=factors,
+        by=by,
+        ttest=tuple(ttest or ()),
+        whatif=tuple(whatif or ()),
+        alpha=alpha,
+        no_plots=no_plots,
+        html=html,
+        pdf=pdf,
+        force=force,
+        quiet=quiet,
+        semantics=semantics,
+        cv=cv,
+        max_states=max_states,
+        method=method,
+        precision=precision,
+        ignore=tuple(ignore or ()),
+        rank_by=rank_by.value,
+    )
+    raise typer.Exit(run_report(request))
 
-    def body() -> int:
-        from collabassess.analysis.study import TTestRequest, WhatIfRequest, assess_study
-        from collabassess.cli.progress import progress_bar
-        from collabassess.engine.check import load_spec, with_run_gaps
-        from collabassess.fileio import check_folder
-        from collabassess.report.study import write_study
 
-        if data is None:
-            for flag, given in (("--ttest", ttest), ("--factors", factors), ("--by", by)):
-                if given:
-                    raise UsageProblem(f"{flag} needs --data: it analyses measured experiments")
-        options = evaluation_options(semantics, cv, max_states, method=method, precision=precision)
-        check_folder(output, force=force)
-        if pdf:
-            from collabassess.report.pdf import find_browser
+@dataclass(frozen=True, kw_only=True)
+class ReportRequest:
+    """What ``report`` was asked: one field per option, the command line's defaults."""
 
-            find_browser()  # before the work: a missing browser fails at once
-        loaded = with_run_gaps(load_spec(spec), options)
-        report_warnings(loaded.warnings, ignore or [], quiet=quiet)
-        # What --ignore drops is left out of the report too.
-        loaded = replace(loaded, warnings=tuple(without_ignored(loaded.warnings, ignore or [])))
-        with progress_bar("measuring", quiet=quiet) as update:
-            study = assess_study(
-                loaded,
-                data,
-                factors=[f.strip() for f in factors.split(",")] if factors else None,
-                by=by or "task_plan",
-                ttests=[TTestRequest.parse(t) for t in ttest or []],
-                whatifs=[WhatIfRequest.parse(w) for w in whatif or []],
-                alpha=alpha,
-                progress=update,
-                options=options,
-                rank_by=rank_by.value,
-            )
-        written = write_study(study, output, force=force, plots=not no_plots)
-        if html or pdf:
-            from collabassess.report.page import write_html_report
+    spec: Path
+    output: Path
+    data: Path | None = None
+    factors: str | None = None
+    by: str | None = None
+    ttest: tuple[str, ...] = ()
+    whatif: tuple[str, ...] = ()
+    alpha: float = 0.05
+    no_plots: bool = False
+    html: bool = False
+    pdf: bool = False
+    force: bool = False
+    quiet: bool = False
+    semantics: Semantics = Semantics.thesis
+    cv: float | None = None
+    max_states: int = MAX_STATES
+    method: Method = Method.auto
+    precision: float = 1e-3
+    ignore: tuple[str, ...] = ()
+    rank_by: str = "apr"
 
-            written += write_html_report(study, output, force=True, plots=not no_plots, pdf=pdf)
-        said(
-            f"wrote {len(written)} files to {output}/: "
-            + ", ".join(str(p.relative_to(output)) for p in written),
-            quiet=quiet,
+
+def run_report(request: ReportRequest) -> int:
+    """Run ``report`` as asked; the exit code (errors are reported on stderr).
+
+    Parameters
+    ----------
+    request : ReportRequest
+        The options, by keyword.
+
+    Returns
+    -------
+    int
+        0 on success, 2 for unusable input.
+    """
+    return run_command(lambda: _report(request))
+
+
+def _refusals(request: ReportRequest) -> EvaluationOptions:
+    """The evaluation options, once the flags that cannot apply are refused."""
+    if request.data is None:
+        for flag, given in (
+            ("--ttest", request.ttest),
+            ("--factors", request.factors),
+            ("--by", request.by),
+        ):
+            if given:
+                raise UsageProblem(f"{flag} needs --data: it analyses measured experiments")
+    return evaluation_options(
+        request.semantics,
+        request.cv,
+        request.max_states,
+        method=request.method,
+        precision=request.precision,
+    )
+
+
+def _report(request: ReportRequest) -> int:
+    from collabassess.analysis.study import TTestRequest, WhatIfRequest, assess_study
+    from collabassess.cli.progress import progress_bar
+    from collabassess.engine.check import load_spec, with_run_gaps
+    from collabassess.fileio import check_folder
+    from collabassess.report.study import write_study
+
+    options = _refusals(request)
+    output, plots = request.output, not request.no_plots
+    check_folder(output, force=request.force)
+    if request.pdf:
+        from collabassess.report.pdf import find_browser
+
+        find_browser()  # before the work: a missing browser fails at once
+    loaded = with_run_gaps(load_spec(request.spec), options)
+    report_warnings(loaded.warnings, request.ignore, quiet=request.quiet)
+    # What --ignore drops is left out of the report too.
+    loaded = replace(loaded, warnings=tuple(without_ignored(loaded.warnings, request.ignore)))
+    with progress_bar("measuring", quiet=request.quiet) as update:
+        study = assess_study(
+            loaded,
+            request.data,
+            factors=[f.strip() for f in request.factors.split(",")] if request.factors else None,
+            by=request.by or "task_plan",
+            ttests=[TTestRequest.parse(t) for t in request.ttest],
+            whatifs=[WhatIfRequest.parse(w) for w in request.whatif],
+            alpha=request.alpha,
+            progress=update,
+            options=options,
+            rank_by=request.rank_by,
         )
-        return EXIT_OK
+    written = write_study(study, output, force=request.force, plots=plots)
+    if request.html or request.pdf:
+        from collabassess.report.page import write_html_report
 
-    raise typer.Exit(run_command(body))
+        written += write_html_report(study, output, force=True, plots=plots, pdf=request.pdf)
+    said(
+        f"wrote {len(written)} files to {output}/: "
+        + ", ".join(str(p.relative_to(output)) for p in written),
+        quiet=request.quiet,
+    )
+    return EXIT_OK
 
 
 def register(app: typer.Typer) -> None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Annotated
 
 import typer
@@ -10,7 +12,14 @@ from collabassess.cli.errors import EXIT_OK, UsageProblem, run_command
 from collabassess.cli.options import ForceOption, OutputFileOption, QuietOption
 from collabassess.cli.output import emit
 
-__all__ = ["SPEC_KIND", "register", "schema", "schema_kinds"]
+__all__ = [
+    "SPEC_KIND",
+    "SchemaRequest",
+    "register",
+    "run_schema",
+    "schema",
+    "schema_kinds",
+]
 
 #: The kind naming the spec format itself (the default).
 SPEC_KIND = "spec"
@@ -44,18 +53,46 @@ def schema(
     quiet: QuietOption = False,
 ) -> None:
     """Print the JSON Schema (draft 2020-12) of spec format v1, or of an output's JSON."""
+    request = SchemaRequest(kind=kind, output=output, force=force, quiet=quiet)
+    raise typer.Exit(run_schema(request))
 
-    def body() -> int:
-        from collabassess.report.schemas import output_schema_text
-        from collabassess.taskspec.schema import spec_json_schema_text
 
-        if kind not in schema_kinds():
-            raise UsageProblem(f"schema: unknown kind {kind!r}; one of {', '.join(schema_kinds())}")
-        text = spec_json_schema_text() if kind == SPEC_KIND else output_schema_text(kind)
-        emit(text, output, force=force, quiet=quiet)
-        return EXIT_OK
+@dataclass(frozen=True, kw_only=True)
+class SchemaRequest:
+    """What ``schema`` was asked: one field per option, the command line's defaults."""
 
-    raise typer.Exit(run_command(body))
+    kind: str = SPEC_KIND
+    output: Path | None = None
+    force: bool = False
+    quiet: bool = False
+
+
+def run_schema(request: SchemaRequest) -> int:
+    """Run ``schema`` as asked; the exit code (errors are reported on stderr).
+
+    Parameters
+    ----------
+    request : SchemaRequest
+        The options, by keyword.
+
+    Returns
+    -------
+    int
+        0 on success, 2 for an unknown kind or an unusable output.
+    """
+    return run_command(lambda: _schema(request))
+
+
+def _schema(request: SchemaRequest) -> int:
+    from collabassess.report.schemas import output_schema_text
+    from collabassess.taskspec.schema import spec_json_schema_text
+
+    kind = request.kind
+    if kind not in schema_kinds():
+        raise UsageProblem(f"schema: unknown kind {kind!r}; one of {', '.join(schema_kinds())}")
+    text = spec_json_schema_text() if kind == SPEC_KIND else output_schema_text(kind)
+    emit(text, request.output, force=request.force, quiet=request.quiet)
+    return EXIT_OK
 
 
 def register(app: typer.Typer) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated
 
@@ -16,7 +17,15 @@ from collabassess.cli.options import (
     SchedulerOption,
 )
 
-__all__ = ["masking", "pih", "register"]
+__all__ = [
+    "MaskingRequest",
+    "PihRequest",
+    "masking",
+    "pih",
+    "register",
+    "run_masking",
+    "run_pih",
+]
 
 simulate_app = typer.Typer(
     context_settings={"help_option_names": ["-h", "--help"]},
@@ -39,65 +48,114 @@ def pih(
     scheduler: SchedulerOption = None,
 ) -> None:
     """Vision-based dual-arm peg-in-hole (thesis chapter 4): the 24 experiments of Table 4.1."""
+    request = PihRequest(
+        seed=seed,
+        replicates=replicates,
+        out=out,
+        jobs=jobs,
+        no_plots=no_plots,
+        force=force,
+        quiet=quiet,
+        scheduler=scheduler,
+    )
+    raise typer.Exit(run_pih(request))
 
-    def body() -> int:
-        from collabassess.cases.pih.run import assess_pih, simulate_runs
-        from collabassess.cli.progress import progress_bar
-        from collabassess.fileio import check_folder, prepare_folder, write_atomic
-        from collabassess.report.documents import study_document
-        from collabassess.report.jsonout import json_document
-        from collabassess.report.study import write_study
 
-        if replicates < 2:
-            raise UsageProblem(f"--replicates must be at least 2, got {replicates}")
-        if jobs < 1:
-            raise UsageProblem(f"--jobs must be at least 1, got {jobs}")
-        if scheduler is not None and jobs > 1:
-            raise UsageProblem("give --jobs (this machine) or --scheduler (a cluster), not both")
-        check_folder(out, force=force)
-        from collabassess.parallel import connect_runner
+@dataclass(frozen=True, kw_only=True)
+class PihRequest:
+    """What ``simulate pih`` was asked: one field per option, the command line's defaults."""
 
-        runner = connect_runner(scheduler, jobs)
-        try:
-            with progress_bar("simulating", quiet=quiet) as update:
-                runs = simulate_runs(seed, replicates, jobs, progress=update, runner=runner)
-        finally:
-            runner.close()
-        runs_path = out / "runs.csv"
-        with progress_bar("assessing", quiet=quiet) as update:
-            study, outcome = assess_pih(runs_path, runs, seed, replicates, progress=update)
-        warnings = study.evaluation.spec.warnings
-        # Everything is computed: only now is anything written.
-        prepare_folder(out, force=force)
-        write_atomic(runs_path, runs, force=True)
-        if not no_plots:
-            from collabassess.cases.pih.study import PUBLISHED
-            from collabassess.report.plots import pih_comparison_plot
+    seed: int = 2026
+    replicates: int = 50
+    out: Path = Path("pih-results")
+    jobs: int = 1
+    no_plots: bool = False
+    force: bool = False
+    quiet: bool = False
+    scheduler: str | None = None
 
-            pih_comparison_plot(
-                outcome.results["experiments"], PUBLISHED, out / "plots" / "pih_comparison.png"
-            )
-        write_study(
-            study,
-            out,
-            force=True,
-            plots=not no_plots,
-            preamble=outcome.report_preamble,
-            extra_files={
-                "results.json": json_document("simulate-pih", outcome.results, warnings),
-                "study.json": json_document("report", study_document(study), warnings),
-            },
+
+def run_pih(request: PihRequest) -> int:
+    """Run ``simulate pih`` as asked; the exit code (errors are reported on stderr).
+
+    Parameters
+    ----------
+    request : PihRequest
+        The options, by keyword.
+
+    Returns
+    -------
+    int
+        0 on success, 2 for unusable input.
+    """
+    return run_command(lambda: _pih(request))
+
+
+def _pih_runs(request: PihRequest) -> str:
+    """The simulated runs CSV, once the options are checked and the folder is usable."""
+    from collabassess.cases.pih.run import simulate_runs
+    from collabassess.cli.progress import progress_bar
+    from collabassess.fileio import check_folder
+    from collabassess.parallel import connect_runner
+
+    replicates, jobs = request.replicates, request.jobs
+    if replicates < 2:
+        raise UsageProblem(f"--replicates must be at least 2, got {replicates}")
+    if jobs < 1:
+        raise UsageProblem(f"--jobs must be at least 1, got {jobs}")
+    if request.scheduler is not None and jobs > 1:
+        raise UsageProblem("give --jobs (this machine) or --scheduler (a cluster), not both")
+    check_folder(request.out, force=request.force)
+    runner = connect_runner(request.scheduler, jobs)
+    try:
+        with progress_bar("simulating", quiet=request.quiet) as update:
+            return simulate_runs(request.seed, replicates, jobs, progress=update, runner=runner)
+    finally:
+        runner.close()
+
+
+def _pih(request: PihRequest) -> int:
+    from collabassess.cases.pih.run import assess_pih
+    from collabassess.cli.progress import progress_bar
+    from collabassess.fileio import prepare_folder, write_atomic
+    from collabassess.report.documents import study_document
+    from collabassess.report.jsonout import json_document
+    from collabassess.report.study import write_study
+
+    out, seed, replicates, quiet = request.out, request.seed, request.replicates, request.quiet
+    runs = _pih_runs(request)
+    runs_path = out / "runs.csv"
+    with progress_bar("assessing", quiet=quiet) as update:
+        study, outcome = assess_pih(runs_path, runs, seed, replicates, progress=update)
+    warnings = study.evaluation.spec.warnings
+    prepare_folder(out, force=request.force)
+    write_atomic(runs_path, runs, force=True)
+    if not request.no_plots:
+        from collabassess.cases.pih.study import PUBLISHED
+        from collabassess.report.plots import pih_comparison_plot
+
+        pih_comparison_plot(
+            outcome.results["experiments"], PUBLISHED, out / "plots" / "pih_comparison.png"
         )
-        if not quiet:
-            agree = sum(m["agrees"] for m in outcome.results["monte_carlo"])
-            print(
-                f"simulated 24 experiments x {replicates} episodes (seed {seed}); "
-                f"Monte Carlo agrees with the CTMC on {agree}/24; wrote {out}/report.md",
-                file=sys.stderr,
-            )
-        return EXIT_OK
-
-    raise typer.Exit(run_command(body))
+    write_study(
+        study,
+        out,
+        force=True,
+        plots=not request.no_plots,
+        preamble=outcome.report_preamble,
+        extra_files={
+            "results.json": json_document("simulate-pih", outcome.results, warnings),
+            "study.json": json_document("report", study_document(study), warnings),
+        },
+    )
+    if not quiet:
+        agree = sum(m["agrees"] for m in outcome.results["monte_carlo"])
+        print(
+            f"simulated 24 experiments x {replicates} episodes (seed {seed}); "
+            f"Monte Carlo agrees with the CTMC on {agree}/24; wrote {out}/report.md",
+            file=sys.stderr,
+        )
+    return EXIT_OK
 
 
 def register(app: typer.Typer) -> None:
@@ -127,46 +185,86 @@ def masking(
 
     FCAM, skill recognition, force optimisation and a virtual user study.
     """
+    request = MaskingRequest(
+        seed=seed,
+        episodes=episodes,
+        participants=participants,
+        out=out,
+        no_plots=no_plots,
+        force=force,
+        quiet=quiet,
+    )
+    raise typer.Exit(run_masking(request))
 
-    def body() -> int:
-        from collabassess.cases.masking.study import (
-            demonstration_csv,
-            episodes_csv,
-            masking_markdown,
-            masking_plots,
-            run_masking,
-            user_study_csv,
+
+@dataclass(frozen=True, kw_only=True)
+class MaskingRequest:
+    """What ``simulate masking`` was asked: one field per option, the command line's defaults."""
+
+    seed: int = 2026
+    episodes: int = 5
+    participants: int = 10
+    out: Path = Path("masking-results")
+    no_plots: bool = False
+    force: bool = False
+    quiet: bool = False
+
+
+def run_masking(request: MaskingRequest) -> int:
+    """Run ``simulate masking`` as asked; the exit code (errors are reported on stderr).
+
+    Parameters
+    ----------
+    request : MaskingRequest
+        The options, by keyword.
+
+    Returns
+    -------
+    int
+        0 on success, 2 for unusable input.
+    """
+    return run_command(lambda: _masking(request))
+
+
+def _masking(request: MaskingRequest) -> int:
+    from collabassess.cases.masking.study import (
+        demonstration_csv,
+        episodes_csv,
+        masking_markdown,
+        masking_plots,
+        user_study_csv,
+    )
+    from collabassess.cases.masking.study import run_masking as simulate_masking
+    from collabassess.cli.progress import progress_bar
+    from collabassess.fileio import check_folder, prepare_folder, write_atomic
+    from collabassess.report.jsonout import json_document
+
+    out, quiet = request.out, request.quiet
+    if request.episodes < 1 or request.participants < 2:
+        raise UsageProblem("--episodes must be >= 1 and --participants >= 2")
+    check_folder(out, force=request.force)
+    with progress_bar("masking", quiet=quiet) as update:
+        outcome = simulate_masking(
+            request.seed, request.episodes, request.participants, progress=update
         )
-        from collabassess.fileio import check_folder, prepare_folder, write_atomic
-        from collabassess.report.jsonout import json_document
-
-        if episodes < 1 or participants < 2:
-            raise UsageProblem("--episodes must be >= 1 and --participants >= 2")
-        check_folder(out, force=force)
-        from collabassess.cli.progress import progress_bar
-
-        with progress_bar("masking", quiet=quiet) as update:
-            outcome = run_masking(seed, episodes, participants, progress=update)
-        prepare_folder(out, force=force)
-        write_atomic(out / "user_study.csv", user_study_csv(outcome.user_study), force=True)
-        files = {
-            "demonstration.csv": demonstration_csv(outcome),
-            "episodes.csv": episodes_csv(outcome),
-            "results.json": json_document("simulate-masking", outcome.results),
-            "report.md": masking_markdown(outcome),
-        }
-        for name, text in files.items():
-            write_atomic(out / name, text, force=True)
-        if not no_plots:
-            masking_plots(outcome, out / "plots")
-        if not quiet:
-            r = outcome.results
-            print(
-                f"masking: RMS {r['rms'][0]:.2f} -> {r['rms'][-1]:.2f} N "
-                f"({100 * r['rms_reduction']:.1f} % less); recognition "
-                f"{100 * r['recognition']['corrected_accuracy']:.2f} %; wrote {out}/report.md",
-                file=sys.stderr,
-            )
-        return EXIT_OK
-
-    raise typer.Exit(run_command(body))
+    prepare_folder(out, force=request.force)
+    write_atomic(out / "user_study.csv", user_study_csv(outcome.user_study), force=True)
+    files = {
+        "demonstration.csv": demonstration_csv(outcome),
+        "episodes.csv": episodes_csv(outcome),
+        "results.json": json_document("simulate-masking", outcome.results),
+        "report.md": masking_markdown(outcome),
+    }
+    for name, text in files.items():
+        write_atomic(out / name, text, force=True)
+    if not request.no_plots:
+        masking_plots(outcome, out / "plots")
+    if not quiet:
+        r = outcome.results
+        print(
+            f"masking: RMS {r['rms'][0]:.2f} -> {r['rms'][-1]:.2f} N "
+            f"({100 * r['rms_reduction']:.1f} % less); recognition "
+            f"{100 * r['recognition']['corrected_accuracy']:.2f} %; wrote {out}/report.md",
+            file=sys.stderr,
+        )
+    return EXIT_OK

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
@@ -18,7 +19,7 @@ from collabassess.cli.options import (
 )
 from collabassess.cli.output import check_output, emit, emit_result
 
-__all__ = ["register", "trials"]
+__all__ = ["Goal", "TrialsRequest", "register", "run_trials", "trials"]
 
 
 class Goal(StrEnum):
@@ -75,47 +76,102 @@ def trials(
     quiet: QuietOption = False,
 ) -> None:
     """Plan the next trials: further episodes per experiment until the winner is clear."""
+    request = TrialsRequest(
+        spec=spec,
+        data=data,
+        goal=goal,
+        level=level,
+        margin=margin,
+        assurance=assurance,
+        simulations=simulations,
+        draws=draws,
+        max_extra=max_extra,
+        seed=seed,
+        run_sheet=run_sheet,
+        output_format=output_format,
+        output=output,
+        force=force,
+        quiet=quiet,
+    )
+    raise typer.Exit(run_trials(request))
 
-    def body() -> int:
-        check_output(output, force=force)  # bad targets are refused before the work
-        check_output(run_sheet, force=force)
-        from collabassess.analysis.trials import study_evidence
-        from collabassess.cli.evaluate_cmd import load_spec_or_bundled
-        from collabassess.data.experiments import measure_experiments
-        from collabassess.engine.trials import TrialGoal, plan_trials
-        from collabassess.report.trials import run_sheet_csv, trials_dict, trials_text
 
-        default_level = 0.95 if goal is Goal.p_best else 0.05
-        target = TrialGoal(goal.value, default_level if level is None else level, margin=margin)
-        loaded = load_spec_or_bundled(spec)
-        study = measure_experiments(loaded, data)
-        plan = plan_trials(
-            study_evidence(loaded, study),
-            target,
-            assurance=assurance,
-            simulations=simulations,
-            draws=draws,
-            max_extra=max_extra,
-            seed=seed,
-        )
-        emit_result(
-            plan,
-            output_format is TextOrJson.json,
-            trials_text,
-            trials_dict,
-            output,
-            kind="trials",
-            force=force,
-            quiet=quiet,
-        )
-        if run_sheet is not None and plan.extra:
-            metadata = {e.experiment: e.metadata for e in study.experiments}
-            episodes = {e.experiment: e.episodes for e in study.experiments}
-            sheet = run_sheet_csv(plan, metadata, episodes, seed)
-            emit(sheet, run_sheet, force=force, quiet=quiet)
-        return EXIT_OK
+@dataclass(frozen=True, kw_only=True)
+class TrialsRequest:
+    """What ``trials`` was asked: one field per option, the command line's defaults."""
 
-    raise typer.Exit(run_command(body))
+    spec: Path
+    data: Path
+    goal: Goal = Goal.p_best
+    level: float | None = None
+    margin: float = 0.0
+    assurance: float = 0.8
+    simulations: int = 200
+    draws: int = 200
+    max_extra: int = 512
+    seed: int = 2026
+    run_sheet: Path | None = None
+    output_format: TextOrJson = TextOrJson.text
+    output: Path | None = None
+    force: bool = False
+    quiet: bool = False
+
+
+def run_trials(request: TrialsRequest) -> int:
+    """Run ``trials`` as asked; the exit code (errors are reported on stderr).
+
+    Parameters
+    ----------
+    request : TrialsRequest
+        The options, by keyword.
+
+    Returns
+    -------
+    int
+        0 on success, 2 for unusable input.
+    """
+    return run_command(lambda: _trials(request))
+
+
+def _trials(request: TrialsRequest) -> int:
+    check_output(request.output, force=request.force)  # bad targets are refused before the work
+    check_output(request.run_sheet, force=request.force)
+    from collabassess.analysis.trials import study_evidence
+    from collabassess.cli.evaluate_cmd import load_spec_or_bundled
+    from collabassess.data.experiments import measure_experiments
+    from collabassess.engine.trials import TrialGoal, plan_trials
+    from collabassess.report.trials import run_sheet_csv, trials_dict, trials_text
+
+    default_level = 0.95 if request.goal is Goal.p_best else 0.05
+    level = default_level if request.level is None else request.level
+    target = TrialGoal(request.goal.value, level, margin=request.margin)
+    loaded = load_spec_or_bundled(request.spec)
+    study = measure_experiments(loaded, request.data)
+    plan = plan_trials(
+        study_evidence(loaded, study),
+        target,
+        assurance=request.assurance,
+        simulations=request.simulations,
+        draws=request.draws,
+        max_extra=request.max_extra,
+        seed=request.seed,
+    )
+    emit_result(
+        plan,
+        request.output_format is TextOrJson.json,
+        trials_text,
+        trials_dict,
+        request.output,
+        kind="trials",
+        force=request.force,
+        quiet=request.quiet,
+    )
+    if request.run_sheet is not None and plan.extra:
+        metadata = {e.experiment: e.metadata for e in study.experiments}
+        episodes = {e.experiment: e.episodes for e in study.experiments}
+        sheet = run_sheet_csv(plan, metadata, episodes, request.seed)
+        emit(sheet, request.run_sheet, force=request.force, quiet=request.quiet)
+    return EXIT_OK
 
 
 def register(app: typer.Typer) -> None:

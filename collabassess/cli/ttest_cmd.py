@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
 from typing import Annotated
@@ -21,7 +22,7 @@ from collabassess.cli.options import (
 )
 from collabassess.cli.output import check_output, emit_result
 
-__all__ = ["AlternativeChoice", "register", "ttest"]
+__all__ = ["AlternativeChoice", "TtestRequest", "register", "run_ttest", "ttest"]
 
 
 class AlternativeChoice(str, Enum):  # noqa: UP042 - typer needs a str Enum
@@ -103,52 +104,123 @@ def ttest(
     quiet: QuietOption = False,
 ) -> None:
     """t-test of mean(a) - mean(b): from a CSV, or from published summary statistics."""
+    request = TtestRequest(
+        csv=csv,
+        response=response,
+        group=group,
+        a=a,
+        b=b,
+        where=tuple(where or ()),
+        pool=pool,
+        paired_by=paired_by,
+        welch=welch,
+        alternative=alternative,
+        alpha=alpha,
+        stats=tuple(stats or ()),
+        output_format=output_format,
+        output=output,
+        force=force,
+        quiet=quiet,
+    )
+    raise typer.Exit(run_ttest(request))
 
-    def body() -> int:
-        check_output(output, force=force)  # a bad -o is refused before the work
-        from collabassess.analysis import ttest as core
-        from collabassess.analysis.from_csv import ttest_table
-        from collabassess.report.analysis import ttest_text
-        from collabassess.report.serialize import ttest_dict
 
-        if stats:
-            if len(stats) != 2 or csv is not None:
-                raise UsageProblem("--stats is given twice (sample a, then b) and without a CSV")
-            (ma, sa, na), (mb, sb, nb) = (_summary(s) for s in stats)
-            result = core.from_stats(
-                ma, sa, na, mb, sb, nb, welch=welch, alternative=alternative.value, alpha=alpha
-            )
-        else:
-            if csv is None or not (response and group and a is not None and b is not None):
-                raise UsageProblem(
-                    "give a CSV with --response, --group, --a and --b (or --stats twice)"
-                )
-            result = ttest_table(
-                csv,
-                response,
-                group,
-                a,
-                b,
-                where=where or (),
-                paired_by=paired_by,
-                welch=welch,
-                alternative=alternative.value,
-                alpha=alpha,
-                pool=pool,
-            )
-        emit_result(
-            result,
-            output_format is TextOrJson.json,
-            ttest_text,
-            ttest_dict,
-            output,
-            kind="ttest",
-            force=force,
-            quiet=quiet,
+@dataclass(frozen=True, kw_only=True)
+class TtestRequest:
+    """What ``ttest`` was asked: one field per option, the command line's defaults."""
+
+    csv: Path | None = None
+    response: str | None = None
+    group: str | None = None
+    a: str | None = None
+    b: str | None = None
+    where: tuple[str, ...] = ()
+    pool: bool = False
+    paired_by: str | None = None
+    welch: bool = False
+    alternative: AlternativeChoice = AlternativeChoice.two_sided
+    alpha: float = 0.05
+    stats: tuple[str, ...] = ()
+    output_format: TextOrJson = TextOrJson.text
+    output: Path | None = None
+    force: bool = False
+    quiet: bool = False
+
+
+def run_ttest(request: TtestRequest) -> int:
+    """Run ``ttest`` as asked; the exit code (errors are reported on stderr).
+
+    Parameters
+    ----------
+    request : TtestRequest
+        The options, by keyword.
+
+    Returns
+    -------
+    int
+        0 on success, 2 for unusable input.
+    """
+    return run_command(lambda: _ttest(request))
+
+
+def _ttest(request: TtestRequest) -> int:
+    check_output(request.output, force=request.force)  # a bad -o is refused before the work
+    from collabassess.analysis import ttest as core
+    from collabassess.analysis.from_csv import ttest_table
+    from collabassess.report.analysis import ttest_text
+    from collabassess.report.serialize import ttest_dict
+
+    if request.stats:
+        if len(request.stats) != 2 or request.csv is not None:
+            raise UsageProblem("--stats is given twice (sample a, then b) and without a CSV")
+        (ma, sa, na), (mb, sb, nb) = (_summary(s) for s in request.stats)
+        result = core.from_stats(
+            ma,
+            sa,
+            na,
+            mb,
+            sb,
+            nb,
+            welch=request.welch,
+            alternative=request.alternative.value,
+            alpha=request.alpha,
         )
-        return EXIT_OK
-
-    raise typer.Exit(run_command(body))
+    else:
+        csv, response, group, a, b = (
+            request.csv,
+            request.response,
+            request.group,
+            request.a,
+            request.b,
+        )
+        if csv is None or not (response and group and a is not None and b is not None):
+            raise UsageProblem(
+                "give a CSV with --response, --group, --a and --b (or --stats twice)"
+            )
+        result = ttest_table(
+            csv,
+            response,
+            group,
+            a,
+            b,
+            where=request.where,
+            paired_by=request.paired_by,
+            welch=request.welch,
+            alternative=request.alternative.value,
+            alpha=request.alpha,
+            pool=request.pool,
+        )
+    emit_result(
+        result,
+        request.output_format is TextOrJson.json,
+        ttest_text,
+        ttest_dict,
+        request.output,
+        kind="ttest",
+        force=request.force,
+        quiet=request.quiet,
+    )
+    return EXIT_OK
 
 
 def register(app: typer.Typer) -> None:

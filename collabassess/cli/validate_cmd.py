@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
@@ -13,7 +14,13 @@ from collabassess.cli.errors import EXIT_FINDINGS, EXIT_OK, EXIT_UNUSABLE, run_c
 from collabassess.cli.options import IgnoreOption, StrictOption, without_ignored
 from collabassess.diagnostics import Severity
 
-__all__ = ["DiagnosticFormat", "register", "validate"]
+__all__ = [
+    "DiagnosticFormat",
+    "ValidateRequest",
+    "register",
+    "run_validate",
+    "validate",
+]
 
 
 class DiagnosticFormat(StrEnum):
@@ -43,20 +50,51 @@ def validate(
     ignore: IgnoreOption = None,
 ) -> None:
     """Check specs: exit 0 when valid (warnings allowed), 1 on errors, 2 when unusable."""
-    raise typer.Exit(
-        run_command(lambda: _validate(specs, output_format.value, quiet, strict, ignore or []))
+    request = ValidateRequest(
+        specs=tuple(specs),
+        output_format=output_format.value,
+        quiet=quiet,
+        strict=strict,
+        ignore=tuple(ignore or ()),
     )
+    raise typer.Exit(run_validate(request))
 
 
-def _validate(
-    specs: list[Path], output_format: str, quiet: bool, strict: bool, ignore: list[str]
-) -> int:
+@dataclass(frozen=True, kw_only=True)
+class ValidateRequest:
+    """What ``validate`` was asked: one field per option, the command line's defaults."""
+
+    specs: tuple[Path, ...]
+    output_format: str = "text"
+    quiet: bool = False
+    strict: bool = False
+    ignore: tuple[str, ...] = ()
+
+
+def run_validate(request: ValidateRequest) -> int:
+    """Run ``validate`` as asked; the exit code (findings are printed on stdout).
+
+    Parameters
+    ----------
+    request : ValidateRequest
+        The options, by keyword.
+
+    Returns
+    -------
+    int
+        0 when valid (warnings allowed unless ``strict``), 1 on findings, 2 when unusable.
+    """
+    return run_command(lambda: _validate(request))
+
+
+def _validate(request: ValidateRequest) -> int:
     from collabassess.api import spec_files, validate_files
     from collabassess.report.diagnostics import DIAGNOSTIC_RENDERERS, render_text
 
-    files = spec_files(specs)
+    output_format, quiet, strict = request.output_format, request.quiet, request.strict
+    files = spec_files(list(request.specs))
     outcome = validate_files(files)
-    findings = without_ignored(outcome.diagnostics, ignore)
+    findings = without_ignored(outcome.diagnostics, request.ignore)
     checked = [str(p) for p in files]
     text = DIAGNOSTIC_RENDERERS[output_format](findings, checked)
     if output_format == "text":

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, Any, TypeVar
 
 import typer
 
@@ -33,10 +34,13 @@ from collabassess.cli.options import (
 from collabassess.cli.output import check_output, emit_result
 
 if TYPE_CHECKING:
+    from collabassess.diagnostics import Diagnostic
     from collabassess.engine.concurrent import EvaluationOptions
     from collabassess.taskspec.spec import Spec
 
-__all__ = ["register", "whatif"]
+R = TypeVar("R")
+
+__all__ = ["WhatifRequest", "register", "run_whatif", "whatif"]
 
 
 def whatif(
@@ -117,63 +121,121 @@ def whatif(
     precision: PrecisionOption = 1e-3,
 ) -> None:
     """What a new strategy on a sub-plan must achieve; whether a strategy pays, up to what price."""
+    request = WhatifRequest(
+        spec=spec,
+        subplan=subplan,
+        success=success,
+        task_plan=task_plan,
+        variant=variant,
+        where=tuple(where or ()),
+        strategy=strategy,
+        action=action,
+        time=time,
+        max_delta=max_delta,
+        plot=plot,
+        output_format=output_format,
+        output=output,
+        force=force,
+        quiet=quiet,
+        semantics=semantics,
+        cv=cv,
+        max_states=max_states,
+        method=method,
+        precision=precision,
+    )
+    raise typer.Exit(run_whatif(request))
 
-    def body() -> int:
-        check_output(output, force=force)  # a bad -o is refused before the work
-        options = evaluation_options(semantics, cv, max_states, method=method, precision=precision)
-        if subplan is None:
-            money = _MoneyRequest(strategy, action, time, success, variant, where or [])
-            return _money(
-                spec,
-                task_plan,
-                money,
-                options,
-                output_format,
-                output,
-                force,
-                quiet,
-                plot is not None or max_delta is not None,
-            )
-        for flag, given in (
-            ("--strategy", strategy),
-            ("--action", action),
-            ("--time", time),
-            ("--where", where),
-        ):
-            if given is not None:
-                raise UsageProblem(f"{flag} is not for --subplan (a what-if of a new strategy)")
-        return _subplan(
-            spec,
-            task_plan,
-            variant,
-            subplan,
-            success,
-            max_delta,
-            plot,
-            options,
-            output_format,
-            output,
-            force,
-            quiet,
+
+@dataclass(frozen=True, kw_only=True)
+class WhatifRequest:
+    """What ``whatif`` was asked: one field per option, the command line's defaults."""
+
+    spec: Path
+    subplan: str | None = None
+    success: float | None = None
+    task_plan: str | None = None
+    variant: str | None = None
+    where: tuple[str, ...] = ()
+    strategy: str | None = None
+    action: str | None = None
+    time: float | None = None
+    max_delta: float | None = None
+    plot: Path | None = None
+    output_format: TextOrJson = TextOrJson.text
+    output: Path | None = None
+    force: bool = False
+    quiet: bool = False
+    semantics: Semantics = Semantics.thesis
+    cv: float | None = None
+    max_states: int = MAX_STATES
+    method: Method = Method.auto
+    precision: float = 1e-3
+
+    def options(self) -> EvaluationOptions:
+        """The library's evaluation options (a bad value is refused naming its flag)."""
+        return evaluation_options(
+            self.semantics,
+            self.cv,
+            self.max_states,
+            method=self.method,
+            precision=self.precision,
         )
 
-    raise typer.Exit(run_command(body))
+    def emit(
+        self,
+        result: R,
+        text: Callable[[R], str],
+        data: Callable[[R], dict[str, Any]],
+        kind: str,
+        warnings: Sequence[Diagnostic],
+    ) -> None:
+        """Write a result as text or JSON to ``output`` (stdout by default)."""
+        emit_result(
+            result,
+            self.output_format is TextOrJson.json,
+            text,
+            data,
+            self.output,
+            kind=kind,
+            force=self.force,
+            warnings=warnings,
+            quiet=self.quiet,
+        )
 
 
-def _subplan(
-    spec: Path,
-    task_plan: str | None,
-    variant: str | None,
-    subplan: str,
-    success: float | None,
-    max_delta: float | None,
-    plot: Path | None,
-    options: EvaluationOptions,
-    output_format: TextOrJson,
-    output: Path | None,
-    force: bool,
-    quiet: bool,
-) -> int:
+def run_whatif(request: WhatifRequest) -> int:
+    """Run ``whatif`` as asked; the exit code (errors are reported on stderr).
+
+    Parameters
+    ----------
+    request : WhatifRequest
+        The options, by keyword.
+
+    Returns
+    -------
+    int
+        0 on success, 2 for unusable input.
+    """
+    return run_command(lambda: _whatif(request))
+
+
+def _whatif(request: WhatifRequest) -> int:
+    check_output(request.output, force=request.force)  # a bad -o is refused before the work
+    options = request.options()
+    if request.subplan is None:
+        return _money(request, options)
+    for flag, given in (
+        ("--strategy", request.strategy),
+        ("--action", request.action),
+        ("--time", request.time),
+        ("--where", request.where or None),
+    ):
+        if given is not None:
+            raise UsageProblem(f"{flag} is not for --subplan (a what-if of a new strategy)")
+    return _subplan(request, request.subplan, options)
+
+
+def _subplan(request: WhatifRequest, subplan: str, options: EvaluationOptions) -> int:
     from collabassess.api import select, whatif_for_spec
     from collabassess.levels import variant_words
     from collabassess.report.analysis import whatif_text
@@ -182,11 +244,11 @@ def _subplan(
     if not subplan.upper().startswith("SP") or not subplan[2:].isdigit():
         raise UsageProblem(f"--subplan takes SP1, SP2, ..., got {subplan!r}")
     index = int(subplan[2:]) - 1
-    chosen = select(spec, task_plan, variant)
+    chosen = select(request.spec, request.task_plan, request.variant)
     if not 0 <= index < len(chosen.r):
         raise UsageProblem(f"--subplan {subplan}: the plan has SP1..SP{len(chosen.r)}")
     current = float(chosen.r[index])
-    if success is None or success == current:
+    if request.success is None or request.success == current:
         raise UsageProblem(
             f"--success: give the success rate the new strategy reaches on "
             f"{subplan.upper()} (now {current:g}); with the same rate "
@@ -194,71 +256,55 @@ def _subplan(
         )
     said(
         f"what-if on {chosen.task_plan} [{variant_words(chosen.variant) or 'no factors'}]",
-        quiet=quiet,
+        quiet=request.quiet,
     )
     result = whatif_for_spec(
         chosen.spec,
         chosen.task_plan,
         index,
         variant=chosen.variant,
-        success=success,
-        max_delta=max_delta,
+        success=request.success,
+        max_delta=request.max_delta,
         options=options,
     )
-    emit_result(
-        result,
-        output_format is TextOrJson.json,
-        whatif_text,
-        whatif_dict,
-        output,
-        kind="whatif",
-        force=force,
-        warnings=chosen.spec.warnings,
-        quiet=quiet,
-    )
-    if plot is not None:
+    request.emit(result, whatif_text, whatif_dict, "whatif", chosen.spec.warnings)
+    if request.plot is not None:
         from collabassess.report.plots import whatif_plot
 
-        said(f"wrote {whatif_plot(result, plot, force=force)}", quiet=quiet)
+        said(f"wrote {whatif_plot(result, request.plot, force=request.force)}", quiet=request.quiet)
     return EXIT_OK
 
 
-@dataclass(frozen=True)
-class _MoneyRequest:
-    strategy: str | None
-    action: str | None
-    time: float | None
-    success: float | None
-    variant: str | None
-    where: list[str]
+def _money_levels(request: WhatifRequest) -> dict[str, bool]:
+    from collabassess.levels import parse_variant_text
 
-    def levels(self) -> dict[str, bool]:
-        from collabassess.levels import parse_variant_text
+    if request.variant and request.where:
+        raise UsageProblem("give --where or --variant, not both")
+    levels: dict[str, bool] = {}
+    for flag, texts in (
+        ("--variant", [request.variant] if request.variant else []),
+        ("--where", request.where),
+    ):
+        for text in texts:
+            try:
+                levels |= parse_variant_text(text)
+            except ValueError as exc:
+                raise UsageProblem(f"{flag}: {exc}") from None
+    return levels
 
-        if self.variant and self.where:
-            raise UsageProblem("give --where or --variant, not both")
-        levels: dict[str, bool] = {}
-        for flag, texts in (
-            ("--variant", [self.variant] if self.variant else []),
-            ("--where", self.where),
-        ):
-            for text in texts:
-                try:
-                    levels |= parse_variant_text(text)
-                except ValueError as exc:
-                    raise UsageProblem(f"{flag}: {exc}") from None
-        return levels
 
-    def check(self) -> None:
-        if self.strategy is None and self.action is None:
-            raise UsageProblem(
-                "give --subplan SPj --success R (a new strategy on a sub-plan), --strategy ID "
-                "(a strategy off against on), or --action ID with --time T or --success R"
-            )
-        if self.action is None and (self.time is not None or self.success is not None):
-            raise UsageProblem("--time and --success need --action (or --subplan for --success)")
-        if self.action is not None and (self.time is None) == (self.success is None):
-            raise UsageProblem(f"--action {self.action}: give either --time or --success")
+def _money_refusals(request: WhatifRequest) -> None:
+    if request.strategy is None and request.action is None:
+        raise UsageProblem(
+            "give --subplan SPj --success R (a new strategy on a sub-plan), --strategy ID "
+            "(a strategy off against on), or --action ID with --time T or --success R"
+        )
+    if request.action is None and (request.time is not None or request.success is not None):
+        raise UsageProblem("--time and --success need --action (or --subplan for --success)")
+    if request.action is not None and (request.time is None) == (request.success is None):
+        raise UsageProblem(f"--action {request.action}: give either --time or --success")
+    if request.plot is not None or request.max_delta is not None:
+        raise UsageProblem("--plot and --max-delta draw the curve of --subplan")
 
 
 def _plan_id(spec: Spec, task_plan: str | None) -> str:
@@ -274,27 +320,14 @@ def _plan_id(spec: Spec, task_plan: str | None) -> str:
     return task_plan or plans[0]
 
 
-def _money(
-    spec_path: Path,
-    task_plan: str | None,
-    request: _MoneyRequest,
-    options: EvaluationOptions,
-    output_format: TextOrJson,
-    output: Path | None,
-    force: bool,
-    quiet: bool,
-    drawn: bool,
-) -> int:
+def _money(request: WhatifRequest, options: EvaluationOptions) -> int:
     from collabassess.api import load, whatif_action, whatif_strategy
     from collabassess.report import money
 
-    request.check()
-    if drawn:
-        raise UsageProblem("--plot and --max-delta draw the curve of --subplan")
-    levels = request.levels()
-    spec = load(spec_path)
-    plan = _plan_id(spec, task_plan)
-    as_json = output_format is TextOrJson.json
+    _money_refusals(request)
+    levels = _money_levels(request)
+    spec = load(request.spec)
+    plan = _plan_id(spec, request.task_plan)
     if request.strategy is not None:
         result = whatif_strategy(
             spec,
@@ -306,16 +339,12 @@ def _money(
             time=request.time,
             success=request.success,
         )
-        emit_result(
+        request.emit(
             result,
-            as_json,
             money.strategy_whatif_text,
             money.strategy_whatif_dict,
-            output,
-            kind="whatif-strategy",
-            force=force,
-            warnings=spec.warnings,
-            quiet=quiet,
+            "whatif-strategy",
+            spec.warnings,
         )
         return EXIT_OK
     assert request.action is not None
@@ -328,16 +357,12 @@ def _money(
         time=request.time,
         success=request.success,
     )
-    emit_result(
+    request.emit(
         changed,
-        as_json,
         money.variant_whatif_text,
         money.variant_whatif_dict,
-        output,
-        kind="whatif-action",
-        force=force,
-        warnings=spec.warnings,
-        quiet=quiet,
+        "whatif-action",
+        spec.warnings,
     )
     return EXIT_OK
 
