@@ -406,10 +406,14 @@ def _interval_refusals(request: EvaluateRequest) -> None:
         interval_flags = (request.draws, request.save_draws)
     if request.data is None and any(v is not None for v in interval_flags):
         raise UsageProblem("--ci-level, --draws and --save-draws are for the intervals of --data")
-    if request.ci_level is not None and not 0 < request.ci_level < 1:
-        raise UsageProblem(f"--ci-level must lie in (0, 1), got {request.ci_level}")
-    if request.draws is not None and request.draws < 100:
-        raise UsageProblem(f"--draws must be at least 100, got {request.draws}")
+    from collabassess.engine.uncertainty import interval_problem
+
+    for flag, problem in (
+        ("--ci-level", interval_problem(level=request.ci_level)),
+        ("--draws", interval_problem(draws=request.draws)),
+    ):
+        if problem is not None:
+            raise UsageProblem(f"{flag} {problem}")
 
 
 def _data_refusals(request: EvaluateRequest) -> None:

@@ -310,29 +310,20 @@ def evaluation_options(
     budget: float | None = None,
 ) -> EvaluationOptions:
     """The library's options from the flags; a bad value is refused naming its flag."""
-    import math
-
     from collabassess.cli.errors import UsageProblem
-    from collabassess.engine.concurrent import EvaluationOptions
-    from collabassess.markov.limits import MAX_SIMULATED_EPISODES
-    from collabassess.taskspec.models import MAX_CV, MIN_CV
+    from collabassess.engine.concurrent import EvaluationOptions, option_problem
 
-    if cv is not None and not (math.isfinite(cv) and MIN_CV <= cv <= MAX_CV):
-        raise UsageProblem(
-            f"--cv must lie in [{MIN_CV:g}, {MAX_CV:g}] (measured task times lie well inside: "
-            f"0.05 to 3), got {cv}"
-        )
-    if max_states < 3:
-        raise UsageProblem(f"--max-states must be at least 3, got {max_states}")
-    if monte_carlo is not None and not 2 <= monte_carlo <= MAX_SIMULATED_EPISODES:
-        raise UsageProblem(
-            f"--monte-carlo takes 2 to {MAX_SIMULATED_EPISODES:,} episodes per variant (the "
-            f"interval narrows only as 1/sqrt(episodes)), got {monte_carlo:,}"
-        )
-    if not (math.isfinite(precision) and 0 < precision < 1):
-        raise UsageProblem(f"--precision must lie in (0, 1), got {precision}")
-    if budget is not None and not (math.isfinite(budget) and budget > 0):
-        raise UsageProblem(f"--budget must be a finite number of seconds > 0, got {budget}")
+    # The ranges are the engine's; checked here first so that the message names the flag.
+    for flag, parameter, value in (
+        ("--cv", "cv", cv),
+        ("--max-states", "max_states", max_states),
+        ("--monte-carlo", "monte_carlo", monte_carlo),
+        ("--precision", "precision", precision),
+        ("--budget", "time_budget", budget),
+    ):
+        problem = option_problem(parameter, value)
+        if problem is not None:
+            raise UsageProblem(f"{flag} {problem}")
     if semantics is Semantics.thesis and method is not Method.auto:
         raise UsageProblem(
             "--method is for --semantics concurrent: the thesis semantics is always "

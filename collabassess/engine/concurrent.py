@@ -15,9 +15,9 @@ experiment, that replace the spec's for the actions they name).
 from __future__ import annotations
 
 import zlib
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -51,6 +51,7 @@ __all__ = [
     "action_network",
     "concurrent_economics",
     "monte_carlo_variant",
+    "option_problem",
     "phase_network",
     "solve_variant",
     "timed_network",
@@ -90,28 +91,79 @@ class EvaluationOptions:
     time_budget: float | None = None
 
     def __post_init__(self) -> None:
-        if self.method not in METHODS:
-            raise ChainError(f"method={self.method!r} is not one of {', '.join(METHODS)}")
-        if not (np.isfinite(self.precision) and 0 < self.precision < 1):
-            raise ChainError(f"precision={self.precision!r} must lie in (0, 1)")
-        if self.max_episodes < 2:
-            raise ChainError(f"max_episodes={self.max_episodes} must be at least 2")
-        if self.time_budget is not None and not (
-            np.isfinite(self.time_budget) and self.time_budget > 0
-        ):
-            raise ChainError(f"time_budget={self.time_budget!r} must be finite and > 0 s")
-        if self.semantics not in SEMANTICS:
-            raise ChainError(f"semantics={self.semantics!r} is not one of {', '.join(SEMANTICS)}")
-        if self.cv is not None and not (np.isfinite(self.cv) and MIN_CV <= self.cv <= MAX_CV):
-            raise ChainError(f"cv={self.cv!r} must lie in [{MIN_CV:g}, {MAX_CV:g}]")
-        if self.seed < 0:
-            raise ChainError(f"seed={self.seed} must be >= 0")
-        if self.max_states < 3:
-            raise ChainError(f"max_states={self.max_states} must be at least 3")
-        if self.monte_carlo is not None and not 2 <= self.monte_carlo <= MAX_SIMULATED_EPISODES:
-            raise ChainError(
-                f"monte_carlo={self.monte_carlo} episodes: give 2 to {MAX_SIMULATED_EPISODES:,}"
-            )
+        for parameter in _OPTION_RULES:
+            value = getattr(self, parameter)
+            problem = option_problem(parameter, value)
+            if problem is not None:
+                raise ChainError(f"{parameter}={value!r}: {problem}")
+
+
+@dataclass(frozen=True)
+class _Rule:
+    valid: Callable[[Any], bool]
+    reason: str
+    shown: str = ""  # how the value is written in the message (a format spec)
+
+
+def _finite(value: float) -> bool:
+    return bool(np.isfinite(value))
+
+
+#: The valid range of every checked option, in the order they are checked.
+_OPTION_RULES: dict[str, _Rule] = {
+    "method": _Rule(lambda v: v in METHODS, f"is not one of {', '.join(METHODS)}"),
+    "precision": _Rule(lambda v: _finite(v) and 0 < v < 1, "must lie in (0, 1)"),
+    "max_episodes": _Rule(lambda v: v >= 2, "must be at least 2"),
+    "time_budget": _Rule(
+        lambda v: v is None or (_finite(v) and v > 0), "must be a finite number of seconds > 0"
+    ),
+    "semantics": _Rule(lambda v: v in SEMANTICS, f"is not one of {', '.join(SEMANTICS)}"),
+    "cv": _Rule(
+        lambda v: v is None or (_finite(v) and MIN_CV <= v <= MAX_CV),
+        f"must lie in [{MIN_CV:g}, {MAX_CV:g}] (measured task times lie well inside: 0.05 to 3)",
+    ),
+    "seed": _Rule(lambda v: v >= 0, "must be >= 0"),
+    "max_states": _Rule(lambda v: v >= 3, "must be at least 3"),
+    "monte_carlo": _Rule(
+        lambda v: v is None or 2 <= v <= MAX_SIMULATED_EPISODES,
+        f"takes 2 to {MAX_SIMULATED_EPISODES:,} episodes per variant (the interval narrows "
+        "only as 1/sqrt(episodes))",
+        shown=",",
+    ),
+}
+
+
+def option_problem(parameter: str, value: object) -> str | None:
+    """Why ``value`` is no valid ``parameter`` of :class:`EvaluationOptions`; None when it is.
+
+    The one place the options' ranges are stated: the constructor raises a
+    :class:`~collabassess.exception.ChainError` with this reason, and the
+    command line checks its flags with it before any work, naming the flag.
+
+    Parameters
+    ----------
+    parameter : str
+        A field of :class:`EvaluationOptions` that has a range (``cv``,
+        ``max_states``, ``monte_carlo``, ``precision``, ``time_budget``, ...).
+    value : object
+        The value asked for.
+
+    Returns
+    -------
+    str or None
+        The reason and the value given, e.g. ``"must be at least 3, got 2"``.
+
+    Examples
+    --------
+    >>> option_problem("max_states", 2)
+    'must be at least 3, got 2'
+    >>> option_problem("cv", 0.5) is None
+    True
+    """
+    rule = _OPTION_RULES[parameter]
+    if rule.valid(value):
+        return None
+    return f"{rule.reason}, got {value:{rule.shown}}"
 
 
 def action_cv(model: SpecModel, action: str, cv_override: float | None = None) -> float:

@@ -52,6 +52,7 @@ __all__ = [
     "apr_draws",
     "estimate_interval",
     "experiment_generator",
+    "interval_problem",
     "percentile_interval",
 ]
 
@@ -130,8 +131,9 @@ def apr_draws(
     detection action.  Under the concurrent semantics, ``cvs`` (per action,
     e.g. measured) replace the spec's cvs in every draw.
     """
-    if draws < 100:
-        raise AnalysisError(f"at least 100 bootstrap draws make an interval, got {draws}")
+    problem = interval_problem(draws=draws)
+    if problem is not None:
+        raise AnalysisError(f"draws {problem}")
     options = options or EvaluationOptions()
     episodes = tally.episodes
     resample = rng.integers(0, episodes, size=(draws, episodes)) if episodes else None
@@ -165,10 +167,43 @@ def apr_draws(
     return out
 
 
+def interval_problem(*, level: float | None = None, draws: int | None = None) -> str | None:
+    """Why an interval's ``level`` or bootstrap ``draws`` cannot be used; None when they can.
+
+    The one place these ranges are stated: the engine raises with the reason,
+    and the command line checks ``--ci-level`` and ``--draws`` with it first.
+
+    Parameters
+    ----------
+    level : float, optional
+        The interval's level; it must lie in (0, 1).
+    draws : int, optional
+        The bootstrap draws; fewer than 100 make no interval.
+
+    Returns
+    -------
+    str or None
+        The reason with the value given, e.g. ``"must lie in (0, 1), got 1"``.
+
+    Examples
+    --------
+    >>> interval_problem(level=1)
+    'must lie in (0, 1), got 1'
+    >>> interval_problem(level=0.9, draws=2000) is None
+    True
+    """
+    if level is not None and not 0 < level < 1:
+        return f"must lie in (0, 1), got {level}"
+    if draws is not None and draws < 100:
+        return f"must be at least 100, got {draws}"
+    return None
+
+
 def percentile_interval(draws: NDArray[np.float64], level: float) -> tuple[float, float]:
     """The percentile interval of the draws at ``level`` (0 < level < 1)."""
-    if not 0 < level < 1:
-        raise AnalysisError(f"--ci-level must lie in (0, 1), got {level}")
+    problem = interval_problem(level=level)
+    if problem is not None:
+        raise AnalysisError(f"--ci-level {problem}")
     low, high = np.quantile(draws, [(1 - level) / 2, (1 + level) / 2])
     return float(low), float(high)
 
