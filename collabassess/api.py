@@ -19,12 +19,13 @@ from collabassess.analysis.money import action_whatif, strategy_whatif
 from collabassess.analysis.trials import study_evidence
 from collabassess.analysis.whatif import whatif
 from collabassess.analysis.whatif_concurrent import whatif_concurrent
-from collabassess.diagnostics import Diagnostic
+from collabassess.diagnostics import Diagnostic, Severity
 from collabassess.engine.check import check_spec, load_spec, load_spec_data
 from collabassess.engine.concurrent import EvaluationOptions
 from collabassess.engine.evaluate import Evaluation, evaluate_spec
 from collabassess.engine.inputs import InputUncertainty, input_uncertainty
 from collabassess.engine.materialise import evaluation_results
+from collabassess.engine.refusals import concurrent_refusals
 from collabassess.engine.select import SelectedVariant, select_variant
 from collabassess.engine.sensitivity import VariantSensitivity, evaluation_sensitivities
 from collabassess.engine.trials import TrialGoal, TrialPlan, plan_trials
@@ -164,7 +165,11 @@ def validate_files(paths: Sequence[str | Path]) -> ValidationOutcome:
     outcome = ValidationOutcome()
     for path in spec_files(paths):
         try:
-            outcome.diagnostics.extend(check_spec(read_spec(path)))
+            spec = read_spec(path)
+            findings = check_spec(spec)
+            if not any(d.severity is Severity.ERROR for d in findings):
+                findings += concurrent_refusals(spec)
+            outcome.diagnostics.extend(findings)
         except SpecUnusable as exc:
             outcome.unusable = True
             outcome.diagnostics.extend(exc.diagnostics)

@@ -36,6 +36,7 @@ from collabassess.engine.evaluate import (
 )
 from collabassess.engine.ranking import check_rank_by, rank_scores
 from collabassess.exception import LimitError
+from collabassess.markov.limits import LOCAL_VARIANT_LIMIT, PER_VARIANT_CHAIN_LIMIT
 from collabassess.parallel import LocalRunner, Runner
 from collabassess.plan.variants import VariantSelection, select_variants
 from collabassess.results import BestVariant, PlanSummary
@@ -65,11 +66,6 @@ DEFAULT_TOP = 20
 #: (measured at 2^20 variants and 80 actions: 2^14 is as fast as 2^16 and
 #: halves the peak memory).
 CHUNK_VARIANTS = 1 << 14
-#: Variants one machine sweeps (about 2 us each under the thesis semantics, so
-#: 2^30 is half an hour); beyond this a cluster is asked for.
-LOCAL_VARIANT_LIMIT = 1 << 30
-#: Variants that each solve (or simulate) their own chain on one machine.
-PER_VARIANT_CHAIN_LIMIT = 1 << 16
 #: Variants per chunk when every variant solves or simulates its own chain.
 PER_VARIANT_CHUNK = 8
 #: Variants of any sweep, cluster or not.
