@@ -338,6 +338,13 @@ class MoneyFigures:
     investment: float | None = None
 
 
+def _npv_change(before: MoneyFigures, after: MoneyFigures) -> float | None:
+    """NPV after minus NPV before (None without economics)."""
+    if before.npv is None or after.npv is None:
+        return None
+    return after.npv - before.npv
+
+
 @dataclass(frozen=True)
 class ActionChange:
     """An action's base information changed for a what-if (``field`` is time or success)."""
@@ -381,6 +388,28 @@ class StrategyWhatIf:
     #: cash flow it brings; NaN when it never pays back.
     payback_periods: float | None = None
 
+    @property
+    def apr_change(self) -> float:
+        """APR with the strategy minus APR without (1/s)."""
+        return self.on.apr - self.off.apr
+
+    @property
+    def npv_change(self) -> float | None:
+        """NPV with the strategy minus NPV without (None without economics)."""
+        return _npv_change(self.off, self.on)
+
+    @property
+    def running_cost_per_period(self) -> float:
+        """The strategy's running cost over one period (0 without economics)."""
+        return self.running_cost_per_second * (self.seconds_per_period or 0.0)
+
+    @property
+    def breakeven_running_cost_per_period(self) -> float | None:
+        """The break-even running cost over one period (None without economics)."""
+        if self.breakeven_running_cost_per_second is None:
+            return None
+        return self.breakeven_running_cost_per_second * (self.seconds_per_period or 0.0)
+
 
 @dataclass(frozen=True)
 class VariantWhatIf:
@@ -393,6 +422,16 @@ class VariantWhatIf:
     changed: ActionChange
     before: MoneyFigures
     after: MoneyFigures
+
+    @property
+    def apr_change(self) -> float:
+        """APR after minus APR before (1/s)."""
+        return self.after.apr - self.before.apr
+
+    @property
+    def npv_change(self) -> float | None:
+        """NPV after minus NPV before (None without economics)."""
+        return _npv_change(self.before, self.after)
 
 
 @dataclass(frozen=True)

@@ -93,18 +93,18 @@ def strategy_whatif_text(result: StrategyWhatIf) -> str:
     if result.breakeven_investment is None or result.npv_per_running_cost is None:
         lines.append("  no break-even: the spec has no economics")
         return "\n".join(lines) + "\n"
-    period = result.seconds_per_period or 0.0
-    gain = (result.on.npv or 0.0) - (result.off.npv or 0.0)
+    gain = result.npv_change or 0.0
     lines += [
         f"  {result.strategy} costs: investment {_num(result.investment, 8)} {unit}, running "
         f"{_num(result.running_cost_per_second)} {unit}/s "
-        f"({_num(result.running_cost_per_second * period, 6)} {unit} per period)",
+        f"({_num(result.running_cost_per_period, 6)} {unit} per period)",
         f"  {'pays' if gain >= 0 else 'does not pay'}: NPV {_change(result.off.npv, result.on.npv)}"
         f" {unit} with it; its own investment is repaid (discounted) in "
         f"{_payback(result.payback_periods)} periods",
     ]
     be_i, be_c = result.breakeven_investment, result.breakeven_running_cost_per_second
-    assert be_c is not None
+    be_c_period = result.breakeven_running_cost_per_period
+    assert be_c is not None and be_c_period is not None
     if be_i >= 0:
         lines.append(
             f"  break-even investment: {_num(be_i, 8)} {unit} (NPV with it >= without up to "
@@ -114,7 +114,7 @@ def strategy_whatif_text(result: StrategyWhatIf) -> str:
         lines.append("  break-even investment: none (it does not pay even for nothing)")
     if be_c >= 0:
         lines.append(
-            f"  break-even running cost: {_num(be_c)} {unit}/s = {_num(be_c * period, 6)} "
+            f"  break-even running cost: {_num(be_c)} {unit}/s = {_num(be_c_period, 6)} "
             f"{unit} per period (at its investment)"
         )
     else:
@@ -128,11 +128,7 @@ def strategy_whatif_text(result: StrategyWhatIf) -> str:
 
 def strategy_whatif_dict(result: StrategyWhatIf) -> dict[str, Any]:
     """The strategy what-if as JSON-ready data (with the NPV and APR changes)."""
-    out = asdict(result)
-    out["apr_change"] = result.on.apr - result.off.apr
-    both = result.on.npv is not None and result.off.npv is not None
-    out["npv_change"] = (result.on.npv or 0.0) - (result.off.npv or 0.0) if both else None
-    return out
+    return asdict(result) | {"apr_change": result.apr_change, "npv_change": result.npv_change}
 
 
 def variant_whatif_text(result: VariantWhatIf) -> str:
@@ -149,8 +145,4 @@ def variant_whatif_text(result: VariantWhatIf) -> str:
 
 def variant_whatif_dict(result: VariantWhatIf) -> dict[str, Any]:
     """The action what-if as JSON-ready data."""
-    out = asdict(result)
-    out["apr_change"] = result.after.apr - result.before.apr
-    both = result.after.npv is not None and result.before.npv is not None
-    out["npv_change"] = (result.after.npv or 0.0) - (result.before.npv or 0.0) if both else None
-    return out
+    return asdict(result) | {"apr_change": result.apr_change, "npv_change": result.npv_change}
