@@ -79,7 +79,6 @@ PENDING_SPLIT = {
     "collabassess.analysis.anova.factorial_anova",
     "collabassess.taskspec.yamlsource.read_yaml_file",
     "collabassess.taskspec.load._convert",
-    "collabassess.cli.evaluate_cmd._evaluate_data",
 }
 
 
