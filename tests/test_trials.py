@@ -159,7 +159,9 @@ def test_prefix_sums_give_the_augmented_spread(
         sd = np.sqrt(((times - mean * attempts) ** 2).sum()) / attempts.sum()
         if sd < mean / 4:  # else the truncation at a positive time moves the moments
             assert np.mean(draws[k]) == pytest.approx(mean, rel=0.01)
-            assert np.std(draws[k]) == pytest.approx(sd, rel=0.05, abs=1e-12)
+            # The expanded sum cancels: where the true spread is 0 (equal per-attempt
+            # times) it leaves about sqrt(eps) * mean, hence the absolute floor.
+            assert np.std(draws[k]) == pytest.approx(sd, rel=0.05, abs=1e-6 * mean)
         assert np.all(draws[k] > 0)
 
 
