@@ -35,14 +35,13 @@ from collabassess.exception import SelectionError, SpecInvalid, StructureError
 from collabassess.levels import variant_words
 from collabassess.markov.chain import apr_closed_form, stationary_closed_form_batch
 from collabassess.markov.montecarlo import MonteCarloResult, TimedNetwork
-from collabassess.plan.checks import check_lanes_end
+from collabassess.plan.checks import checked_structure
 from collabassess.plan.information import variant_information
 from collabassess.plan.pattern import derive_pattern, system_types
-from collabassess.plan.reduce import Reduction, reduce_structure, segment_information
+from collabassess.plan.reduce import Reduction, segment_information
 from collabassess.plan.variants import (
     ResolvedPlan,
     VariantSelection,
-    build_structure,
     resolve_plan,
     select_variants,
     structural_strategies,
@@ -329,14 +328,7 @@ def _where(plan: PlanEvaluation, row: int) -> str:
 
 def _shape(spec: Spec, resolved: ResolvedPlan, enabled: tuple[str, ...]) -> PlanShape:
     model = spec.model
-    structure = build_structure(model, resolved, enabled)
-    check_lanes_end(spec, resolved, structure, enabled)
-    try:
-        reduction = reduce_structure(structure, lambda a: model.actions[a].detection)
-    except StructureError as exc:
-        raise StructureError(
-            ("task_plans", resolved.plan_id, *exc.path), exc.code, exc.message, exc.hint
-        ) from None
+    structure, reduction = checked_structure(spec, resolved, enabled)
     return PlanShape(
         reduction=reduction,
         pattern=derive_pattern(model, resolved, structure),

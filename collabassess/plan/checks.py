@@ -10,6 +10,7 @@ sweep: a spec whose 20 factors only change information has one structure.
 
 from __future__ import annotations
 
+import functools
 import itertools
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -35,6 +36,7 @@ from collabassess.taskspec.spec import Spec
 __all__ = [
     "StructureVariant",
     "check_lanes_end",
+    "checked_structure",
     "level_rows",
     "may_fail",
     "plan_findings",
@@ -68,14 +70,7 @@ def structure_variants(spec: Spec, resolved: ResolvedPlan) -> Iterator[Structure
     factors = [f for f in resolved.factors if f in structural]
     for combo in itertools.product((False, True), repeat=len(factors)):
         enabled = applied + tuple(f for f, on in zip(factors, combo, strict=True) if on)
-        structure = build_structure(model, resolved, enabled)
-        check_lanes_end(spec, resolved, structure, enabled)
-        try:
-            reduction = reduce_structure(structure, lambda a: model.actions[a].detection)
-        except StructureError as exc:
-            raise StructureError(
-                ("task_plans", resolved.plan_id, *exc.path), exc.code, exc.message, exc.hint
-            ) from None
+        structure, reduction = checked_structure(spec, resolved, enabled)
         yield StructureVariant(
             resolved,
             dict(zip(factors, combo, strict=True)),
@@ -84,6 +79,43 @@ def structure_variants(spec: Spec, resolved: ResolvedPlan) -> Iterator[Structure
             reduction,
             derive_pattern(model, resolved, structure),
         )
+
+
+def checked_structure(
+    spec: Spec, resolved: ResolvedPlan, enabled: tuple[str, ...]
+) -> tuple[PlanStructure, Reduction]:
+    """The structure with the structural strategies ``enabled``, checked and reduced.
+
+    The check and the evaluation of a spec both need each structure's
+    reduction; it is computed once (see :func:`_reduced`).
+
+    Raises
+    ------
+    StructureError
+        A lane ending with a detection action, or a structure that cannot be
+        reduced (located under ``task_plans.<plan>``).
+    """
+    model = spec.model
+    structure = build_structure(model, resolved, enabled)
+    check_lanes_end(spec, resolved, structure, enabled)
+    detections = tuple(a for a in structure.actions() if model.actions[a].detection)
+    try:
+        return structure, _reduced(structure, detections)
+    except StructureError as exc:
+        raise StructureError(
+            ("task_plans", resolved.plan_id, *exc.path), exc.code, exc.message, exc.hint
+        ) from None
+
+
+@functools.lru_cache(maxsize=64)
+def _reduced(structure: PlanStructure, detections: tuple[str, ...]) -> Reduction:
+    """The reduction of a structure whose detection actions are ``detections``.
+
+    A reduction depends on nothing else, so it is kept for the next caller
+    (nobody changes one: its graph is only read).
+    """
+    detection = frozenset(detections)
+    return reduce_structure(structure, detection.__contains__)
 
 
 def check_lanes_end(
@@ -131,17 +163,10 @@ def _information_bounds(spec: Spec, shape: StructureVariant) -> None:
         a: tuple(f for f in factors_touching(model, resolved, [a]) if f not in shape.levels)
         for a in [*shape.structure.actions(), resolved.setup, resolved.troubleshooting]
     }
-    can_be_zero: dict[str, bool] = {}
-    for action, free in free_of.items():
-        rows = level_rows(resolved, free, shape.levels)
-        times, _ = variant_information(
-            model,
-            resolved,
-            [action],
-            rows,
-            with_setup=action in (resolved.setup, resolved.troubleshooting),
-        )
-        can_be_zero[action] = bool(np.any(times[action] <= 0))
+    try:
+        can_be_zero = _zero_times_together(spec, shape, free_of)
+    except StructureError:
+        can_be_zero = _zero_times_in_order(spec, shape, free_of)  # raises the first, in order
     for label, action in (("setup", resolved.setup), ("troubleshooting", resolved.troubleshooting)):
         if can_be_zero[action]:
             raise StructureError(
@@ -155,18 +180,79 @@ def _information_bounds(spec: Spec, shape: StructureVariant) -> None:
             _zero_subplan(spec, shape, j, free_of)
 
 
-def may_fail(spec: Spec, shape: StructureVariant, action: str) -> bool:
-    """Whether some variant with this shape gives ``action`` a success below 1.
+def _zero_times_together(
+    spec: Spec, shape: StructureVariant, free_of: dict[str, tuple[str, ...]]
+) -> dict[str, bool]:
+    """Whether some variant gives each action a zero time, in batches (see :func:`_batches`).
 
-    The variants differ only in the factors whose change effects touch the
+    Raises
+    ------
+    StructureError
+        Some finding, not necessarily the first: the caller then asks
+        :func:`_zero_times_in_order`, which names the first.
+    """
+    can_be_zero: dict[str, bool] = {}
+    for actions, times, _ in _batches(spec, shape, free_of):
+        zero = (np.stack([times[a] for a in actions]) <= 0).any(axis=1)
+        can_be_zero.update(zip(actions, zero.tolist(), strict=True))
+    return can_be_zero
+
+
+def _batches(
+    spec: Spec, shape: StructureVariant, free_of: dict[str, tuple[str, ...]]
+) -> Iterator[tuple[list[str], dict[str, NDArray[np.float64]], dict[str, NDArray[np.float64]]]]:
+    """The information of the actions, one batch per set of free factors.
+
+    Actions with the same free factors share their variant rows and are
+    computed together: an action's information depends on its own changes only.
+    """
+    by_free: dict[tuple[str, ...], list[str]] = {}
+    for action, free in free_of.items():
+        by_free.setdefault(free, []).append(action)
+    for free, actions in by_free.items():
+        rows = level_rows(shape.resolved, free, shape.levels)
+        times, succ = variant_information(
+            spec.model, shape.resolved, actions, rows, with_setup=False
+        )
+        yield actions, times, succ
+
+
+def _zero_times_in_order(
+    spec: Spec, shape: StructureVariant, free_of: dict[str, tuple[str, ...]]
+) -> dict[str, bool]:
+    """As :func:`_zero_times_together`, one action at a time: the first finding is raised."""
+    model, resolved = spec.model, shape.resolved
+    can_be_zero: dict[str, bool] = {}
+    for action, free in free_of.items():
+        rows = level_rows(resolved, free, shape.levels)
+        times, _ = variant_information(
+            model,
+            resolved,
+            [action],
+            rows,
+            with_setup=action in (resolved.setup, resolved.troubleshooting),
+        )
+        can_be_zero[action] = bool(np.any(times[action] <= 0))
+    return can_be_zero
+
+
+def may_fail(spec: Spec, shape: StructureVariant, actions: Sequence[str]) -> set[str]:
+    """Those of ``actions`` to which some variant with this shape gives a success below 1.
+
+    The variants differ only in the factors whose change effects touch an
     action (the structural ones are fixed by the shape), so those are all
     that is enumerated, as for the information bounds.
     """
     model, resolved = spec.model, shape.resolved
-    free = tuple(f for f in factors_touching(model, resolved, [action]) if f not in shape.levels)
-    rows = level_rows(resolved, free, shape.levels)
-    _, succ = variant_information(model, resolved, [action], rows, with_setup=False)
-    return bool(np.any(succ[action] < 1))
+    free_of = {
+        a: tuple(f for f in factors_touching(model, resolved, [a]) if f not in shape.levels)
+        for a in actions
+    }
+    failing: set[str] = set()
+    for batch, _, succ in _batches(spec, shape, free_of):
+        fails = (np.stack([succ[a] for a in batch]) < 1).any(axis=1)
+        failing.update(a for a, fail in zip(batch, fails.tolist(), strict=True) if fail)
+    return failing
 
 
 def _zero_subplan(

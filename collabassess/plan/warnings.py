@@ -193,9 +193,7 @@ def _single_subplan(
 def _can_fail(spec: Spec, shape: StructureVariant) -> set[str]:
     """The detection actions of the shape that fail in some variant (success < 1)."""
     actions = spec.model.actions
-    return {
-        a for a in shape.structure.actions() if actions[a].detection and may_fail(spec, shape, a)
-    }
+    return may_fail(spec, shape, [a for a in shape.structure.actions() if actions[a].detection])
 
 
 def _used(

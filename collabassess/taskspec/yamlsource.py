@@ -11,7 +11,6 @@ as ``!!python/object``, is refused.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -59,14 +58,53 @@ except AttributeError:  # pragma: no cover - libyaml missing
     _Parser = yaml.SafeLoader
 
 
-@dataclass
 class YamlDocument:
-    """A loaded document and the 1-based (line, column) of every value and key."""
+    """A loaded document and the 1-based (line, column) of every value and key.
 
-    file: str
-    data: Any
-    value_positions: dict[KeyPath, tuple[int, int]] = field(default_factory=dict)
-    key_positions: dict[KeyPath, tuple[int, int]] = field(default_factory=dict)
+    A document read by the fast path (libyaml composes the nodes, see
+    :func:`parse_yaml_text`) holds no positions until one is asked for: they
+    matter only to locate a finding, so the text is then read once more by the
+    position-tracking builder, which yields the same data.
+    """
+
+    __slots__ = ("_key_positions", "_text", "_value_positions", "data", "file")
+
+    def __init__(
+        self,
+        file: str,
+        data: Any,
+        value_positions: dict[KeyPath, tuple[int, int]] | None = None,
+        key_positions: dict[KeyPath, tuple[int, int]] | None = None,
+        *,
+        text: str | None = None,
+    ) -> None:
+        self.file = file
+        self.data = data
+        self._value_positions = value_positions
+        self._key_positions = key_positions
+        self._text = text
+
+    def _locate(self) -> None:
+        if self._value_positions is not None and self._key_positions is not None:
+            return
+        builder = _DocumentBuilder()
+        if self._text is not None:
+            builder.build(self._text)  # the fast path read it: this cannot fail
+        self._value_positions, self._key_positions = builder.value_positions, builder.key_positions
+
+    @property
+    def value_positions(self) -> dict[KeyPath, tuple[int, int]]:
+        """Where each value stands, by its key path."""
+        self._locate()
+        assert self._value_positions is not None  # for mypy: _locate sets it
+        return self._value_positions
+
+    @property
+    def key_positions(self) -> dict[KeyPath, tuple[int, int]]:
+        """Where each mapping key stands, by its key path."""
+        self._locate()
+        assert self._key_positions is not None  # for mypy: _locate sets it
+        return self._key_positions
 
     def position(self, path: KeyPath) -> tuple[int, int]:
         """Where ``path`` stands; the nearest located ancestor if it has none."""
@@ -212,8 +250,9 @@ class _DocumentBuilder:
     bomb is refused as it grows rather than after it was built.
     """
 
-    def __init__(self, doc: YamlDocument):
-        self.doc = doc
+    def __init__(self) -> None:
+        self.value_positions: dict[KeyPath, tuple[int, int]] = {}
+        self.key_positions: dict[KeyPath, tuple[int, int]] = {}
         self.anchors: dict[str, tuple[Any, int]] = {}
         self.stack: list[_Frame] = []
         self.start_events: list[Any] = []
@@ -325,19 +364,19 @@ class _DocumentBuilder:
             self.anchors[anchor] = (value, size)
         if not self.stack:
             self.root, self.root_set = value, True
-            self.doc.value_positions[()] = _mark(event)
+            self.value_positions[()] = _mark(event)
             return
         frame = self.stack[-1]
         frame.size += size
         if isinstance(frame.container, list):
             path = (*frame.path, len(frame.container))
             frame.container.append(value)
-            self.doc.value_positions.setdefault(path, _mark(event))
+            self.value_positions.setdefault(path, _mark(event))
         elif frame.key_event is None:
             self._set_key(frame, value, event)
         else:
             frame.container[frame.pending_key] = value
-            self.doc.value_positions[(*frame.path, frame.pending_key)] = _mark(event)
+            self.value_positions[(*frame.path, frame.pending_key)] = _mark(event)
             frame.key_event = None
 
     def _set_key(self, frame: _Frame, value: Any, event: Any) -> None:
@@ -357,7 +396,7 @@ class _DocumentBuilder:
         )
         if key in frame.container:
             line, column = _mark(event)
-            first = self.doc.key_positions.get((*frame.path, key), (0, 0))[0]
+            first = self.key_positions.get((*frame.path, key), (0, 0))[0]
             raise _Unusable(
                 line,
                 column,
@@ -367,7 +406,7 @@ class _DocumentBuilder:
             )
         frame.pending_key = key
         frame.key_event = event
-        self.doc.key_positions[(*frame.path, key)] = _mark(event)
+        self.key_positions[(*frame.path, key)] = _mark(event)
 
 
 def _syntax_error(exc: yaml.YAMLError, text: str) -> _Unusable:
@@ -401,11 +440,93 @@ def _syntax_error(exc: yaml.YAMLError, text: str) -> _Unusable:
     )
 
 
-def parse_yaml_text(text: str, file: str = "<string>") -> YamlDocument:
-    """Parse YAML text into a :class:`YamlDocument`; raise :class:`SpecUnusable`."""
-    doc = YamlDocument(file=file, data=None)
+class _NotPlain(Exception):
+    """The fast path met something only the position-tracking builder may judge."""
+
+
+#: Tags the fast loader gives untagged nodes in place of YAML 1.1's resolution.
+_PLAIN, _QUOTED, _MAP, _SEQ = "!plain", "!quoted", "!map", "!seq"
+
+
+class _FastLoader(_Parser):  # type: ignore[misc]  # libyaml's loader has no stubs
+    """libyaml composes the nodes; untagged ones are marked plain or quoted, not resolved."""
+
+    def resolve(self, kind: Any, value: Any, implicit: tuple[bool, bool]) -> str:
+        if kind is yaml.ScalarNode:
+            return _PLAIN if implicit[0] else _QUOTED
+        return _MAP if kind is yaml.MappingNode else _SEQ
+
+    # Path-dependent resolvers are not used: skip their bookkeeping at every node.
+    def descend_resolver(self, current_node: Any, current_index: Any) -> None:
+        return None
+
+    def ascend_resolver(self) -> None:
+        return None
+
+
+def _plain_data(node: Any, depth: int, counted: list[int]) -> Any:
+    """The node's data, resolved as :class:`_DocumentBuilder` does; ``_NotPlain`` otherwise.
+
+    Only the plain case is handled here (no explicit tag, scalar keys met
+    once, nesting within MAX_DEPTH); anything else is left to the builder,
+    which refuses it with its place.
+    """
+    counted[0] += 1
+    tag = node.tag
+    if node.__class__ is yaml.ScalarNode:
+        if tag is _PLAIN and not node.style:
+            return _resolve_plain(node.value)
+        if tag is _PLAIN or tag is _QUOTED:
+            return node.value
+        raise _NotPlain
+    if depth >= MAX_DEPTH:
+        raise _NotPlain
+    if tag is _SEQ:
+        return [_plain_data(item, depth + 1, counted) for item in node.value]
+    if tag is not _MAP:
+        raise _NotPlain
+    mapping: dict[Any, Any] = {}
+    for key, value in node.value:
+        if key.__class__ is not yaml.ScalarNode or key.tag not in (_PLAIN, _QUOTED):
+            raise _NotPlain
+        if key.value in mapping:
+            raise _NotPlain
+        counted[0] += 1
+        mapping[key.value] = _plain_data(value, depth + 1, counted)
+    return mapping
+
+
+def _fast_data(text: str) -> Any:
+    """The document's data through libyaml's composer, or ``_NotPlain``.
+
+    Aliases are left to the builder (it locates each use, and bounds their
+    expansion); so is a text that could hold more values than
+    MAX_EXPANDED_NODES (a value takes at least one character), so that no
+    oversized tree is composed first.
+    """
+    if "*" in text or len(text) >= MAX_EXPANDED_NODES:
+        raise _NotPlain
+    loader = _FastLoader(text)
     try:
-        doc.data = _DocumentBuilder(doc).build(text)
+        root = loader.get_single_node()
+    except yaml.YAMLError:
+        raise _NotPlain from None
+    finally:
+        loader.dispose()
+    if root is None:
+        raise _NotPlain
+    counted = [0]
+    data = _plain_data(root, 0, counted)
+    if counted[0] > MAX_EXPANDED_NODES:
+        raise _NotPlain
+    return data
+
+
+def _located_document(text: str, file: str) -> YamlDocument:
+    """Parse with the position-tracking builder; raise :class:`SpecUnusable`."""
+    builder = _DocumentBuilder()
+    try:
+        data = builder.build(text)
     except _Unusable as exc:
         raise SpecUnusable(
             [Diagnostic(file, exc.line, exc.column, (), exc.code, exc.message, exc.hint)]
@@ -414,7 +535,29 @@ def parse_yaml_text(text: str, file: str = "<string>") -> YamlDocument:
         raise SpecUnusable(
             [Diagnostic(file, 1, 1, (), "yaml-too-deep", "the document nests too deeply", "")]
         ) from None
-    return doc
+    return YamlDocument(file, data, builder.value_positions, builder.key_positions)
+
+
+def parse_yaml_text(text: str, file: str = "<string>") -> YamlDocument:
+    r"""Parse YAML text into a :class:`YamlDocument`; raise :class:`SpecUnusable`.
+
+    libyaml composes the document first (about half the time of PyYAML's own
+    ``yaml.load`` with libyaml); the positions are recorded only when a finding
+    asks for one.  A text the fast path does not take as plain (an alias, a
+    tag, a duplicate key, deep nesting, a syntax error) is read by the
+    position-tracking builder at once, which locates the finding exactly as it
+    always has.
+
+    Examples
+    --------
+    >>> doc = parse_yaml_text("a:\n  - 1\n  - yes\n")
+    >>> doc.data, doc.value_position(("a", 1))
+    ({'a': [1, 'yes']}, (3, 5))
+    """
+    try:
+        return YamlDocument(file, _fast_data(text), text=text)
+    except _NotPlain:
+        return _located_document(text, file)
 
 
 def decode_source(raw: bytes, file: str) -> str:
@@ -442,71 +585,47 @@ def decode_source(raw: bytes, file: str) -> str:
         ) from None
 
 
+def _unreadable(name: str, code: str, message: str, hint: str) -> SpecUnusable:
+    return SpecUnusable([Diagnostic(name, 0, 0, (), code, message, hint)])
+
+
+def _read_bytes(file_path: Path, name: str) -> bytes:
+    """The file's bytes, within MAX_FILE_BYTES; each failure a finding about the file."""
+    try:
+        size = file_path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise _unreadable(
+                name,
+                "file-too-large",
+                f"the file is {size / 1048576:.1f} MiB; the limit is "
+                f"{MAX_FILE_BYTES // 1048576} MiB",
+                "split the study into several specs",
+            )
+        return file_path.read_bytes()
+    except FileNotFoundError:
+        raise _unreadable(
+            name, "unreadable", "the file does not exist", "check the path (and the working folder)"
+        ) from None
+    except IsADirectoryError:
+        raise _unreadable(
+            name,
+            "unreadable",
+            "this is a folder, not a spec file",
+            "name a .yaml file, or let `collabassess validate` search the folder",
+        ) from None
+    except OSError as exc:
+        raise _unreadable(
+            name,
+            "unreadable",
+            f"cannot read the file: {exc.strerror or exc}",
+            "check the path and permissions",
+        ) from None
+
+
 def read_yaml_file(path: str | Path, display_name: str | None = None) -> YamlDocument:
     """Read and parse a spec file with size, encoding and structure limits.
 
     ``display_name`` is how findings and outputs name the file (default: the path).
     """
     name = display_name or str(path)
-    file_path = Path(path)
-    try:
-        size = file_path.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise SpecUnusable(
-                [
-                    Diagnostic(
-                        name,
-                        0,
-                        0,
-                        (),
-                        "file-too-large",
-                        f"the file is {size / 1048576:.1f} MiB; the limit is "
-                        f"{MAX_FILE_BYTES // 1048576} MiB",
-                        "split the study into several specs",
-                    )
-                ]
-            )
-        raw = file_path.read_bytes()
-    except FileNotFoundError:
-        raise SpecUnusable(
-            [
-                Diagnostic(
-                    name,
-                    0,
-                    0,
-                    (),
-                    "unreadable",
-                    "the file does not exist",
-                    "check the path (and the working folder)",
-                )
-            ]
-        ) from None
-    except IsADirectoryError:
-        raise SpecUnusable(
-            [
-                Diagnostic(
-                    name,
-                    0,
-                    0,
-                    (),
-                    "unreadable",
-                    "this is a folder, not a spec file",
-                    "name a .yaml file, or let `collabassess validate` search the folder",
-                )
-            ]
-        ) from None
-    except OSError as exc:
-        raise SpecUnusable(
-            [
-                Diagnostic(
-                    name,
-                    0,
-                    0,
-                    (),
-                    "unreadable",
-                    f"cannot read the file: {exc.strerror or exc}",
-                    "check the path and permissions",
-                )
-            ]
-        ) from None
-    return parse_yaml_text(decode_source(raw, name), name)
+    return parse_yaml_text(decode_source(_read_bytes(Path(path), name), name), name)
