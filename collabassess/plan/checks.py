@@ -194,7 +194,7 @@ def _zero_times_together(
     can_be_zero: dict[str, bool] = {}
     for actions, times, _ in _batches(spec, shape, free_of):
         zero = (np.stack([times[a] for a in actions]) <= 0).any(axis=1)
-        can_be_zero.update(zip(actions, zero.tolist(), strict=True))
+        can_be_zero.update(zip(actions, map(bool, zero), strict=True))
     return can_be_zero
 
 
@@ -251,7 +251,7 @@ def may_fail(spec: Spec, shape: StructureVariant, actions: Sequence[str]) -> set
     failing: set[str] = set()
     for batch, _, succ in _batches(spec, shape, free_of):
         fails = (np.stack([succ[a] for a in batch]) < 1).any(axis=1)
-        failing.update(a for a, fail in zip(batch, fails.tolist(), strict=True) if fail)
+        failing.update(a for a, fail in zip(batch, map(bool, fails), strict=True) if fail)
     return failing
 
 
