@@ -193,8 +193,9 @@ def _zero_times_together(
     """
     can_be_zero: dict[str, bool] = {}
     for actions, times, _ in _batches(spec, shape, free_of):
-        zero = (np.stack([times[a] for a in actions]) <= 0).any(axis=1)
-        can_be_zero.update(zip(actions, map(bool, zero), strict=True))
+        stacked = np.stack([times[a] for a in actions])
+        can_be_zero.update(dict.fromkeys(actions, False))
+        can_be_zero.update((actions[i], True) for i in np.flatnonzero(np.any(stacked <= 0, axis=1)))
     return can_be_zero
 
 
@@ -250,8 +251,8 @@ def may_fail(spec: Spec, shape: StructureVariant, actions: Sequence[str]) -> set
     }
     failing: set[str] = set()
     for batch, _, succ in _batches(spec, shape, free_of):
-        fails = (np.stack([succ[a] for a in batch]) < 1).any(axis=1)
-        failing.update(a for a, fail in zip(batch, map(bool, fails), strict=True) if fail)
+        stacked = np.stack([succ[a] for a in batch])
+        failing.update(batch[i] for i in np.flatnonzero(np.any(stacked < 1, axis=1)))
     return failing
 
 

@@ -58,8 +58,13 @@ def variant_information(
     ids = list(dict.fromkeys(actions))
     if with_setup:
         ids += [resolved.setup, resolved.troubleshooting]
-    times = {a: np.full(n, model.actions[a].time) for a in ids}
-    succ = {a: np.full(n, model.actions[a].success) for a in ids}
+    # One block per quantity, a row per action (each row its own memory: a change
+    # rebinds an action's row, never writes into it); far cheaper than an array each.
+    rows = [model.actions[a] for a in ids]
+    time_rows = np.repeat(np.array([a.time for a in rows], dtype=float)[:, None], n, axis=1)
+    success_rows = np.repeat(np.array([a.success for a in rows], dtype=float)[:, None], n, axis=1)
+    times = dict(zip(ids, time_rows, strict=True))
+    succ = dict(zip(ids, success_rows, strict=True))
     factor_column = {f: i for i, f in enumerate(resolved.factors)}
     for name in resolved.strategy_order:
         mask = variants[:, factor_column[name]] if name in factor_column else np.ones(n, bool)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from typing import Annotated, Any, Literal
 
 from pydantic import (
@@ -206,6 +207,7 @@ class _Ranged(_Strict):
         return data
 
 
+@functools.cache  # asked once per action mapping validated; a class's fields never change
 def ranged_fields(model: type[BaseModel]) -> tuple[str, ...]:
     """The fields of ``model`` that may be given as a range (they have a ``*_range`` twin)."""
     return tuple(

@@ -51,6 +51,8 @@ _OCT = re.compile(r"0o[0-7]+\Z")
 _FLOAT = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?\Z")
 _INF = re.compile(r"[-+]?\.(inf|Inf|INF)\Z")
 _NAN = re.compile(r"\.(nan|NaN|NAN)\Z")
+#: The characters a number (int, hex, octal, float, inf, nan) can begin with.
+_NUMBER_START = frozenset("0123456789+-.")
 
 try:
     _Parser: Any = yaml.CSafeLoader
@@ -168,6 +170,8 @@ def _resolve_plain(text: str) -> Any:
         return True
     if text in _FALSE:
         return False
+    if text[0] not in _NUMBER_START:  # most names: none of the patterns below can match
+        return text
     if _INT.match(text):
         # Python refuses to convert more than 4,300 digits; no value of a spec needs more
         # than a float holds, so a longer integer is read as the float it is (inf), which
