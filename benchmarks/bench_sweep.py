@@ -9,7 +9,10 @@
    memory (max RSS of the command) for text, JSON, CSV and Parquet.
 4. Time per variant from 2^16 to 2^24: linear.
 
-Medians of repeated runs; the machine is shared, so read the ratios.
+Medians of repeated runs; the machine is shared, so read the ratios.  The
+side-by-side with Storm is in CPU seconds (the command's user + system time,
+Storm's process time), which a loaded machine disturbs least; wall seconds
+are printed beside.  ``python bench_sweep.py storm`` runs only part 1.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -48,12 +52,12 @@ if pid == 0:
     os.dup2(devnull, 1)
     os.execv(sys.executable, [sys.executable, "-m", "collabassess", "evaluate", *sys.argv[1:]])
 _, status, usage = os.wait4(pid, 0)
-print(status, time.perf_counter() - start, usage.ru_maxrss)
+print(status, time.perf_counter() - start, usage.ru_maxrss, usage.ru_utime + usage.ru_stime)
 """
 
 
-def run_command(args: list[str]) -> tuple[float, float]:
-    """Wall seconds and peak memory (MB, max RSS) of ``collabassess evaluate ARGS``.
+def run_command_cpu(args: list[str]) -> tuple[float, float, float]:
+    """Wall seconds, peak memory (MB, max RSS) and CPU seconds of ``collabassess evaluate ARGS``.
 
     A small helper interpreter forks the command: forked from this (large)
     process, the child would count its parent's pages in its own peak.
@@ -61,20 +65,36 @@ def run_command(args: list[str]) -> tuple[float, float]:
     out = subprocess.run(
         [sys.executable, "-c", _MEASURE, *args], capture_output=True, text=True, check=True
     ).stdout.split()
-    status, elapsed, peak_kb = int(out[0]), float(out[1]), int(out[2])
+    status, elapsed, peak_kb, cpu = int(out[0]), float(out[1]), int(out[2]), float(out[3])
     if status != 0:
         raise RuntimeError(f"evaluate {args} failed with status {status}")
-    return elapsed, peak_kb / 1024
+    return elapsed, peak_kb / 1024, cpu
+
+
+def run_command(args: list[str]) -> tuple[float, float]:
+    """Wall seconds and peak memory (MB, max RSS) of ``collabassess evaluate ARGS``."""
+    elapsed, peak, _ = run_command_cpu(args)
+    return elapsed, peak
+
+
+def median_cpu(fn: Callable[[], object], repeats: int = 5) -> float:
+    samples = []
+    for _ in range(repeats):
+        start = time.process_time()
+        fn()
+        samples.append(time.process_time() - start)
+    return float(np.median(samples))
 
 
 def storm_side_by_side(path: Path, ours_in_process: float, ours_command: float) -> None:
+    """Storm on the same chains, once (it takes seconds), in CPU seconds."""
     if not storm_available():
         print("  stormpy not installed (pip install -e '.[bench]'): no Storm side-by-side")
         return
     plan = evaluate_spec(load_spec(path)).plans[0]
     (group,) = plan.groups
     solver = StormChainSolver()
-    start = time.perf_counter()
+    start = time.process_time()
     storm = np.array(
         [
             solver.apr(
@@ -86,14 +106,34 @@ def storm_side_by_side(path: Path, ours_in_process: float, ours_command: float) 
             for i in range(len(group.rows))
         ]
     )
-    storm_time = time.perf_counter() - start
+    storm_time = time.process_time() - start
     error = np.max(np.abs(storm - group.apr) / group.apr)
-    print(f"  Storm (sparse builder + LRA), same 65,536 chains: {storm_time:.2f} s")
+    print(f"  Storm (sparse builder + LRA), same 65,536 chains: {storm_time:.2f} s CPU")
     print(
         f"  Storm / collabassess: {storm_time / ours_in_process:.1f}x in process, "
         f"{storm_time / ours_command:.1f}x as a command (target >= 10x)"
     )
     print(f"  largest relative difference of APR: {error:.2e}")
+
+
+def storm_part(folder: Path) -> Path:
+    """Part 1: 2^16 variants in process and as a command (CPU medians of 5), then Storm."""
+    spec16 = write_chain_spec(folder / "sweep16.yaml", 40, 5, factors=16)
+    rows = in_process_csv(spec16).count(b"\n") - 1
+    ours = median_cpu(lambda: in_process_csv(spec16), 5)
+    target = folder / "s16.csv"
+    args = [str(spec16), "-f", "csv", "-q", "-o", str(target), "--force"]
+    runs = [run_command_cpu(args) for _ in range(5)]
+    command = float(np.median([r[2] for r in runs]))
+    wall = float(np.median([r[0] for r in runs]))
+    start_up = float(np.median([run_command_cpu(["--help"])[2] for _ in range(5)]))
+    print(f"16 factors, {rows:,} variants, 40 actions (8 sub-plans), -f csv:")
+    print(
+        f"  collabassess in process: {ours:.3f} s CPU; as a command: {command:.3f} s CPU "
+        f"({wall:.3f} s wall; `evaluate --help` alone {start_up:.3f} s CPU) (medians of 5)"
+    )
+    storm_side_by_side(spec16, ours, command)
+    return spec16
 
 
 def writer_alone(path: Path) -> None:
@@ -128,21 +168,9 @@ def formats(folder: Path, factors: int, repeats: int) -> None:
 def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        spec16 = write_chain_spec(folder / "sweep16.yaml", 40, 5, factors=16)
-        rows = in_process_csv(spec16).count(b"\n") - 1
-        ours = median_seconds(lambda: in_process_csv(spec16), 5)
-        target = folder / "s16.csv"
-        command = float(
-            np.median(
-                [
-                    run_command([str(spec16), "-f", "csv", "-q", "-o", str(target), "--force"])[0]
-                    for _ in range(5)
-                ]
-            )
-        )
-        print(f"16 factors, {rows:,} variants, 40 actions (8 sub-plans), -f csv:")
-        print(f"  collabassess in process: {ours:.3f} s; as a command: {command:.3f} s (medians)")
-        storm_side_by_side(spec16, ours, command)
+        spec16 = storm_part(folder)
+        if sys.argv[1:] == ["storm"]:
+            return
         writer_alone(spec16)
         formats(folder, 20, 3)
         formats(folder, 24, 1)

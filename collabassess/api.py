@@ -8,8 +8,7 @@ a user's file).
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -19,8 +18,13 @@ from collabassess.analysis.money import action_whatif, strategy_whatif
 from collabassess.analysis.trials import study_evidence
 from collabassess.analysis.whatif import whatif
 from collabassess.analysis.whatif_concurrent import whatif_concurrent
-from collabassess.diagnostics import Diagnostic
-from collabassess.engine.check import check_spec, load_spec, load_spec_data
+from collabassess.engine.check import (
+    ValidationOutcome,
+    load_spec,
+    load_spec_data,
+    spec_files,
+    validate_files,
+)
 from collabassess.engine.concurrent import EvaluationOptions
 from collabassess.engine.evaluate import Evaluation, evaluate_spec
 from collabassess.engine.inputs import InputUncertainty, input_uncertainty
@@ -29,11 +33,9 @@ from collabassess.engine.select import SelectedVariant, select_variant
 from collabassess.engine.sensitivity import VariantSensitivity, evaluation_sensitivities
 from collabassess.engine.trials import TrialGoal, TrialPlan, plan_trials
 from collabassess.engine.uncertainty import DEFAULT_CI_LEVEL
-from collabassess.exception import SpecInvalid, SpecUnusable
 from collabassess.export.variant import export_selected
 from collabassess.report.documents import evaluation_document
 from collabassess.results import StrategyWhatIf, VariantResult, VariantWhatIf, WhatIf
-from collabassess.taskspec.load import read_spec
 from collabassess.taskspec.models import SpecModel
 from collabassess.taskspec.spec import Spec
 
@@ -58,119 +60,6 @@ __all__ = [
     "whatif_for_spec",
     "whatif_strategy",
 ]
-
-
-@dataclass
-class ValidationOutcome:
-    """Every finding of the files checked; ``unusable`` when one could not be read.
-
-    Attributes
-    ----------
-    diagnostics : list of Diagnostic
-        The located findings (errors and warnings) of every file, in order.
-    unusable : bool
-        True when a file could not be read as a YAML mapping at all.
-
-    Examples
-    --------
-    >>> outcome = ValidationOutcome()
-    >>> outcome.diagnostics, outcome.unusable
-    ([], False)
-    """
-
-    diagnostics: list[Diagnostic] = field(default_factory=list)
-    unusable: bool = False
-
-
-#: The top-level keys of a spec: a YAML file with none of them is not a spec.
-SPEC_KEYS = frozenset({"version", "task", "agents", "actions", "task_plans"})
-#: A ROS bag's topic map has ``actions`` too; its ``episode_start`` (no spec has one) tells it.
-TOPIC_MAP_KEY = "episode_start"
-
-
-def _says_it_is_not_a_spec(path: Path) -> bool:
-    """True when the file parses as a mapping without any spec key (a workflow, a config)."""
-    from collabassess.exception import SpecUnusable
-    from collabassess.taskspec.yamlsource import read_yaml_file
-
-    try:
-        data = read_yaml_file(path).data
-    except SpecUnusable:
-        return False  # it says nothing about what it is: check it and report why
-    keys = set(map(str, data)) if isinstance(data, dict) else set()
-    return isinstance(data, dict) and (not SPEC_KEYS & keys or TOPIC_MAP_KEY in keys)
-
-
-def spec_files(paths: Sequence[str | Path]) -> list[Path]:
-    """The spec files to check: files as given, folders searched for ``*.yaml`` / ``*.yml``.
-
-    Inside a folder (recursively, hidden folders skipped) a YAML file is
-    left out only when its content says it is not a spec: a mapping with none
-    of the spec's top-level keys, or a ROS bag's topic map (it has
-    ``episode_start``). Files named explicitly are always checked.
-
-    Parameters
-    ----------
-    paths : sequence of str or Path
-        Files and folders, as a user names them.
-
-    Returns
-    -------
-    list of Path
-        The files to check, in the order given; a folder's specs sorted by
-        path.
-
-    Examples
-    --------
-    >>> [p.name for p in spec_files(["specs"])][:3]
-    ['hrc-direct.yaml', 'hrc-indirect.yaml', 'hrc-screwing.yaml']
-    >>> spec_files(["not-there.yaml"])   # named files are kept; checking them reports them
-    [PosixPath('not-there.yaml')]
-    """
-    out: list[Path] = []
-    for given in map(Path, paths):
-        if not given.is_dir():
-            out.append(given)
-            continue
-        found = sorted(
-            p
-            for pattern in ("*.yaml", "*.yml")
-            for p in given.rglob(pattern)
-            if p.is_file() and not any(part.startswith(".") for part in p.relative_to(given).parts)
-        )
-        out += [p for p in found if not _says_it_is_not_a_spec(p)]
-    return out
-
-
-def validate_files(paths: Sequence[str | Path]) -> ValidationOutcome:
-    """Check spec files (and the specs in folders); collect every finding.
-
-    Parameters
-    ----------
-    paths : sequence of str or Path
-        Files and folders, searched as :func:`spec_files` does.
-
-    Returns
-    -------
-    ValidationOutcome
-        Every file's findings; ``unusable`` when a file could not be read.
-
-    Examples
-    --------
-    >>> outcome = validate_files(["specs/non-collaboration.yaml"])
-    >>> outcome.unusable, [d.code for d in outcome.diagnostics]
-    (False, [])
-    """
-    outcome = ValidationOutcome()
-    for path in spec_files(paths):
-        try:
-            outcome.diagnostics.extend(check_spec(read_spec(path)))
-        except SpecUnusable as exc:
-            outcome.unusable = True
-            outcome.diagnostics.extend(exc.diagnostics)
-        except SpecInvalid as exc:
-            outcome.diagnostics.extend(exc.diagnostics)
-    return outcome
 
 
 def load(path: str | Path) -> Spec:

@@ -51,7 +51,7 @@ def validate(
 def _validate(
     specs: list[Path], output_format: str, quiet: bool, strict: bool, ignore: list[str]
 ) -> int:
-    from collabassess.api import spec_files, validate_files
+    from collabassess.engine.check import spec_files, validate_files
     from collabassess.report.diagnostics import DIAGNOSTIC_RENDERERS, render_text
 
     files = spec_files(specs)

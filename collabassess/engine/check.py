@@ -21,20 +21,18 @@ variants); a plan that the budget did not cover gets one
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from collabassess.diagnostics import Diagnostic, Severity
-from collabassess.engine.concurrent import EvaluationOptions, solve_variant, timed_network
-from collabassess.exception import ChainError, SpecInvalid
+from collabassess.exception import ChainError, SpecInvalid, SpecUnusable
 from collabassess.levels import variant_words
 from collabassess.markov.chain import apr_closed_form
-from collabassess.markov.montecarlo import TimedNetwork, simulate_attempts
 from collabassess.plan.checks import StructureVariant, level_rows, plan_findings
 from collabassess.plan.information import Information, factors_touching, variant_information
 from collabassess.plan.reduce import segment_information
@@ -43,6 +41,11 @@ from collabassess.plan.warnings import PlanShapes, model_warnings, plan_shapes
 from collabassess.taskspec.checks import sort_findings
 from collabassess.taskspec.load import read_spec, read_spec_text, spec_from_data
 from collabassess.taskspec.spec import Spec
+from collabassess.taskspec.yamlsource import read_yaml_file
+
+if TYPE_CHECKING:  # the concurrent engine loads only where a structure has parallel lanes
+    from collabassess.engine.concurrent import EvaluationOptions
+    from collabassess.markov.montecarlo import TimedNetwork
 
 __all__ = [
     "GAP_BUDGET",
@@ -51,6 +54,7 @@ __all__ = [
     "GAP_PILOT_EPISODES",
     "GAP_THRESHOLD",
     "ConcurrentApr",
+    "ValidationOutcome",
     "check_spec",
     "errors_of",
     "exact_then_monte_carlo",
@@ -58,6 +62,8 @@ __all__ = [
     "load_spec_data",
     "load_spec_text",
     "semantics_gaps",
+    "spec_files",
+    "validate_files",
     "with_run_gaps",
 ]
 
@@ -74,10 +80,12 @@ GAP_PILOT_EPISODES = 4_000
 GAP_BUDGET = 64
 
 #: A concurrent APR: (APR 1/s, 95 % half-width (0 when exact), how it was computed).
-ConcurrentApr = Callable[[TimedNetwork], tuple[float, float, str]]
+ConcurrentApr = Callable[["TimedNetwork"], tuple[float, float, str]]
 
 
 def _simulated(net: TimedNetwork, episodes: int) -> tuple[float, float, str]:
+    from collabassess.markov.montecarlo import simulate_attempts
+
     estimate = simulate_attempts(net, episodes, GAP_SEED, "gamma")
     how = f"a Monte Carlo of the concurrent semantics ({episodes:,} attempts)"
     return estimate.apr, (estimate.ci_high - estimate.ci_low) / 2, how
@@ -91,6 +99,8 @@ def exact_then_monte_carlo(
     The Monte Carlo draws gamma times with each action's cv (an action of cv 0
     takes its mean time), ``episodes`` attempts seeded by GAP_SEED.
     """
+    from collabassess.engine.concurrent import solve_variant
+
     try:
         return solve_variant(net, GAP_MAX_STATES).solution.apr, 0.0, "the concurrent semantics"
     except ChainError:  # too many Erlang phases, or a deterministic time: simulate instead
@@ -104,6 +114,8 @@ def _within(thesis: float, concurrent: float, margin: float) -> bool:
 
 def _default_concurrent(net: TimedNetwork, thesis: float) -> tuple[float, float, str]:
     """Exact, else a pilot simulation, else (when the pilot cannot tell) the full one."""
+    from collabassess.engine.concurrent import solve_variant
+
     try:
         return solve_variant(net, GAP_MAX_STATES).solution.apr, 0.0, "the concurrent semantics"
     except ChainError:
@@ -173,6 +185,8 @@ def _evaluate(
     concurrent_apr: ConcurrentApr | None,
 ) -> None:
     """Compute variant ``i`` of a structure and keep it when the APRs differ."""
+    from collabassess.engine.concurrent import timed_network
+
     times, succ = item.info
     resolved = item.resolved
     net = timed_network(
@@ -339,3 +353,113 @@ def load_spec_text(text: str, file: str = "<string>") -> Spec:
 def load_spec_data(data: dict[str, Any], name: str = "<python>") -> Spec:
     """Like :func:`load_spec` for plain Python data with the YAML's structure."""
     return _checked(spec_from_data(data, name))
+
+
+@dataclass
+class ValidationOutcome:
+    """Every finding of the files checked; ``unusable`` when one could not be read.
+
+    Attributes
+    ----------
+    diagnostics : list of Diagnostic
+        The located findings (errors and warnings) of every file, in order.
+    unusable : bool
+        True when a file could not be read as a YAML mapping at all.
+
+    Examples
+    --------
+    >>> outcome = ValidationOutcome()
+    >>> outcome.diagnostics, outcome.unusable
+    ([], False)
+    """
+
+    diagnostics: list[Diagnostic] = field(default_factory=list)
+    unusable: bool = False
+
+
+#: The top-level keys of a spec: a YAML file with none of them is not a spec.
+SPEC_KEYS = frozenset({"version", "task", "agents", "actions", "task_plans"})
+#: A ROS bag's topic map has ``actions`` too; its ``episode_start`` (no spec has one) tells it.
+TOPIC_MAP_KEY = "episode_start"
+
+
+def _says_it_is_not_a_spec(path: Path) -> bool:
+    """True when the file parses as a mapping without any spec key (a workflow, a config)."""
+    try:
+        data = read_yaml_file(path).data
+    except SpecUnusable:
+        return False  # it says nothing about what it is: check it and report why
+    keys = set(map(str, data)) if isinstance(data, dict) else set()
+    return isinstance(data, dict) and (not SPEC_KEYS & keys or TOPIC_MAP_KEY in keys)
+
+
+def spec_files(paths: Sequence[str | Path]) -> list[Path]:
+    """The spec files to check: files as given, folders searched for ``*.yaml`` / ``*.yml``.
+
+    Inside a folder (recursively, hidden folders skipped) a YAML file is
+    left out only when its content says it is not a spec: a mapping with none
+    of the spec's top-level keys, or a ROS bag's topic map (it has
+    ``episode_start``). Files named explicitly are always checked.
+
+    Parameters
+    ----------
+    paths : sequence of str or Path
+        Files and folders, as a user names them.
+
+    Returns
+    -------
+    list of Path
+        The files to check, in the order given; a folder's specs sorted by
+        path.
+
+    Examples
+    --------
+    >>> [p.name for p in spec_files(["specs"])][:3]
+    ['hrc-direct.yaml', 'hrc-indirect.yaml', 'hrc-screwing.yaml']
+    >>> spec_files(["not-there.yaml"])   # named files are kept; checking them reports them
+    [PosixPath('not-there.yaml')]
+    """
+    out: list[Path] = []
+    for given in map(Path, paths):
+        if not given.is_dir():
+            out.append(given)
+            continue
+        found = sorted(
+            p
+            for pattern in ("*.yaml", "*.yml")
+            for p in given.rglob(pattern)
+            if p.is_file() and not any(part.startswith(".") for part in p.relative_to(given).parts)
+        )
+        out += [p for p in found if not _says_it_is_not_a_spec(p)]
+    return out
+
+
+def validate_files(paths: Sequence[str | Path]) -> ValidationOutcome:
+    """Check spec files (and the specs in folders); collect every finding.
+
+    Parameters
+    ----------
+    paths : sequence of str or Path
+        Files and folders, searched as :func:`spec_files` does.
+
+    Returns
+    -------
+    ValidationOutcome
+        Every file's findings; ``unusable`` when a file could not be read.
+
+    Examples
+    --------
+    >>> outcome = validate_files(["specs/non-collaboration.yaml"])
+    >>> outcome.unusable, [d.code for d in outcome.diagnostics]
+    (False, [])
+    """
+    outcome = ValidationOutcome()
+    for path in spec_files(paths):
+        try:
+            outcome.diagnostics.extend(check_spec(read_spec(path)))
+        except SpecUnusable as exc:
+            outcome.unusable = True
+            outcome.diagnostics.extend(exc.diagnostics)
+        except SpecInvalid as exc:
+            outcome.diagnostics.extend(exc.diagnostics)
+    return outcome
