@@ -17,6 +17,16 @@ def median_seconds(fn: Callable[[], object], repeats: int = 5) -> float:
     return statistics.median(samples)
 
 
+def median_cpu(fn: Callable[[], object], repeats: int = 5) -> float:
+    """Median CPU seconds of this process over ``repeats`` calls (steadier than wall time)."""
+    samples = []
+    for _ in range(repeats):
+        start = time.process_time()
+        fn()
+        samples.append(time.process_time() - start)
+    return statistics.median(samples)
+
+
 def write_chain_spec(path: Path, actions: int, detection_every: int, factors: int = 0) -> Path:
     """One robot, one lane of ``actions`` actions, every n-th a detection action.
 

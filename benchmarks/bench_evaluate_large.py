@@ -1,9 +1,10 @@
 """(b) ``evaluate`` on 10,000 actions (2,000 detection actions) against a bare libyaml parse.
 
-Prints the medians of: yaml.load with libyaml's CSafeLoader (the floor: merely
-reading the file), collabassess's load + checks, the evaluation, and the
-whole ``evaluate --format csv`` path in-process; then the scaling over
-10^2 ... 10^4 actions, which must be linear.
+Prints the medians (CPU seconds of this process, which a shared machine
+disturbs less than wall time) of: yaml.load with libyaml's CSafeLoader (the
+floor: merely reading the file), the whole ``evaluate --format csv`` path
+in-process (load, checks, evaluation, CSV) and the evaluation alone; then the
+scaling over 10^2 ... 10^4 actions, which must be linear.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import tempfile
 from pathlib import Path
 
 import yaml
-from _common import median_seconds, write_chain_spec
+from _common import median_cpu, write_chain_spec
 
 from collabassess.engine.check import load_spec
 from collabassess.engine.evaluate import evaluate_spec
@@ -21,10 +22,10 @@ from collabassess.report.evaluation import render_csv
 
 def measure(path: Path) -> tuple[float, float, float]:
     text = path.read_text()
-    parse = median_seconds(lambda: yaml.load(text, Loader=yaml.CSafeLoader), 5)
-    full = median_seconds(lambda: render_csv(evaluate_spec(load_spec(path))), 5)
+    parse = median_cpu(lambda: yaml.load(text, Loader=yaml.CSafeLoader), 5)
+    full = median_cpu(lambda: render_csv(evaluate_spec(load_spec(path))), 5)
     spec = load_spec(path)
-    evaluation = median_seconds(lambda: evaluate_spec(spec), 5)
+    evaluation = median_cpu(lambda: evaluate_spec(spec), 5)
     return parse, full, evaluation
 
 
@@ -34,7 +35,10 @@ def main() -> None:
         parse, full, evaluation = measure(big)
         print(f"10,000 actions, 2,000 detection actions ({big.stat().st_size / 1024:.0f} KiB)")
         print(f"  libyaml parse (floor): {parse * 1e3:8.1f} ms")
-        print(f"  evaluate end to end:   {full * 1e3:8.1f} ms  ratio {full / parse:.2f}")
+        print(
+            f"  evaluate end to end:   {full * 1e3:8.1f} ms  "
+            f"ratio {full / parse:.2f} (target <= 1.5)"
+        )
         print(f"  of which evaluation:   {evaluation * 1e3:8.1f} ms")
         print("scaling (end to end):")
         previous = None

@@ -6,7 +6,14 @@ Each line is the median wall time and the median CPU time (user + system) of
 needs for every function) the floor of the statistics facade (on a shared
 machine the CPU time is the steadier figure); then,
 for the statistics facade, whether networkx, pydantic or the engine were
-loaded.  ``validate specs/pih.yaml`` is measured, not tuned, here.
+loaded.  Then ``validate`` on each bundled spec, in CPU seconds and as a ratio
+to ``--help`` (the same interpreter, typer and the command table, doing no
+work), beside the floor of what validating needs at all: numpy, networkx
+(the plan reduction), pydantic (the spec models), typer and PyYAML.
+
+The subprocesses may write bytecode (``PYTHONDONTWRITEBYTECODE`` is dropped)
+and each case is run once before it is timed, as an installed package runs:
+otherwise every run would compile every module from source.
 """
 
 from __future__ import annotations
@@ -30,13 +37,12 @@ CASES = {
     "import numpy": ["-c", "import numpy"],
     "import collabassess.stats": ["-c", "import collabassess.stats"],
     "collabassess --help": ["-m", "collabassess", "--help"],
-    "collabassess validate specs/pih.yaml": [
-        "-m",
-        "collabassess",
-        "validate",
-        str(ROOT / "specs" / "pih.yaml"),
+    "numpy, networkx, pydantic, typer, yaml": [
+        "-c",
+        "import numpy, networkx, pydantic, typer, yaml",
     ],
 }
+SPECS = sorted((ROOT / "specs").glob("*.yaml"))
 
 
 def _children_cpu() -> float:
@@ -47,6 +53,8 @@ def _children_cpu() -> float:
 def _median_seconds(args: list[str]) -> tuple[float, float]:
     """(wall, CPU) medians of ``RUNS`` fresh interpreters running ``args``."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    subprocess.run([sys.executable, *args], env=env, cwd=ROOT, capture_output=True, check=False)
     wall, cpu = [], []
     for _ in range(RUNS):
         cpu_before, start = _children_cpu(), time.perf_counter()
@@ -73,9 +81,18 @@ def _loaded_heavy() -> list[str]:
 
 
 def main() -> None:
+    cpu_of = {}
     for label, args in CASES.items():
         wall, cpu = _median_seconds(args)
+        cpu_of[label] = cpu
         print(f"{label:<38} wall {wall:.3f} s  CPU {cpu:.3f} s  (medians of {RUNS})")
+    help_cpu = cpu_of["collabassess --help"]
+    for spec in SPECS:
+        wall, cpu = _median_seconds(["-m", "collabassess", "validate", str(spec)])
+        print(
+            f"validate {spec.name:<29} wall {wall:.3f} s  CPU {cpu:.3f} s  "
+            f"{cpu / help_cpu:.2f}x --help"
+        )
     heavy = _loaded_heavy()
     found = ", ".join(heavy) if heavy else "none"
     print(f"of {', '.join(HEAVY)}, import collabassess.stats loads: {found}")

@@ -22,11 +22,10 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from _common import median_seconds, write_chain_spec
+from _common import median_cpu, median_seconds, write_chain_spec
 from _storm import StormChainSolver, storm_available
 
 from collabassess.engine.check import load_spec
@@ -75,15 +74,6 @@ def run_command(args: list[str]) -> tuple[float, float]:
     """Wall seconds and peak memory (MB, max RSS) of ``collabassess evaluate ARGS``."""
     elapsed, peak, _ = run_command_cpu(args)
     return elapsed, peak
-
-
-def median_cpu(fn: Callable[[], object], repeats: int = 5) -> float:
-    samples = []
-    for _ in range(repeats):
-        start = time.process_time()
-        fn()
-        samples.append(time.process_time() - start)
-    return float(np.median(samples))
 
 
 def storm_side_by_side(path: Path, ours_in_process: float, ours_command: float) -> None:

@@ -152,95 +152,138 @@ def _convert(error: Any, doc: YamlDocument) -> Diagnostic:
     loc = tuple(error["loc"])
     kind = error["type"]
     path = _path_in_data(loc, doc.data)
-    given = error.get("input")
-    if kind == "extra_forbidden":
-        model = _model_at(loc, doc.data)
-        allowed = _field_names(model) if model else []
-        key = str(loc[-1])
-        close = difflib.get_close_matches(key, allowed, n=1)
-        hint = (f"did you mean {close[0]!r}? " if close else "") + (
-            f"allowed keys: {', '.join(allowed)}" if allowed else "remove it"
-        )
-        return doc.diagnostic(path, "unknown-key", f"unknown key {key!r}", hint)
-    if kind == "missing":
-        key = str(loc[-1]).rstrip("_")
-        return doc.diagnostic(
-            path[:-1] if path and path[-1] == loc[-1] else path,
-            "missing-key",
-            f"the required key {key!r} is missing",
-            f"add  {key}: ...",
-        )
-    if kind == "finite_number":
-        return doc.diagnostic(
-            path,
-            "not-finite",
-            f"expected a finite number, got {given!r}",
-            "NaN and infinity are not allowed",
-            at_value=True,
-        )
     if kind in _TYPE_WORDS:
-        return doc.diagnostic(
-            path,
-            "wrong-type",
-            f"expected {_TYPE_WORDS[kind]}, got {_describe(given)}",
-            _type_hint(kind, given),
-            at_value=True,
+        return _wrong_type(error, doc, loc, path)
+    if kind in _BOUND_KINDS:
+        return _out_of_range(error, doc, loc, path)
+    return _CONVERTERS.get(kind, _invalid)(error, doc, loc, path)
+
+
+#: A converter: (pydantic error, document, error location, key path in the data) -> finding.
+_Converter = typing.Callable[[Any, YamlDocument, tuple[Any, ...], KeyPath], Diagnostic]
+_BOUND_KINDS = frozenset({"greater_than_equal", "greater_than", "less_than_equal", "less_than"})
+
+
+def _unknown_key(error: Any, doc: YamlDocument, loc: tuple[Any, ...], path: KeyPath) -> Diagnostic:
+    model = _model_at(loc, doc.data)
+    allowed = _field_names(model) if model else []
+    key = str(loc[-1])
+    close = difflib.get_close_matches(key, allowed, n=1)
+    hint = (f"did you mean {close[0]!r}? " if close else "") + (
+        f"allowed keys: {', '.join(allowed)}" if allowed else "remove it"
+    )
+    return doc.diagnostic(path, "unknown-key", f"unknown key {key!r}", hint)
+
+
+def _missing_key(error: Any, doc: YamlDocument, loc: tuple[Any, ...], path: KeyPath) -> Diagnostic:
+    key = str(loc[-1]).rstrip("_")
+    return doc.diagnostic(
+        path[:-1] if path and path[-1] == loc[-1] else path,
+        "missing-key",
+        f"the required key {key!r} is missing",
+        f"add  {key}: ...",
+    )
+
+
+def _not_finite(error: Any, doc: YamlDocument, loc: tuple[Any, ...], path: KeyPath) -> Diagnostic:
+    return doc.diagnostic(
+        path,
+        "not-finite",
+        f"expected a finite number, got {error.get('input')!r}",
+        "NaN and infinity are not allowed",
+        at_value=True,
+    )
+
+
+def _wrong_type(error: Any, doc: YamlDocument, loc: tuple[Any, ...], path: KeyPath) -> Diagnostic:
+    kind, given = error["type"], error.get("input")
+    return doc.diagnostic(
+        path,
+        "wrong-type",
+        f"expected {_TYPE_WORDS[kind]}, got {_describe(given)}",
+        _type_hint(kind, given),
+        at_value=True,
+    )
+
+
+def _out_of_range(error: Any, doc: YamlDocument, loc: tuple[Any, ...], path: KeyPath) -> Diagnostic:
+    hint = "times and costs are >= 0, success rates lie in [0, 1]"
+    if path and path[-1] == "cv":
+        hint = (
+            f"a coefficient of variation lies in [{MIN_CV:g}, {MAX_CV:g}] (1: exponential "
+            "times, 0.3: fairly regular)"
         )
-    if kind in {"greater_than_equal", "greater_than", "less_than_equal", "less_than"}:
-        hint = "times and costs are >= 0, success rates lie in [0, 1]"
-        if path and path[-1] == "cv":
-            hint = (
-                f"a coefficient of variation lies in [{MIN_CV:g}, {MAX_CV:g}] (1: exponential "
-                "times, 0.3: fairly regular)"
-            )
-        elif len(path) >= 2 and path[-2] == "time" and path[-1] in ("value", "low", "high"):
-            hint = "a ranged time is > 0 (an instantaneous action takes a plain  time: 0)"
-        return doc.diagnostic(
-            path,
-            "out-of-range",
-            f"{given!r} is out of range: {error['msg']}",
-            hint,
-            at_value=True,
-        )
-    if kind == "literal_error":
-        return doc.diagnostic(
-            path,
-            "bad-value",
-            f"{given!r} is not allowed: {error['msg']}",
-            "pick one of the listed values",
-            at_value=True,
-        )
-    if kind == "value_error":
-        message = error["msg"].removeprefix("Value error, ")
-        in_range = "low <= value <= high" in message
-        return doc.diagnostic(
-            path,
-            "bad-range" if in_range else "out-of-range",
-            message,
-            "e.g. success: {value: 0.95, low: 0.93, high: 0.97}"
-            if in_range
-            else "times are in seconds",
-            at_value=True,
-        )
-    if kind == "effect_kind":
-        return doc.diagnostic(
-            path, "effect-kind", error["msg"], "e.g. {change: Ins, success: 0.98}", at_value=True
-        )
-    if kind == "too_short":
-        return doc.diagnostic(
-            path,
-            "empty",
-            f"this must not be empty: {error['msg']}",
-            "add at least one entry",
-            at_value=True,
-        )
+    elif len(path) >= 2 and path[-2] == "time" and path[-1] in ("value", "low", "high"):
+        hint = "a ranged time is > 0 (an instantaneous action takes a plain  time: 0)"
+    return doc.diagnostic(
+        path,
+        "out-of-range",
+        f"{error.get('input')!r} is out of range: {error['msg']}",
+        hint,
+        at_value=True,
+    )
+
+
+def _bad_value(error: Any, doc: YamlDocument, loc: tuple[Any, ...], path: KeyPath) -> Diagnostic:
+    return doc.diagnostic(
+        path,
+        "bad-value",
+        f"{error.get('input')!r} is not allowed: {error['msg']}",
+        "pick one of the listed values",
+        at_value=True,
+    )
+
+
+def _value_error(error: Any, doc: YamlDocument, loc: tuple[Any, ...], path: KeyPath) -> Diagnostic:
+    message = error["msg"].removeprefix("Value error, ")
+    in_range = "low <= value <= high" in message
+    return doc.diagnostic(
+        path,
+        "bad-range" if in_range else "out-of-range",
+        message,
+        "e.g. success: {value: 0.95, low: 0.93, high: 0.97}"
+        if in_range
+        else "times are in seconds",
+        at_value=True,
+    )
+
+
+def _effect_kind(error: Any, doc: YamlDocument, loc: tuple[Any, ...], path: KeyPath) -> Diagnostic:
+    return doc.diagnostic(
+        path, "effect-kind", error["msg"], "e.g. {change: Ins, success: 0.98}", at_value=True
+    )
+
+
+def _too_short(error: Any, doc: YamlDocument, loc: tuple[Any, ...], path: KeyPath) -> Diagnostic:
+    return doc.diagnostic(
+        path,
+        "empty",
+        f"this must not be empty: {error['msg']}",
+        "add at least one entry",
+        at_value=True,
+    )
+
+
+def _invalid(error: Any, doc: YamlDocument, loc: tuple[Any, ...], path: KeyPath) -> Diagnostic:
     return doc.diagnostic(
         path,
         "invalid",
-        f"{error['msg']} (got {_describe(given)})",
+        f"{error['msg']} (got {_describe(error.get('input'))})",
         "see `collabassess schema` for the format",
         at_value=True,
     )
+
+
+#: The converter of each pydantic error type (types not named here: :func:`_invalid`).
+_CONVERTERS: dict[str, _Converter] = {
+    "extra_forbidden": _unknown_key,
+    "missing": _missing_key,
+    "finite_number": _not_finite,
+    "literal_error": _bad_value,
+    "value_error": _value_error,
+    "effect_kind": _effect_kind,
+    "too_short": _too_short,
+}
 
 
 def spec_from_document(doc: YamlDocument) -> Spec:
