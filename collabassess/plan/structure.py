@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 from collabassess.diagnostics import KeyPath
@@ -29,11 +30,7 @@ class PlanStructure:
 
     def actions(self) -> list[str]:
         """Every action of the variant once, in order of first appearance."""
-        seen: dict[str, None] = {}
-        for _, sequence in self.lanes:
-            for action in sequence:
-                seen.setdefault(action, None)
-        return list(seen)
+        return list(dict.fromkeys(itertools.chain.from_iterable(seq for _, seq in self.lanes)))
 
     def lanes_of(self, action: str) -> list[str]:
         """The lanes that hold ``action`` (several for a joint action)."""
