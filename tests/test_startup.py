@@ -1,0 +1,49 @@
+"""What ``validate`` loads: the checks, not the what-if, money, sweep or concurrent engines.
+
+The concurrent engine (and the simulator beside it) is needed only where the
+semantics-gap check has a structure with parallel lanes to solve.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: Loaded by no validation of a spec.
+NEVER = ("collabassess.analysis", "collabassess.engine.sweep", "collabassess.export")
+#: Loaded only for a structure with parallel lanes.
+LANES = ("collabassess.engine.concurrent", "collabassess.markov.montecarlo")
+
+
+def _loaded_after_validating(spec: str) -> set[str]:
+    probe = (
+        "import sys\n"
+        "from collabassess.engine.check import validate_files\n"
+        f"outcome = validate_files([{spec!r}])\n"
+        "assert not outcome.unusable\n"
+        "print(' '.join(sys.modules))\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, check=True
+    )
+    return set(done.stdout.split())
+
+
+def _under(modules: set[str], prefixes: tuple[str, ...]) -> list[str]:
+    return sorted(m for m in modules if m.startswith(prefixes))
+
+
+@pytest.mark.parametrize(
+    ("spec", "lanes"),
+    [("specs/non-collaboration.yaml", False), ("specs/hrc-direct.yaml", True)],
+)
+def test_validate_loads_only_what_the_check_needs(spec: str, lanes: bool) -> None:
+    loaded = _loaded_after_validating(spec)
+    assert "collabassess.plan.checks" in loaded  # the probe did validate
+    assert _under(loaded, NEVER) == []
+    assert bool(_under(loaded, LANES)) is lanes
