@@ -77,8 +77,6 @@ PENDING_SPLIT = {
     "collabassess.data.experiments.measure_experiments",
     "collabassess.data.experiments._result",
     "collabassess.analysis.anova.factorial_anova",
-    "collabassess.taskspec.yamlsource.read_yaml_file",
-    "collabassess.taskspec.load._convert",
     "collabassess.cli.evaluate_cmd._evaluate_data",
 }
 
