@@ -88,7 +88,7 @@ def run_validate(request: ValidateRequest) -> int:
 
 
 def _validate(request: ValidateRequest) -> int:
-    from collabassess.api import spec_files, validate_files
+    from collabassess.engine.check import spec_files, validate_files
     from collabassess.report.diagnostics import DIAGNOSTIC_RENDERERS, render_text
 
     output_format, quiet, strict = request.output_format, request.quiet, request.strict
