@@ -36,7 +36,8 @@ from pathlib import Path
 from types import FrameType
 from typing import BinaryIO
 
-from collabassess.exception import OutputError
+# Re-exported: the output errors belong to the one family in collabassess.exception.
+from collabassess.exception import OutputExists, OutputRefused
 
 __all__ = [
     "STDOUT",
@@ -60,14 +61,6 @@ _TEMP = re.compile(r"\.(?P<name>.+)\.collabassess-(?P<pid>\d+)-[0-9a-f]+\.tmp\Z"
 _UNSAFE = re.compile(r"(?:[^A-Za-z0-9._-]|\.\.+)+")
 #: The longest stem made from a data value (a file system allows 255 bytes per name).
 STEM_LIMIT = 80
-
-
-class OutputExists(OutputError):
-    """The output exists and ``force`` was not given."""
-
-
-class OutputRefused(OutputError):
-    """The output cannot be written there (with the path and the reason)."""
 
 
 _REASONS = {

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+from collabassess.exception import ParameterError
+
 __all__ = [
     "level_word",
     "parse_level",
@@ -87,6 +89,6 @@ def parse_variant_text(text: str) -> dict[str, bool]:
         name, sep, value = part.partition("=")
         level = parse_level(value) if sep else None
         if level is None:
-            raise ValueError(f"cannot read {part!r}: write FACTOR=on or FACTOR=off")
+            raise ParameterError(f"cannot read {part!r}: write FACTOR=on or FACTOR=off")
         out[name.strip()] = level
     return out

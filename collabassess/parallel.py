@@ -18,7 +18,7 @@ import contextlib
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any, Protocol, TypeVar
 
-from collabassess.exception import CollabassessError, SchedulerError
+from collabassess.exception import CollabassessError, ParameterError, SchedulerError
 
 __all__ = [
     "CONNECT_TIMEOUT_SECONDS",
@@ -53,7 +53,7 @@ class LocalRunner:
 
     def __init__(self, jobs: int = 1) -> None:
         if jobs < 1:
-            raise ValueError(f"jobs must be at least 1, got {jobs}")
+            raise ParameterError(f"jobs={jobs} must be at least 1", parameter="jobs")
         self.jobs = jobs
 
     def map(self, work: Callable[[T], R], tasks: Iterable[T]) -> Iterator[R]:

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from collabassess.exception import ParameterError
+
 __all__ = ["EXACT_QUANTILE_LIMIT", "HISTOGRAM_RELATIVE_WIDTH", "BestRows", "QuantileSketch"]
 
 #: Up to this many values the quartiles are exact (8 bytes a value are kept).
@@ -37,7 +39,7 @@ class BestRows:
 
     def __init__(self, size: int) -> None:
         if size < 1:
-            raise ValueError(f"keep at least one row, not {size}")
+            raise ParameterError(f"size={size}: keep at least one row", parameter="size")
         self.size = size
         self.values: NDArray[np.float64] = np.zeros(0)
         self.ids: NDArray[np.int64] = np.zeros(0, dtype=np.int64)

@@ -3,6 +3,8 @@
 import math
 import re
 
+from collabassess.exception import ParameterError
+
 __all__ = ["COLUMN_UNITS", "DURATION_UNITS", "SECONDS_PER_HOUR", "parse_duration", "with_unit"]
 
 #: APR is in products per second; reports also give products per hour.
@@ -36,15 +38,16 @@ def parse_duration(text: str) -> float:
 
     Raises
     ------
-    ValueError
-        Not a number with an optional ``s``, ``min`` or ``h`` suffix, or not finite and > 0.
+    ParameterError
+        (a ValueError) Not a number with an optional ``s``, ``min`` or ``h``
+        suffix, or not finite and > 0.
     """
     match = _DURATION.match(text)
     if match is None:
-        raise ValueError(
+        raise ParameterError(
             f"{text!r} is not a duration: give a number with s, min or h (8h, 90min, 3600s)"
         )
     seconds = float(match.group(1)) * DURATION_UNITS[match.group(2) or "s"]
     if not (math.isfinite(seconds) and seconds > 0):
-        raise ValueError(f"{text!r}: a duration must be finite and > 0")
+        raise ParameterError(f"{text!r}: a duration must be finite and > 0")
     return seconds

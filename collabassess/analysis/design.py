@@ -42,7 +42,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from collabassess.exception import AnalysisError
+# DesignError is re-exported: it belongs to the one family in collabassess.exception.
+from collabassess.exception import AnalysisError, DesignError
 from collabassess.levels import parse_level
 
 __all__ = [
@@ -95,14 +96,6 @@ def natural_order(distinct: Sequence[str]) -> tuple[str, ...]:
     if all(re.search(r"\d", v) for v in distinct):
         return tuple(sorted(distinct, key=natural_key))
     return tuple(distinct)
-
-
-class DesignError(AnalysisError):
-    """A factor value that cannot be coded, with the row (index into the data) and column."""
-
-    def __init__(self, row: int, column: str, code: str, message: str, hint: str) -> None:
-        super().__init__(message)
-        self.row, self.column, self.code, self.hint = row, column, code, hint
 
 
 @dataclass(frozen=True)

@@ -1,16 +1,27 @@
-"""The one place where errors become exit codes and messages."""
+"""The one place where errors and warnings become exit codes and messages.
+
+A library error that names its argument (``parameter``, the library's
+keyword) is shown with the flag the user typed instead: ``max_states`` in a
+message becomes ``--max-states``.  A warning, the library's or another
+package's, is one line ``warning: ...`` on stderr, without a source path.
+"""
 
 from __future__ import annotations
 
+import re
 import sys
+import warnings
 from collections.abc import Callable
+from typing import TextIO
 
 from collabassess.cli.terminal import diagnostic_line, paint
 from collabassess.exception import (
     CollabassessError,
     ExactUnavailable,
     InputError,
+    InternalError,
     SelectionError,
+    UsageProblem,
 )
 
 __all__ = [
@@ -18,8 +29,11 @@ __all__ = [
     "EXIT_INTERNAL",
     "EXIT_OK",
     "EXIT_UNUSABLE",
+    "FLAGS",
     "UsageProblem",
+    "flagged_message",
     "run_command",
+    "show_warning",
 ]
 
 EXIT_OK = 0
@@ -27,7 +41,7 @@ EXIT_FINDINGS = 1
 EXIT_UNUSABLE = 2
 EXIT_INTERNAL = 3
 
-#: The command line's flag for each library parameter named in a SelectionError.
+#: The command line's flag for each library keyword an error names as its ``parameter``.
 FLAGS = {
     "task_plan": "--task-plan",
     "variant": "--variant",
@@ -37,15 +51,62 @@ FLAGS = {
     "rank_by": "--rank-by",
     "strategy": "--strategy",
     "action": "--action",
+    "max_states": "--max-states",
+    "method": "--method",
+    "precision": "--precision",
+    "seed": "--seed",
+    "cv": "--cv",
+    "episodes": "--monte-carlo",
+    "jobs": "--jobs",
+    "top": "--top",
+    "time_budget": "--budget",
+    "monte_carlo": "--monte-carlo",
+    "distribution": "--distribution",
+    "semantics": "--semantics",
 }
 
 
-class UsageProblem(CollabassessError):
-    """Bad command-line input (a flag value), reported with the fix."""
+def _keyword(parameter: str) -> re.Pattern[str]:
+    """The keyword as a whole word followed by ``=`` or ``='...'``; alone only if it has a ``_``.
+
+    A bare ``max_states`` is code wherever it appears, but a bare ``episodes``
+    or ``seed`` is an ordinary word of the sentence ("1/sqrt(episodes)").
+    """
+    assignment = r"=(?:'([^']*)'|(?=\S))"
+    tail = f"(?:{assignment})?" if "_" in parameter else assignment
+    return re.compile(rf"(?<![\w-]){re.escape(parameter)}\b{tail}")
+
+
+def flagged_message(exc: BaseException) -> str:
+    """The error's message with its ``parameter`` keyword written as the user's flag.
+
+    ``max_states=2 must be at least 3`` reads ``--max-states 2 must be at least
+    3``; ``method='monte-carlo'`` reads ``--method monte-carlo``.  A keyword
+    without a flag (or an error without a parameter) leaves the message as it is.
+
+    Examples
+    --------
+    >>> from collabassess.exception import ChainError
+    >>> flagged_message(ChainError("max_states=2 must be at least 3", parameter="max_states"))
+    '--max-states 2 must be at least 3'
+    """
+    message = str(exc)
+    parameter = getattr(exc, "parameter", None)
+    flag = FLAGS.get(parameter) if parameter else None
+    if flag is None:
+        return message
+
+    def as_flag(match: re.Match[str]) -> str:
+        quoted = match.group(1)
+        if quoted is not None:
+            return f"{flag} {quoted}"
+        return f"{flag} " if match.group(0).endswith("=") else flag
+
+    return _keyword(str(parameter)).sub(as_flag, message)
 
 
 def _selection_message(exc: SelectionError) -> str:
-    flag = FLAGS.get(exc.parameter, exc.parameter)
+    flag = FLAGS.get(str(exc.parameter), str(exc.parameter))
     if exc.value is None:
         return f"{flag} {exc.reason}"
     return f"{flag} {exc.value!r} {exc.reason}"
@@ -64,12 +125,45 @@ def _error(message: str) -> None:
     print(paint(message, "red", sys.stderr), file=sys.stderr)
 
 
+def show_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: TextIO | None = None,
+    line: str | None = None,
+) -> None:
+    """Show a warning as one line ``warning: ...`` (a drop-in for ``warnings.showwarning``).
+
+    The source file and line of the code that warned mean nothing to a user
+    of the command line, so they are left out; so is the category, which the
+    message says in words.
+    """
+    stream = sys.stderr if file is None else file
+    text = " ".join(str(message).split())
+    print(paint(f"warning: {text}", "yellow", stream), file=stream)
+
+
+def _internal(what: str) -> int:
+    """Report a bug (never the user's input) and give its exit code."""
+    _error(f"collabassess: internal error {what}. Please report it with the input that caused it.")
+    return EXIT_INTERNAL
+
+
 def run_command(body: Callable[[], int]) -> int:
     """Run a command body; map library errors to messages on stderr and exit codes.
 
     Findings in a spec that is otherwise readable give 1 for ``validate``; every
-    other command cannot go on with an invalid spec, so those give 2.
+    other command cannot go on with an invalid spec, so those give 2.  Warnings
+    raised meanwhile are shown by :func:`show_warning`; the filters stay as
+    they were (``-W error`` still turns a warning into an error).
     """
+    with warnings.catch_warnings():
+        warnings.showwarning = show_warning
+        return _mapped(body)
+
+
+def _mapped(body: Callable[[], int]) -> int:
     try:
         return body()
     except InputError as exc:
@@ -82,8 +176,10 @@ def run_command(body: Callable[[], int]) -> int:
     except ExactUnavailable as exc:
         _error(f"collabassess: error: {_exact_message(exc)}")
         return EXIT_UNUSABLE
+    except InternalError as exc:
+        return _internal(f"({type(exc).__name__}): {exc}")
     except CollabassessError as exc:
-        _error(f"collabassess: error: {exc}")
+        _error(f"collabassess: error: {flagged_message(exc)}")
         return EXIT_UNUSABLE
     except KeyboardInterrupt:
         print("collabassess: interrupted", file=sys.stderr)
@@ -97,8 +193,4 @@ def run_command(body: Callable[[], int]) -> int:
             tb = tb.tb_next
         if tb is not None:
             where = f" at {tb.tb_frame.f_code.co_filename.rsplit('/', 1)[-1]}:{tb.tb_lineno}"
-        _error(
-            f"collabassess: internal error ({type(exc).__name__}{where}): {exc}. "
-            "Please report it with the input that caused it."
-        )
-        return EXIT_INTERNAL
+        return _internal(f"({type(exc).__name__}{where}): {exc}")

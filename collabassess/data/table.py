@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from collabassess.diagnostics import Diagnostic
-from collabassess.exception import DataError
+from collabassess.exception import DataError, ParameterTypeError
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -207,7 +207,7 @@ def source_of(frame: pd.DataFrame) -> CsvSource:
     """The CsvSource of a frame made by :func:`read_table`."""
     source = frame.attrs.get("source")
     if not isinstance(source, CsvSource):
-        raise TypeError("the frame was not read by read_table")
+        raise ParameterTypeError("the frame was not read by read_table", parameter="frame")
     return source
 
 

@@ -23,6 +23,7 @@ from collabassess.economics.cashflow import (
     annuity_factor,
     capital_recovery_factor,
 )
+from collabassess.exception import ParameterError
 from collabassess.taskspec.models import Strategy
 
 __all__ = [
@@ -63,7 +64,10 @@ def strategy_money(
     """
     levels = np.asarray(variants, dtype=float)
     if levels.ndim != 2 or levels.shape[1] != len(factors):
-        raise ValueError(f"variants must have shape (n, {len(factors)}), got {levels.shape}")
+        raise ParameterError(
+            f"variants must have shape (n, {len(factors)}), got {levels.shape}",
+            parameter="variants",
+        )
     rate = np.array([strategy_running_cost(strategies[f], seconds_per_period) for f in factors])
     invest = np.array([strategies[f].investment for f in factors], dtype=float)
     fixed_rate = sum(strategy_running_cost(strategies[s], seconds_per_period) for s in applied)

@@ -91,26 +91,41 @@ class EvaluationOptions:
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
-            raise ChainError(f"method={self.method!r} is not one of {', '.join(METHODS)}")
+            raise ChainError(
+                f"method={self.method!r} is not one of {', '.join(METHODS)}", parameter="method"
+            )
         if not (np.isfinite(self.precision) and 0 < self.precision < 1):
-            raise ChainError(f"precision={self.precision!r} must lie in (0, 1)")
+            raise ChainError(
+                f"precision={self.precision!r} must lie in (0, 1)", parameter="precision"
+            )
         if self.max_episodes < 2:
-            raise ChainError(f"max_episodes={self.max_episodes} must be at least 2")
+            raise ChainError(
+                f"max_episodes={self.max_episodes} must be at least 2", parameter="max_episodes"
+            )
         if self.time_budget is not None and not (
             np.isfinite(self.time_budget) and self.time_budget > 0
         ):
-            raise ChainError(f"time_budget={self.time_budget!r} must be finite and > 0 s")
+            raise ChainError(
+                f"time_budget={self.time_budget!r} must be finite and > 0 s",
+                parameter="time_budget",
+            )
         if self.semantics not in SEMANTICS:
-            raise ChainError(f"semantics={self.semantics!r} is not one of {', '.join(SEMANTICS)}")
+            raise ChainError(
+                f"semantics={self.semantics!r} is not one of {', '.join(SEMANTICS)}",
+                parameter="semantics",
+            )
         if self.cv is not None and not (np.isfinite(self.cv) and MIN_CV <= self.cv <= MAX_CV):
-            raise ChainError(f"cv={self.cv!r} must lie in [{MIN_CV:g}, {MAX_CV:g}]")
+            raise ChainError(f"cv={self.cv!r} must lie in [{MIN_CV:g}, {MAX_CV:g}]", parameter="cv")
         if self.seed < 0:
-            raise ChainError(f"seed={self.seed} must be >= 0")
+            raise ChainError(f"seed={self.seed} must be >= 0", parameter="seed")
         if self.max_states < 3:
-            raise ChainError(f"max_states={self.max_states} must be at least 3")
+            raise ChainError(
+                f"max_states={self.max_states} must be at least 3", parameter="max_states"
+            )
         if self.monte_carlo is not None and not 2 <= self.monte_carlo <= MAX_SIMULATED_EPISODES:
             raise ChainError(
-                f"monte_carlo={self.monte_carlo} episodes: give 2 to {MAX_SIMULATED_EPISODES:,}"
+                f"monte_carlo={self.monte_carlo} episodes: give 2 to {MAX_SIMULATED_EPISODES:,}",
+                parameter="monte_carlo",
             )
 
 

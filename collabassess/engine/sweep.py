@@ -35,7 +35,7 @@ from collabassess.engine.evaluate import (
     selected_plans,
 )
 from collabassess.engine.ranking import check_rank_by, rank_scores
-from collabassess.exception import LimitError
+from collabassess.exception import LimitError, ParameterError
 from collabassess.parallel import LocalRunner, Runner
 from collabassess.plan.variants import VariantSelection, select_variants
 from collabassess.results import BestVariant, PlanSummary
@@ -297,7 +297,8 @@ def sweep_spec(
         shows up on a variant.
     """
     if top < 1 or chunk < 1:
-        raise ValueError(f"top and chunk must be at least 1, got {top} and {chunk}")
+        wrong = "top" if top < 1 else "chunk"
+        raise ParameterError(f"top={top} and chunk={chunk} must be at least 1", parameter=wrong)
     options = options or EvaluationOptions()
     runner = runner or LocalRunner()
     check_rank_by(spec, rank_by)

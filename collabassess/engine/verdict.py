@@ -51,6 +51,7 @@ from collabassess.engine.evaluate import Evaluation, PlanEvaluation
 from collabassess.engine.inputs import ranged_inputs
 from collabassess.engine.materialise import ranking
 from collabassess.engine.sensitivity import Lever, levers
+from collabassess.exception import AnalysisError, SelectionError
 from collabassess.levels import strategies_on, variant_label
 from collabassess.results import ExperimentResult, MeasuredStudy
 from collabassess.taskspec.spec import Spec
@@ -199,7 +200,7 @@ def locate_variant(
 
     Raises
     ------
-    LookupError
+    SelectionError
         The evaluation does not hold that variant.
     """
     for plan in evaluation.plans:
@@ -209,7 +210,7 @@ def locate_variant(
         rows = np.flatnonzero((plan.variants == wanted).all(axis=1))
         if len(rows):
             return plan, int(rows[0])
-    raise LookupError(f"variant {variant_label(plan_id, variant)} is not in the evaluation")
+    raise SelectionError("variant", variant_label(plan_id, variant), "is not in the evaluation")
 
 
 def _money(plan: PlanEvaluation, row: int, column: str) -> float | None:
@@ -260,7 +261,7 @@ def _decide_evaluation(
 ) -> Verdict:
     ranked = ranking(evaluation)
     if not ranked:
-        raise ValueError("an evaluation without variants has no verdict")
+        raise AnalysisError("an evaluation without variants has no verdict")
     picked = [_contender(evaluation, r.rank, r.task_plan, r.variant) for r in ranked[:2]]
     if lever is None:
         plan, row = locate_variant(evaluation, ranked[0].task_plan, ranked[0].variant)
@@ -329,7 +330,7 @@ def _decide_measured(
 ) -> Verdict:
     experiments = study.experiments
     if not experiments:
-        raise ValueError("a study without experiments has no verdict")
+        raise AnalysisError("a study without experiments has no verdict")
     # Stable: ties keep the data's order, like the ranking of variants keeps spec order.
     order = sorted(range(len(experiments)), key=lambda i: -experiments[i].apr)
     chances = experiment_chances(study)
@@ -397,7 +398,7 @@ def decide(
 
     Raises
     ------
-    ValueError
+    AnalysisError
         Nothing was evaluated (no variant, no experiment).
 
     Examples

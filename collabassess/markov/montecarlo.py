@@ -146,7 +146,10 @@ def check_options(distribution: str, estimator: str = "crude") -> None:
 
 def _check_distribution(distribution: str) -> None:
     if distribution not in DISTRIBUTIONS:
-        raise ChainError(f"distribution={distribution!r} is not one of " + ", ".join(DISTRIBUTIONS))
+        raise ChainError(
+            f"distribution={distribution!r} is not one of " + ", ".join(DISTRIBUTIONS),
+            parameter="distribution",
+        )
 
 
 def _check_estimator(estimator: str) -> None:
@@ -585,11 +588,15 @@ def simulate_attempts(
         ``episodes`` < 2, an unknown distribution or estimator.
     """
     if episodes < 2:
-        raise ChainError(f"episodes={episodes} is too few: at least 2 are needed for an interval")
+        raise ChainError(
+            f"episodes={episodes} is too few: at least 2 are needed for an interval",
+            parameter="episodes",
+        )
     if episodes > MAX_SIMULATED_EPISODES:
         raise LimitError(
             f"episodes={episodes:,} is more than the {MAX_SIMULATED_EPISODES:,} attempts one "
-            "run simulates; give fewer (the interval narrows as 1/sqrt(episodes))"
+            "run simulates; give fewer (the interval narrows as 1/sqrt(episodes))",
+            parameter="episodes",
         )
     check_options(distribution, estimator)
     chunks = -(-episodes // CHUNK_EPISODES)

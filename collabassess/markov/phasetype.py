@@ -258,7 +258,8 @@ def fit_two_moments(mean: float, cv: float, *, max_phases: int | None = None) ->
     k = phases_needed(cv)
     if max_phases is not None and k > max_phases:
         raise StateSpaceTooLarge(
-            f"cv {cv:g} needs {k:,} phases (ceil(1 / cv^2)), more than max_phases={max_phases:,}"
+            f"cv {cv:g} needs {k:,} phases (ceil(1 / cv^2)), more than max_phases={max_phases:,}",
+            parameter="max_phases",
         )
     if cv > 1:
         return _hyperexponential(mean, cv)

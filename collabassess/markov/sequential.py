@@ -79,7 +79,9 @@ class _Run:
 
 def _check(precision: float, max_episodes: int, min_episodes: int, chunk: int) -> None:
     if not (math.isfinite(precision) and precision > 0):
-        raise ChainError(f"precision={precision!r} must be a finite number > 0")
+        raise ChainError(
+            f"precision={precision!r} must be a finite number > 0", parameter="precision"
+        )
     if chunk < 2:
         raise ChainError(f"chunk_episodes={chunk} must be at least 2")
     if min_episodes < 2:

@@ -8,7 +8,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from collabassess.diagnostics import KeyPath
-from collabassess.exception import StructureError
+from collabassess.exception import LimitError, StructureError
 from collabassess.plan.structure import (
     PlanStructure,
     insert_action,
@@ -371,7 +371,7 @@ def variant_rows_matrix(factor_count: int, rows: NDArray[np.int64]) -> NDArray[n
 def variant_matrix(factor_count: int) -> NDArray[np.bool_]:
     """All 2^k on/off rows, first factor slowest and "on" first (thesis label order)."""
     if factor_count > 24:
-        raise ValueError(f"{factor_count} factors give 2^{factor_count} variants; at most 24")
+        raise LimitError(f"{factor_count} factors give 2^{factor_count} variants; at most 24")
     if factor_count == 0:
         return np.ones((1, 0), dtype=bool)
     return variant_rows_matrix(factor_count, np.arange(1 << factor_count, dtype=np.int64))
@@ -421,7 +421,7 @@ def select_variants(factors: tuple[str, ...], levels: dict[str, bool] | None) ->
     Names that are not factors of the plan are ignored (another plan may have them).
     """
     if len(factors) > MAX_FACTORS:
-        raise ValueError(f"{len(factors)} factors; at most {MAX_FACTORS}")
+        raise LimitError(f"{len(factors)} factors; at most {MAX_FACTORS}")
     fixed = tuple(
         (factors.index(name), bool(level))
         for name, level in (levels or {}).items()

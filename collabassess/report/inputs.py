@@ -8,6 +8,7 @@ import json
 from typing import Any
 
 from collabassess.engine.inputs import InputUncertainty, VariantSpread
+from collabassess.exception import InternalError
 from collabassess.report.jsonout import json_text
 
 __all__ = [
@@ -122,13 +123,13 @@ def _with_columns(text: str, u: InputUncertainty) -> str:
     """The evaluation's CSV with the input columns appended, row by row in variant order."""
     rows = list(csv.reader(io.StringIO(text)))
     if len(rows) - 1 != len(u.variants):
-        raise ValueError("the CSV rows and the input draws' variants differ")
+        raise InternalError("the CSV rows and the input draws' variants differ")
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow([*rows[0], *INPUT_CSV_COLUMNS])
     for row, spread in zip(rows[1:], u.variants, strict=True):
         if row[0] != spread.plan_id:
-            raise ValueError(f"CSV row of {row[0]!r} met the draws of {spread.plan_id!r}")
+            raise InternalError(f"CSV row of {row[0]!r} met the draws of {spread.plan_id!r}")
         writer.writerow([*row, *_csv_cells(spread)])
     return out.getvalue()
 

@@ -19,6 +19,7 @@ from collections.abc import Iterable
 from typing import Any
 
 from collabassess.diagnostics import Diagnostic
+from collabassess.exception import ParameterError
 
 __all__ = [
     "ENVELOPE_KEYS",
@@ -87,7 +88,9 @@ def stamped(kind: str, body: dict[str, Any], warnings: Iterable[Diagnostic] = ()
     """
     clash = ENVELOPE_KEYS & set(body)
     if clash:
-        raise ValueError(f"a document's own keys cannot be {sorted(clash)}: the envelope's")
+        raise ParameterError(
+            f"a document's own keys cannot be {sorted(clash)}: the envelope's", parameter="body"
+        )
     envelope: dict[str, Any] = {
         "format": f"collabassess/{kind}",
         "format_version": FORMAT_VERSION,
