@@ -424,7 +424,9 @@ def check_folder(folder: Path | str, *, force: bool) -> Path:
             f"cannot write into {folder}: it is {_kind(info.st_mode)}, not a folder"
         )
     try:
-        busy = any(os.scandir(folder))
+        # Closed at once: an iterator left open is a ResourceWarning at exit.
+        with os.scandir(folder) as entries:
+            busy = any(entries)
     except OSError as exc:
         raise _refused(folder, exc) from None
     if busy and not force:
