@@ -26,6 +26,7 @@ from collabassess.exception import (
     ParameterError,
     ParameterTypeError,
 )
+from tests.conftest import SPECS
 
 PACKAGE = Path(collabassess.__file__).parent
 BUILTIN_ERRORS = {
@@ -201,3 +202,43 @@ def test_a_collabassess_warning_is_a_user_warning_that_filters_can_silence() -> 
         warnings.simplefilter("ignore", CollabassessWarning)
         warnings.warn("quiet", NumericalWarning, stacklevel=1)
     assert caught == []
+
+
+def test_each_former_plain_raise_is_now_its_family_class() -> None:
+    import pandas as pd
+
+    from collabassess.data.table import source_of
+    from collabassess.exception import LimitError, SelectionError
+    from collabassess.plan.variants import MAX_FACTORS, select_variants, variant_matrix
+    from collabassess.report.jsonout import stamped
+    from collabassess.streaming import BestRows
+    from collabassess.units import parse_duration
+
+    with pytest.raises(LimitError, match="at most 24"):
+        variant_matrix(25)
+    with pytest.raises(LimitError, match=f"at most {MAX_FACTORS}"):
+        select_variants(tuple(f"S{i}" for i in range(MAX_FACTORS + 1)), None)
+    with pytest.raises(ParameterError, match="envelope") as envelope:
+        stamped("ttest", {"format": "mine"})
+    assert envelope.value.parameter == "body"
+    with pytest.raises(ParameterError) as rows:
+        BestRows(0)
+    assert rows.value.parameter == "size"
+    with pytest.raises(ParameterTypeError, match="read_table"):
+        source_of(pd.DataFrame())
+    with pytest.raises(ParameterError, match="finite and > 0"):
+        parse_duration("0s")
+    assert issubclass(SelectionError, ParameterError)
+
+
+def test_a_variant_the_evaluation_lacks_is_a_selection_error() -> None:
+    from collabassess.engine.check import load_spec
+    from collabassess.engine.evaluate import evaluate_spec
+    from collabassess.engine.verdict import locate_variant
+    from collabassess.exception import SelectionError
+
+    evaluation = evaluate_spec(load_spec(SPECS / "pih.yaml"))
+    plan = evaluation.plans[0]
+    with pytest.raises(SelectionError, match="is not in the evaluation") as caught:
+        locate_variant(evaluation, plan.plan_id + "-missing", {})
+    assert caught.value.parameter == "variant"
