@@ -41,9 +41,9 @@ RAISE_ALLOWED = {
     ("__init__.py", "AttributeError"): "a module __getattr__ must raise AttributeError",
     ("markov/concurrent.py", "IndexError"): "Sequence.__getitem__: iteration stops on IndexError",
     ("fileio.py", "KeyboardInterrupt"): "a signal handler ends the write as Ctrl-C does",
-    # Pydantic turns a ValueError in a validator into a located finding of the spec;
-    # one of our errors would escape pydantic as itself instead.
-    ("taskspec/models.py", "ValueError"): "pydantic validators must raise ValueError",
+    # Pydantic catches a validator's ValueError and makes it a located finding of the
+    # spec: a family class would be caught the same and never reach a caller as itself.
+    ("taskspec/models.py", "ValueError"): "pydantic validators raise ValueError",
     ("economics/cashflow.py", "ValueError"): FROZEN,
     ("kinematics/fcam.py", "ValueError"): FROZEN,
 }
@@ -242,3 +242,16 @@ def test_a_variant_the_evaluation_lacks_is_a_selection_error() -> None:
     with pytest.raises(SelectionError, match="is not in the evaluation") as caught:
         locate_variant(evaluation, plan.plan_id + "-missing", {})
     assert caught.value.parameter == "variant"
+
+
+def test_a_validator_value_error_becomes_a_located_spec_finding() -> None:
+    # Why models.py keeps its plain ValueError: pydantic reports it as a finding.
+    from collabassess.engine.check import load_spec_text
+    from collabassess.exception import SpecInvalid
+
+    text = (SPECS / "pih.yaml").read_text()
+    first_time = next(line for line in text.splitlines() if "time:" in line)
+    broken = text.replace(first_time, first_time.split("time:")[0] + "time: 1.0e-300}", 1)
+    with pytest.raises(SpecInvalid) as caught:
+        load_spec_text(broken, "pih.yaml")
+    assert any("below" in d.message and d.line for d in caught.value.diagnostics)

@@ -118,6 +118,9 @@ class InputRange(_Strict):
     @model_validator(mode="after")
     def _ordered(self) -> InputRange:
         if not self.low <= self.value <= self.high:
+            # A plain ValueError on purpose (so in _resolvable_time): pydantic's validator
+            # protocol catches it and makes it a located finding of the spec, so a family
+            # class would never reach a caller as itself.
             raise ValueError(
                 f"a range needs low <= value <= high, got low {self.low:g}, value "
                 f"{self.value:g}, high {self.high:g}: put the nominal value between "
@@ -283,6 +286,7 @@ class Action(_Ranged):
     @classmethod
     def _resolvable_time(cls, value: float) -> float:
         if 0 < value < MIN_TIME:
+            # A plain ValueError: pydantic's validator protocol (see _ordered).
             raise ValueError(
                 f"a time of {value:g} s is below {MIN_TIME:g} s; the chain's rates "
                 "(1/t) would overflow: use 0 for an instantaneous action, or "
