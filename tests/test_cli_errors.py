@@ -62,6 +62,24 @@ def _too_many_states() -> object:
     )
 
 
+def _goal(**given: float) -> Callable[[], object]:
+    from collabassess.engine.trials import TrialGoal
+
+    return lambda: TrialGoal(**given)
+
+
+def _compare() -> object:
+    from collabassess.analysis.compare import compare_groups
+
+    return compare_groups([{"g": "a"}], [1.0], "g", "y", cost_ratio=0.0)
+
+
+def _anova_ss_type() -> object:
+    from collabassess.analysis.linear_anova import least_squares_anova
+
+    return least_squares_anova(np.zeros(4), None, ss_type=4)  # type: ignore[arg-type]
+
+
 CASES = [
     (_options(max_states=2), "max_states", "--max-states 2 must be at least 3"),
     (_options(method="fast"), "method", "--method fast is not one of"),
@@ -74,6 +92,10 @@ CASES = [
     (_simulate_once, "episodes", "--monte-carlo 1 is too few"),
     (_runner, "jobs", "--jobs 0 must be at least 1"),
     (_too_many_states, "max_states", "raise --max-states, use fewer phases"),
+    (_goal(margin=1.5), "margin", "--margin 1.5 must lie in [0, 1)"),
+    (_goal(ci_level=1.0), "ci_level", "--ci-level 1.0 must lie in (0, 1)"),
+    (_compare, "cost_ratio", "--cost-ratio 0.0 must be > 0"),
+    (_anova_ss_type, "ss_type", "--ss-type 4 must be 1, 2 or 3"),
 ]
 
 

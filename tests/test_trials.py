@@ -230,9 +230,9 @@ def test_run_sheet_is_a_permutation(names: list[str], extra: int, seed: int) -> 
 @pytest.mark.parametrize(
     ("goal", "kwargs", "message"),
     [
-        (TrialGoal(), {"assurance": 1.0}, "--assurance must lie in"),
+        (TrialGoal(), {"assurance": 1.0}, "assurance=1.0 must lie in"),
         (TrialGoal(), {"simulations": 5}, "at least 20 simulations"),
-        (TrialGoal(), {"max_extra": 0}, "--max-extra must be at least 1"),
+        (TrialGoal(), {"max_extra": 0}, "max_extra=0 must be at least 1"),
     ],
 )
 def test_bad_planning_options_are_refused(
@@ -244,7 +244,7 @@ def test_bad_planning_options_are_refused(
         plan_trials(evidence, goal, **kwargs)  # type: ignore[arg-type]
     with pytest.raises(AnalysisError, match="fewer than 2"):
         plan_trials(evidence[:1], goal)
-    with pytest.raises(AnalysisError, match="--margin must lie"):
+    with pytest.raises(AnalysisError, match=r"margin=1\.5 must lie"):
         TrialGoal(margin=1.5)
 
 

@@ -64,7 +64,7 @@ def compare_groups(
     verdicts = {}
     if cost_ratio is not None:
         if cost_ratio <= 0:
-            raise AnalysisError(f"--cost-ratio must be > 0, got {cost_ratio}")
+            raise AnalysisError(f"cost_ratio={cost_ratio} must be > 0", parameter="cost_ratio")
         for g in summaries:
             if g.group == ref:
                 continue

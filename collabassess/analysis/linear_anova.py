@@ -475,7 +475,7 @@ def least_squares_anova(
         first level in natural order) on the same error.
     """
     if ss_type not in (1, 2, 3):
-        raise AnalysisError(f"--ss-type must be 1, 2 or 3, got {ss_type}")
+        raise AnalysisError(f"ss_type={ss_type} must be 1, 2 or 3", parameter="ss_type")
     if not 0 < alpha < 1:
         raise AnalysisError(f"alpha must lie in (0, 1), got {alpha}")
     if posthoc not in (None, "tukey", "dunnett"):

@@ -63,6 +63,12 @@ FLAGS = {
     "monte_carlo": "--monte-carlo",
     "distribution": "--distribution",
     "semantics": "--semantics",
+    "ci_level": "--ci-level",
+    "margin": "--margin",
+    "assurance": "--assurance",
+    "max_extra": "--max-extra",
+    "cost_ratio": "--cost-ratio",
+    "ss_type": "--ss-type",
 }
 
 

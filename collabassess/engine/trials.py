@@ -112,9 +112,11 @@ class TrialGoal:
         if not 0 < self.level < 1:
             raise AnalysisError(f"the goal's level must lie in (0, 1), got {self.level}")
         if not 0 < self.ci_level < 1:
-            raise AnalysisError(f"the interval level must lie in (0, 1), got {self.ci_level}")
+            raise AnalysisError(
+                f"ci_level={self.ci_level} must lie in (0, 1)", parameter="ci_level"
+            )
         if not 0 <= self.margin < 1:
-            raise AnalysisError(f"--margin must lie in [0, 1), got {self.margin}")
+            raise AnalysisError(f"margin={self.margin} must lie in [0, 1)", parameter="margin")
 
 
 @dataclass(frozen=True)
@@ -311,13 +313,13 @@ def _check_inputs(
     if empty:
         raise AnalysisError(f"experiments without episodes cannot be extended: {', '.join(empty)}")
     if not 0 < assurance < 1:
-        raise AnalysisError(f"--assurance must lie in (0, 1), got {assurance}")
+        raise AnalysisError(f"assurance={assurance} must lie in (0, 1)", parameter="assurance")
     if simulations < 20 or draws < 100:
         raise AnalysisError(
             f"at least 20 simulations of 100 draws make an assurance, got {simulations} of {draws}"
         )
     if max_extra < 1:
-        raise AnalysisError(f"--max-extra must be at least 1, got {max_extra}")
+        raise AnalysisError(f"max_extra={max_extra} must be at least 1", parameter="max_extra")
 
 
 def _contenders(
