@@ -222,7 +222,35 @@ class AnalysisError(ParameterError):
 
 
 class DesignError(AnalysisError):
-    """A factor value that cannot be coded, with the row (index into the data) and column."""
+    """A factor value that cannot be coded, with the row (index into the data) and column.
+
+    Parameters
+    ----------
+    row : int
+        The row's index into the data (0-based).
+    column : str
+        The factor's column.
+    code : str
+        A short name of the finding, such as ``"one-level"``.
+    message : str
+        What is wrong.
+    hint : str
+        How to fix it.
+
+    Attributes
+    ----------
+    row, column, code, hint
+        As given.
+
+    Examples
+    --------
+    >>> from collabassess.analysis.design import code_design
+    >>> try:
+    ...     code_design({"A": ["1", "1"]}, ["A"])
+    ... except DesignError as error:
+    ...     print(error.row, error.column, error.code)
+    0 A one-level
+    """
 
     def __init__(self, row: int, column: str, code: str, message: str, hint: str) -> None:
         super().__init__(message)

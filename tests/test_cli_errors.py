@@ -81,14 +81,18 @@ def _anova_ss_type() -> object:
 
 
 CASES = [
-    (_options(max_states=2), "max_states", "--max-states 2 must be at least 3"),
-    (_options(method="fast"), "method", "--method fast is not one of"),
-    (_options(precision=2.0), "precision", "--precision 2.0 must lie in (0, 1)"),
-    (_options(seed=-1), "seed", "--seed -1 must be >= 0"),
-    (_options(cv=1e300), "cv", "--cv 1e+300 must lie in"),
-    (_options(time_budget=0.0), "time_budget", "--budget 0.0 must be finite and > 0 s"),
-    (_options(monte_carlo=1), "monte_carlo", "--monte-carlo 1 episodes: give 2 to"),
-    (_options(semantics="x"), "semantics", "--semantics x is not one of"),
+    (_options(max_states=2), "max_states", "--max-states 2: must be at least 3"),
+    (_options(method="fast"), "method", "--method fast: is not one of"),
+    (_options(precision=2.0), "precision", "--precision 2.0: must lie in (0, 1)"),
+    (_options(seed=-1), "seed", "--seed -1: must be >= 0"),
+    (_options(cv=1e300), "cv", "--cv 1e+300: must lie in"),
+    (
+        _options(time_budget=0.0),
+        "time_budget",
+        "--budget 0.0: must be a finite number of seconds > 0",
+    ),
+    (_options(monte_carlo=1), "monte_carlo", "--monte-carlo 1: takes 2 to"),
+    (_options(semantics="x"), "semantics", "--semantics x: is not one of"),
     (_simulate_once, "episodes", "--monte-carlo 1 is too few"),
     (_runner, "jobs", "--jobs 0 must be at least 1"),
     (_too_many_states, "max_states", "raise --max-states, use fewer phases"),
