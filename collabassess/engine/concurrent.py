@@ -95,7 +95,7 @@ class EvaluationOptions:
             value = getattr(self, parameter)
             problem = option_problem(parameter, value)
             if problem is not None:
-                raise ChainError(f"{parameter}={value!r}: {problem}")
+                raise ChainError(f"{parameter}={value!r}: {problem}", parameter=parameter)
 
 
 @dataclass(frozen=True)
