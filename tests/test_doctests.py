@@ -8,8 +8,9 @@ module's globals, no option flags), with the output made stable:
 - numpy's print options are fixed to numpy's defaults for the run (another test may have
   changed them), so an example that prints an array prints it the same way everywhere;
 - the examples run from the repository root, since they name bundled specs by their path;
-- the optional packages (``OPTIONAL``) are made unimportable for the run, so every example
-  shows what a core install prints.
+- the optional packages (``OPTIONAL``) not yet imported are made unimportable for the run,
+  so every example shows what a core install prints (one an earlier test imported stays:
+  pandas, for one, keeps using pyarrow once it has seen it).
 
 No module is skipped: every optional package is imported inside the function that needs it
 and no example calls such a function.  An example that must, one day, goes into
@@ -65,7 +66,10 @@ def _stable_run(allowed: set[str]) -> Iterator[None]:
     cwd, saved = os.getcwd(), {name: sys.modules.get(name) for name in OPTIONAL}
     try:
         os.chdir(ROOT)
-        for name in set(OPTIONAL) - allowed:
+        # A package another test already imported stays: third parties hold on to it
+        # (pandas picks pyarrow-backed strings at import and imports pyarrow lazily later),
+        # so hiding it would break them, not the example.
+        for name in set(OPTIONAL) - allowed - {n for n, m in saved.items() if m is not None}:
             sys.modules[name] = None  # type: ignore[assignment]  # `import name` fails
         with np.printoptions(**PRINT_OPTIONS):  # type: ignore[arg-type]
             yield

@@ -49,6 +49,10 @@ RAISE_ALLOWED = {
 }
 #: Exception classes defined outside exception.py that stay, with the reason.
 CLASS_ALLOWED = {
+    ("taskspec/yamlsource.py", "_NotPlain"): (
+        "private control flow of the YAML fast path: raised and caught inside the module, "
+        "where the text goes to the position-tracking builder instead"
+    ),
     ("taskspec/yamlsource.py", "_Unusable"): (
         "private control flow of the YAML reader: raised and caught inside the module, "
         "where it becomes a SpecUnusable"
