@@ -41,6 +41,7 @@ __all__ = [
     "InputError",
     "LimitError",
     "OutputError",
+    "ParameterError",
     "SchedulerError",
     "SelectionError",
     "SpecInvalid",
@@ -153,3 +154,11 @@ class LimitError(CollabassessError, ValueError):
 
 class SchedulerError(CollabassessError):
     """A Dask scheduler that cannot be reached (or the package to reach it is missing)."""
+
+
+class ParameterError(CollabassessError, ValueError):
+    """An argument outside what a library function accepts.
+
+    For example an interest rate at or below -1, or a button the current phase
+    ignores; the message names the argument and its value.
+    """

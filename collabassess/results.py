@@ -22,10 +22,15 @@ __all__ = [
     "AnovaTerm",
     "BestVariant",
     "Comparison",
+    "DesignCell",
     "Dominance",
     "EpisodeSubPlanTime",
+    "ErrorRow",
     "ExperimentResult",
+    "FactorCoding",
     "GroupSummary",
+    "LenthEffect",
+    "LenthSummary",
     "MeasuredStudy",
     "MeasuredSubPlan",
     "MoneyFigures",
@@ -33,10 +38,13 @@ __all__ = [
     "OeeSplit",
     "PartsInHorizon",
     "PlanSummary",
+    "PosthocComparison",
     "RankedVariant",
     "StrategyWhatIf",
     "SubPlanResult",
+    "SumOfSquares",
     "TTestResult",
+    "TestedRow",
     "TimeShares",
     "VariantDecision",
     "VariantResult",
@@ -222,6 +230,101 @@ class AnovaTerm:
 
 
 @dataclass(frozen=True)
+class SumOfSquares:
+    """Degrees of freedom and sum of squares of one ANOVA row (the total, the pure error)."""
+
+    df: int
+    sum_sq: float
+
+
+@dataclass(frozen=True)
+class ErrorRow:
+    """The error row of an ANOVA table: MS_E = SS_E / df_E (None when df_E = 0)."""
+
+    df: int
+    sum_sq: float
+    mean_sq: float | None
+
+
+@dataclass(frozen=True)
+class TestedRow:
+    """A row tested by F but not a model term: blocks, curvature, lack of fit."""
+
+    df: int
+    sum_sq: float
+    F: float | None
+    p: float | None
+
+
+@dataclass(frozen=True)
+class LenthEffect:
+    """One effect under Lenth's method: its size, t = |effect| / PSE and 2 P(T_d > t)."""
+
+    effect: float
+    t: float | None
+    p: float | None
+
+
+@dataclass(frozen=True)
+class LenthSummary:
+    """Lenth's pseudo standard error, margins of error and per-effect verdicts."""
+
+    pse: float
+    margin_of_error: float
+    simultaneous_margin_of_error: float
+    df: float
+    effects: dict[str, LenthEffect]
+    method: str
+
+
+@dataclass(frozen=True)
+class FactorCoding:
+    """How one factor was read: its levels, low and high, midpoint and half-range.
+
+    ``low`` and ``high`` are None unless the factor has two levels, ``midpoint``
+    and ``half_range`` None unless its levels are numbers.
+    """
+
+    levels: list[str]
+    read_as: str
+    kind: str
+    low: str | None
+    high: str | None
+    midpoint: float | None
+    half_range: float | None
+
+
+@dataclass(frozen=True)
+class PosthocComparison:
+    """One post-hoc comparison of level b with level a of a factor (Tukey or Dunnett)."""
+
+    test: str
+    factor: str
+    within: dict[str, str]
+    a: str
+    b: str
+    mean_a: float
+    mean_b: float
+    mean_difference: float
+    se: float
+    p_adjusted: float
+    ci: list[float]
+    differs: bool
+    ms_error: float
+    df_error: int
+
+
+@dataclass(frozen=True)
+class DesignCell:
+    """One combination of factor values: its runs, observed mean and fitted mean."""
+
+    levels: dict[str, str]
+    n: int
+    mean: float
+    fitted: float
+
+
+@dataclass(frozen=True)
 class AnovaResult:
     """ANOVA table of one factorial design (one group of ``by``).
 
@@ -235,31 +338,31 @@ class AnovaResult:
     replicates: int
     runs: int
     terms: list[AnovaTerm]
-    error: dict[str, float | None]
-    total: dict[str, float]
+    error: ErrorRow
+    total: SumOfSquares
     alpha: float
     f_critical: float | None
     pooled: list[str]
     error_source: str
-    lenth: dict[str, Any] | None = None
+    lenth: LenthSummary | None = None
     notes: list[str] = field(default_factory=list)
     rounded_to: int | None = None
     method: str = "contrasts"
     ss_type: int | None = None
-    block: dict[str, Any] | None = None
+    block: TestedRow | None = None
     confounded: list[str] = field(default_factory=list)
     defining_relation: list[str] = field(default_factory=list)
     aliases: list[list[str]] = field(default_factory=list)
-    curvature: dict[str, Any] | None = None
-    lack_of_fit: dict[str, Any] | None = None
-    pure_error: dict[str, Any] | None = None
+    curvature: TestedRow | None = None
+    lack_of_fit: TestedRow | None = None
+    pure_error: SumOfSquares | None = None
     coefficients: dict[str, float] = field(default_factory=dict)
     natural_coefficients: dict[str, float] | None = None
-    coding: dict[str, dict[str, Any]] = field(default_factory=dict)
+    coding: dict[str, FactorCoding] = field(default_factory=dict)
     level_means: dict[str, dict[str, float]] = field(default_factory=dict)
-    posthoc: list[dict[str, Any]] = field(default_factory=list)
+    posthoc: list[PosthocComparison] = field(default_factory=list)
     #: Per combination of factor values: runs, observed mean, the model's fitted mean.
-    cells: list[dict[str, Any]] = field(default_factory=list)
+    cells: list[DesignCell] = field(default_factory=list)
     centre_points: int = 0
     averaged_by: str | None = None
     #: Per run (for the residual plots): the model's fitted value and the residual.

@@ -178,7 +178,7 @@ def anova(
     [('A', 10.5), ('B', -7.5)]
     >>> runs = {"m": [1, 2, 3] * 2, "y": [4.0, 6.0, 9.0, 5.0, 6.0, 10.0]}
     >>> one_way = anova(runs, ["m"], "y")
-    >>> one_way.terms[0].df, one_way.coding["m"]["kind"]
+    >>> one_way.terms[0].df, one_way.coding["m"].kind
     (2, 'categorical')
     """
     columns = {name: list(np.asarray(data[name]).tolist()) for name in (*factors, response)}

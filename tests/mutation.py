@@ -22,6 +22,8 @@ a mutant in code that no quick test reaches counts as a survivor.
 from __future__ import annotations
 
 import argparse
+import ast
+import hashlib
 import json
 import re
 import subprocess
@@ -58,6 +60,55 @@ class Mutant:
 def _modules() -> list[str]:
     config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["mutmut"]
     return list(config["only_mutate"])
+
+
+def code_hash(path: Path) -> str:
+    """A hash of a module's code: its AST with every docstring removed.
+
+    Docstrings, comments and layout do not change it (the mutants are made
+    from the code), so a docstring-only edit leaves the report current.
+    """
+    tree = ast.parse(path.read_text())
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if (
+            isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef)
+            and body
+            and isinstance(body[0], ast.Expr)
+            and isinstance(body[0].value, ast.Constant)
+            and isinstance(body[0].value.value, str)
+        ):
+            node.body = body[1:] or [ast.Pass()]
+    return hashlib.sha256(ast.dump(tree).encode()).hexdigest()[:16]
+
+
+HASH_HEADING = "## Code hashes of the mutated modules"
+_HASH_LINE = re.compile(r"^- `(?P<module>[^`]+)`: `(?P<hash>[0-9a-f]{16})`$")
+
+
+def reported_hashes(text: str) -> dict[str, str]:
+    """The module -> code hash list of a report (empty if it has none)."""
+    if HASH_HEADING not in text:
+        return {}
+    section = text.split(HASH_HEADING, 1)[1].split("\n## ", 1)[0]
+    found = (_HASH_LINE.match(line.strip()) for line in section.splitlines())
+    return {m["module"]: m["hash"] for m in found if m}
+
+
+def _hash_lines(modules: list[str]) -> list[str]:
+    return [
+        HASH_HEADING,
+        "",
+        "The run judged the code with these hashes (`tests.mutation.code_hash`: the AST",
+        "without docstrings); a test fails when a module's code has changed since.",
+        "",
+        *[
+            f"- `{module}`: `{code_hash(ROOT / module)}`"
+            for module in modules
+            if (ROOT / module).exists()
+        ],
+        "",
+    ]
 
 
 def _function_of(name: str) -> str:
@@ -181,6 +232,7 @@ def render(mutants: list[Mutant]) -> str:
             f"**The run was not finished: {total['unchecked']} mutants were not checked.**",
             "",
         ]
+    lines += _hash_lines(list(by_module))
     for module, group in by_module.items():
         survivors = [m for m in group if m.status in MISSED]
         if not survivors:

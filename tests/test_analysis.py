@@ -373,8 +373,8 @@ def test_table_4_5_t1_is_reproduced_from_rounded_aprs() -> None:
     )
     ss = {t.term: t.sum_sq for t in result.terms}
     assert ss["SA"] == pytest.approx(1.125e-6) and ss["SC"] == pytest.approx(2.10125e-4)
-    assert result.error["sum_sq"] == pytest.approx(1.25e-7)
-    assert result.pooled == ["SA:SB:SC"] and result.error["df"] == 1
+    assert result.error.sum_sq == pytest.approx(1.25e-7)
+    assert result.pooled == ["SA:SB:SC"] and result.error.df == 1
     assert result.f_critical == pytest.approx(161.4, abs=0.05)
     assert [t.significant for t in result.terms] == [False, False, True, False, False, False]
 
@@ -400,8 +400,8 @@ def test_montgomery_2x2_replicated_example() -> None:
     assert terms["A"].sum_sq == pytest.approx(208.333, abs=1e-3)
     assert terms["B"].sum_sq == pytest.approx(75.0)
     assert terms["A:B"].sum_sq == pytest.approx(8.333, abs=1e-3)
-    assert result.error["sum_sq"] == pytest.approx(31.333, abs=1e-3)
-    assert result.total["sum_sq"] == pytest.approx(323.0)
+    assert result.error.sum_sq == pytest.approx(31.333, abs=1e-3)
+    assert result.total.sum_sq == pytest.approx(323.0)
     assert pytest.approx(53.19, abs=0.01) == terms["A"].F
     assert pytest.approx(19.15, abs=0.01) == terms["B"].F
     assert pytest.approx(2.13, abs=0.01) == terms["A:B"].F
@@ -465,15 +465,15 @@ def test_against_statsmodels_ols() -> None:
         assert term.sum_sq == pytest.approx(table.loc[key, "sum_sq"], rel=1e-9)
         assert pytest.approx(table.loc[key, "F"], rel=1e-9) == term.F
         assert term.p == pytest.approx(table.loc[key, "PR(>F)"], rel=1e-7)
-    assert ours.error["sum_sq"] == pytest.approx(table.loc["Residual", "sum_sq"], rel=1e-9)
+    assert ours.error.sum_sq == pytest.approx(table.loc["Residual", "sum_sq"], rel=1e-9)
     # A reduced model pools the left-out terms into the residual, as statsmodels does.
     pooled = factorial_anova(y, levels, ["A", "B", "C"], terms=[("A",), ("B",), ("A", "C")])
     fit2 = smf.ols(
         "y ~ C(XA, Sum) + C(XB, Sum) + C(XC, Sum) + C(XA, Sum):C(XC, Sum)", data=frame
     ).fit()
-    assert pooled.error["df"] == 24 - 1 - 3
+    assert pooled.error.df == 24 - 1 - 3
     # Orthogonal design: pooling C into the error adds exactly its sum of squares.
-    assert pooled.error["sum_sq"] == pytest.approx(
+    assert pooled.error.sum_sq == pytest.approx(
         fit2.ssr + anova_lm(fit2, typ=2).loc["C(XC, Sum)", "sum_sq"], rel=1e-9
     )
 
@@ -488,8 +488,8 @@ def test_lenth_pse_by_hand() -> None:
             effects.append(abs((y * np.prod(x[:, combo], axis=1)).sum()) / 4)
     s0 = 1.5 * np.median(effects)
     pse = 1.5 * np.median([e for e in effects if e < 2.5 * s0])
-    assert result.lenth["pse"] == pytest.approx(pse)
-    assert result.lenth["margin_of_error"] == pytest.approx(stats.t.ppf(0.975, 7 / 3) * pse)
+    assert result.lenth.pse == pytest.approx(pse)
+    assert result.lenth.margin_of_error == pytest.approx(stats.t.ppf(0.975, 7 / 3) * pse)
 
 
 def test_refusals_and_zero_error() -> None:
@@ -755,7 +755,7 @@ def test_thesis_t2_f0_column_divides_by_the_t1_error() -> None:
     result = factorial_anova(y, LEVELS_2_3, ["SA", "SB", "SC"])
     ss = {t.term: t.sum_sq for t in result.terms}
     assert ss["SA"] == pytest.approx(4.05e-5) and ss["SB:SC"] == pytest.approx(1.8e-5)
-    assert result.error["sum_sq"] == pytest.approx(4.5e-6)
+    assert result.error.sum_sq == pytest.approx(4.5e-6)
     assert sorted([ss["SB"], ss["SA:SC"]]) == pytest.approx([5e-7, 2e-6])
     # Against T2's own error SA's F0 is 9, and no term reaches F(0.05; 1, 1) = 161.4.
     assert pytest.approx(9.0) == result.terms[0].F
@@ -887,10 +887,10 @@ def test_every_table_field_of_a_replicated_2x2_by_hand() -> None:
     assert [t.term for t in result.terms] == ["A", "B", "A:B"]
     assert [t.df for t in result.terms] == [1, 1, 1]
     assert [t.mean_sq for t in result.terms] == [t.sum_sq for t in result.terms]
-    assert result.error["df"] == 8
-    assert result.error["sum_sq"] == pytest.approx(94 / 3, rel=1e-12)
-    assert result.error["mean_sq"] == pytest.approx(94 / 24, rel=1e-12)
-    assert result.total == {"df": 11, "sum_sq": pytest.approx(323.0, rel=1e-14)}
+    assert result.error.df == 8
+    assert result.error.sum_sq == pytest.approx(94 / 3, rel=1e-12)
+    assert result.error.mean_sq == pytest.approx(94 / 24, rel=1e-12)
+    assert result.total.df == 11 and result.total.sum_sq == pytest.approx(323.0, rel=1e-14)
     assert result.f_critical == pytest.approx(stats.f.ppf(0.95, 1, 8), rel=1e-12)
     assert (result.pooled, result.error_source, result.lenth, result.notes) == (
         [],
@@ -920,7 +920,7 @@ def test_pooling_a_term_moves_it_into_the_error() -> None:
     result = factorial_anova(y, levels, ["A", "B"], terms=[("A",), ("B",)])
     assert result.pooled == ["A:B"]
     assert result.error_source == "residual + pooled terms"
-    assert result.error["df"] == 9 and result.error["sum_sq"] == pytest.approx(119 / 3)
+    assert result.error.df == 9 and result.error.sum_sq == pytest.approx(119 / 3)
     assert result.notes == ["replicated design: residual error plus the pooled A:B"]
     assert result.f_critical == pytest.approx(stats.f.ppf(0.95, 1, 9), rel=1e-12)
     terms = {t.term: t for t in result.terms}
@@ -936,9 +936,9 @@ def test_unreplicated_design_pools_its_highest_interaction() -> None:
     result = factorial_anova(y, levels, ["A", "B", "C"])
     assert result.replicates == 1 and result.pooled == ["A:B:C"]
     assert result.error_source == "pooled interactions"
-    assert result.error["df"] == 1
+    assert result.error.df == 1
     assert result.notes[0].startswith("unreplicated design: the error term is the pooled A:B:C")
-    assert result.lenth is not None and set(result.lenth["effects"]) == {
+    assert result.lenth is not None and set(result.lenth.effects) == {
         "A",
         "B",
         "C",
@@ -949,7 +949,7 @@ def test_unreplicated_design_pools_its_highest_interaction() -> None:
     }
     x = np.where(levels, 1.0, -1.0)
     abc = float((y * x.prod(axis=1)).sum())
-    assert result.error["sum_sq"] == pytest.approx(abc**2 / 8, rel=1e-12)
+    assert result.error.sum_sq == pytest.approx(abc**2 / 8, rel=1e-12)
     with pytest.raises(AnalysisError, match="no degrees of freedom left for error"):
         factorial_anova(y, levels, ["A", "B", "C"], terms=all_terms(["A", "B", "C"]))
 
@@ -958,7 +958,7 @@ def test_zero_error_leaves_f_and_p_undefined() -> None:
     levels = np.array(list(itertools.product([False, True], repeat=2)) * 2)
     y = np.where(levels[:, 0], 5.0, 1.0)  # replicates agree exactly, B does nothing
     result = factorial_anova(y, levels, ["A", "B"])
-    assert result.error["sum_sq"] == 0.0
+    assert result.error.sum_sq == 0.0
     assert any("error sum of squares is zero" in n for n in result.notes)
     for term in result.terms:
         assert (term.F, term.p, term.significant) == (None, None, None)
@@ -1169,29 +1169,29 @@ def test_lenth_every_field_by_hand() -> None:
 
     effects = {"A": 1.0, "B": -2.0, "C": 4.0, "A:B": -11.25}
     summary = lenth_summary(effects, 0.05)
-    assert summary["pse"] == 3.0 and summary["df"] == pytest.approx(4 / 3)
-    assert summary["margin_of_error"] == pytest.approx(stats.t.ppf(0.975, 4 / 3) * 3, rel=1e-12)
+    assert summary.pse == 3.0 and summary.df == pytest.approx(4 / 3)
+    assert summary.margin_of_error == pytest.approx(stats.t.ppf(0.975, 4 / 3) * 3, rel=1e-12)
     gamma = (1 + 0.95**0.25) / 2
-    assert summary["simultaneous_margin_of_error"] == pytest.approx(
+    assert summary.simultaneous_margin_of_error == pytest.approx(
         stats.t.ppf(gamma, 4 / 3) * 3, rel=1e-12
     )
     for name, value in effects.items():
-        entry = summary["effects"][name]
-        assert entry["effect"] == value
-        assert entry["t"] == pytest.approx(abs(value) / 3, rel=1e-15)
-        assert entry["p"] == pytest.approx(2 * stats.t.sf(abs(value) / 3, 4 / 3), rel=1e-12)
+        entry = summary.effects[name]
+        assert entry.effect == value
+        assert entry.t == pytest.approx(abs(value) / 3, rel=1e-15)
+        assert entry.p == pytest.approx(2 * stats.t.sf(abs(value) / 3, 4 / 3), rel=1e-12)
     # Effects below 1 keep their t (PSE 0.03): the scale does not matter.
     small = lenth_summary({k: v / 100 for k, v in effects.items()}, 0.05)
-    assert small["pse"] == pytest.approx(0.03, rel=1e-15)
-    assert small["effects"]["C"]["t"] == pytest.approx(4 / 3, rel=1e-12)
+    assert small.pse == pytest.approx(0.03, rel=1e-15)
+    assert small.effects["C"].t == pytest.approx(4 / 3, rel=1e-12)
 
 
 def test_lenth_without_effects_or_without_spread() -> None:
     from collabassess.analysis.anova import lenth_summary
 
     none = lenth_summary({}, 0.05)
-    assert (none["pse"], none["df"], none["effects"]) == (0.0, 0.0, {})
-    assert math.isnan(none["margin_of_error"]) and math.isnan(none["simultaneous_margin_of_error"])
+    assert (none.pse, none.df, none.effects) == (0.0, 0.0, {})
+    assert math.isnan(none.margin_of_error) and math.isnan(none.simultaneous_margin_of_error)
     flat = lenth_summary({"A": 0.0, "B": 0.0, "C": 0.0}, 0.05)
-    assert flat["pse"] == 0.0 and flat["margin_of_error"] == 0.0
-    assert all(e["t"] is None and e["p"] is None for e in flat["effects"].values())
+    assert flat.pse == 0.0 and flat.margin_of_error == 0.0
+    assert all(e.t is None and e.p is None for e in flat.effects.values())

@@ -186,7 +186,7 @@ def test_contrasts_and_least_squares_agree_where_both_apply() -> None:
         assert a.term == b.term
         for key in ("sum_sq", "F", "p", "effect", "mean_on", "mean_off"):
             assert getattr(a, key) == pytest.approx(getattr(b, key), abs=1e-9)
-    assert by_contrasts.error["sum_sq"] == pytest.approx(by_least_squares.error["sum_sq"], 1e-9)
+    assert by_contrasts.error.sum_sq == pytest.approx(by_least_squares.error.sum_sq, 1e-9)
 
 
 def test_subsamples_are_averaged_per_unit(tmp_path: Path) -> None:

@@ -15,6 +15,7 @@ Sources (the data in tests/fixtures/anova/, the expected numbers as printed ther
 from __future__ import annotations
 
 import csv
+import dataclasses
 import itertools
 import math
 from pathlib import Path
@@ -45,11 +46,7 @@ def _terms(result: AnovaResult) -> dict[str, object]:
 
 
 def _pairs(result: AnovaResult, factor: str, **within: str) -> dict[tuple[str, str], dict]:
-    return {
-        (p["a"], p["b"]): p
-        for p in result.posthoc
-        if p["factor"] == factor and p["within"] == within
-    }
+    return {(p.a, p.b): p for p in result.posthoc if p.factor == factor and p.within == within}
 
 
 def _battery(tmp_path: Path, material: str = "{}", temperature: str = "{}") -> Path:
@@ -86,12 +83,12 @@ def test_montgomery_5_1_with_numeric_levels_reads_both_factors_as_categorical() 
         )  # fmt: skip
         assert p is None or round(row.p, 4) == p
     assert terms["temperature"].p < 0.0001
-    assert result.error["df"] == 27 and round(result.error["sum_sq"], 2) == 18230.75
-    assert round(result.error["mean_sq"], 2) == 675.21 and result.centre_points == 0
-    assert round(result.total["sum_sq"], 2) == 77646.97 and result.curvature is None
-    assert result.coding["temperature"]["kind"] == "categorical"
-    assert result.coding["temperature"]["levels"] == ["15", "70", "125"]
-    assert result.coding["material"]["levels"] == ["1", "2", "3"]
+    assert result.error.df == 27 and round(result.error.sum_sq, 2) == 18230.75
+    assert round(result.error.mean_sq, 2) == 675.21 and result.centre_points == 0
+    assert round(result.total.sum_sq, 2) == 77646.97 and result.curvature is None
+    assert result.coding["temperature"].kind == "categorical"
+    assert result.coding["temperature"].levels == ["15", "70", "125"]
+    assert result.coding["material"].levels == ["1", "2", "3"]
     assert any("temperature categorical, 3 levels" in n for n in result.notes)
     assert not any("centre point" in n for n in result.notes)
     # F critical per df pair, as the F table prints them: F(0.05; 2, 27) = 3.35, (4, 27) = 2.73
@@ -112,14 +109,14 @@ def test_montgomery_5_1_tukey_at_70_degrees_uses_the_full_models_error() -> None
     )
     at_70 = _pairs(result, "material", temperature="70")
     pairs = [("1", "2"), ("1", "3"), ("2", "3")]
-    assert [round(at_70[k]["mean_difference"], 2) for k in pairs] == [62.50, 88.50, 26.00]
-    assert [at_70[k]["differs"] for k in pairs] == [True, True, False]
-    half_width = at_70[("1", "2")]["ci"][1] - at_70[("1", "2")]["mean_difference"]
+    assert [round(at_70[k].mean_difference, 2) for k in pairs] == [62.50, 88.50, 26.00]
+    assert [at_70[k].differs for k in pairs] == [True, True, False]
+    half_width = at_70[("1", "2")].ci[1] - at_70[("1", "2")].mean_difference
     q = float(studentized_range.ppf(0.95, 3, 27))
     assert half_width == pytest.approx(q * math.sqrt(675.2130 / 4), rel=1e-5)
     assert abs(half_width - 45.47) < 0.1  # the printed T, from a q read off a table
-    assert at_70[("1", "2")]["se"] == pytest.approx(math.sqrt(675.2130 * (1 / 4 + 1 / 4)), 1e-5)
-    assert {p["df_error"] for p in result.posthoc} == {27}
+    assert at_70[("1", "2")].se == pytest.approx(math.sqrt(675.2130 * (1 / 4 + 1 / 4)), 1e-5)
+    assert {p.df_error for p in result.posthoc} == {27}
 
 
 def test_montgomery_5_1_tukey_matches_statsmodels_on_the_models_error() -> None:
@@ -129,17 +126,17 @@ def test_montgomery_5_1_tukey_matches_statsmodels_on_the_models_error() -> None:
     result = _one(
         anova_table(FIXTURES / "battery.csv", "life", ["material", "temperature"], posthoc="tukey")
     )
-    ms_error = result.error["mean_sq"]
+    ms_error = result.error.mean_sq
     for factor in ("material", "temperature"):
         means = list(result.level_means[factor].values())
         # df split over the groups so that statsmodels' df_total is the model's 27.
         oracle = tukeyhsd(means, np.full(3, 12), ms_error, df=np.full(3, 9.0), alpha=0.05)
         ours = list(_pairs(result, factor).values())
-        assert [p["mean_difference"] for p in ours] == pytest.approx(oracle[2], abs=1e-12)
-        assert [v for p in ours for v in p["ci"]] == pytest.approx(
+        assert [p.mean_difference for p in ours] == pytest.approx(oracle[2], abs=1e-12)
+        assert [v for p in ours for v in p.ci] == pytest.approx(
             oracle[4].ravel().tolist(), abs=1e-9
         )
-        assert [p["p_adjusted"] for p in ours] == pytest.approx(oracle[8], abs=1e-4)
+        assert [p.p_adjusted for p in ours] == pytest.approx(oracle[8], abs=1e-4)
 
 
 @pytest.mark.parametrize(("material", "temperature"), [("M{}", "{}"), ("{}", "T{}")])
@@ -152,7 +149,7 @@ def test_words_beside_equally_spaced_numbers_change_nothing(
     assert round(_terms(result)["material:temperature"].sum_sq, 2) == 9613.78
     assert round(_terms(result)["material:temperature"].p, 3) == 0.019
     assert result.centre_points == 0 and result.curvature is None and result.lack_of_fit is None
-    levels = result.coding["temperature"]["levels"]
+    levels = result.coding["temperature"].levels
     assert levels == [temperature.format(t) for t in ("15", "70", "125")]
     assert len(_pairs(result, "temperature")) == 3 and len(_pairs(result, "material")) == 3
 
@@ -180,22 +177,22 @@ def test_continuous_temperature_is_one_linear_column(tmp_path: Path) -> None:
     ]
     assert _terms(result)["temperature"].df == 1
     assert _terms(result)["temperature"].sum_sq == pytest.approx(rss[1] - rss[2], rel=1e-10)
-    assert result.coding["temperature"]["kind"] == "continuous"
-    assert result.coding["temperature"]["midpoint"] == 70.0
-    assert result.coding["temperature"]["half_range"] == 55.0
-    assert result.lack_of_fit is not None and result.lack_of_fit["df"] == 3
+    assert result.coding["temperature"].kind == "continuous"
+    assert result.coding["temperature"].midpoint == 70.0
+    assert result.coding["temperature"].half_range == 55.0
+    assert result.lack_of_fit is not None and result.lack_of_fit.df == 3
 
 
 def test_cells_carry_the_means_and_fitted_values() -> None:
     """Table 5.4's cell totals (539, 229, 230; 623, 479, 198; 576, 583, 342) over 4 runs."""
     result = _one(anova_table(FIXTURES / "battery.csv", "life", ["material", "temperature"]))
     totals = [539, 229, 230, 623, 479, 198, 576, 583, 342]
-    assert [c["levels"] for c in result.cells[:3]] == [
+    assert [c.levels for c in result.cells[:3]] == [
         {"material": "1", "temperature": t} for t in ("15", "70", "125")
     ]
-    assert [c["mean"] * c["n"] for c in result.cells] == pytest.approx(totals, abs=1e-9)
-    assert [c["fitted"] for c in result.cells] == pytest.approx(
-        [c["mean"] for c in result.cells], abs=1e-9
+    assert [c.mean * c.n for c in result.cells] == pytest.approx(totals, abs=1e-9)
+    assert [c.fitted for c in result.cells] == pytest.approx(
+        [c.mean for c in result.cells], abs=1e-9
     )  # the full model fits each cell's mean
 
 
@@ -215,7 +212,7 @@ def test_warpbreaks_tukey_uses_the_additive_models_error() -> None:
             posthoc="tukey",
         )
     )
-    assert result.error["df"] == 50 and round(result.error["mean_sq"], 2) == 134.96
+    assert result.error.df == 50 and round(result.error.mean_sq, 2) == 134.96
     tension = _pairs(result, "tension")
     assert list(tension) == [("L", "M"), ("L", "H"), ("M", "H")]  # the data's order
     printed = {
@@ -226,11 +223,11 @@ def test_warpbreaks_tukey_uses_the_additive_models_error() -> None:
     for (hi, lo), (diff, low, high, p) in printed.items():
         ours = tension[(hi, lo)] if (hi, lo) in tension else tension[(lo, hi)]
         sign = 1 if (hi, lo) not in tension else -1  # ours is mean(b) - mean(a)
-        assert sign * ours["mean_difference"] == pytest.approx(diff, abs=5e-7)
-        assert sorted(sign * v for v in ours["ci"]) == pytest.approx([low, high], abs=5e-6)
-        assert ours["p_adjusted"] == pytest.approx(p, abs=5e-7)
+        assert sign * ours.mean_difference == pytest.approx(diff, abs=5e-7)
+        assert sorted(sign * v for v in ours.ci) == pytest.approx([low, high], abs=5e-6)
+        assert ours.p_adjusted == pytest.approx(p, abs=5e-7)
     wool = _pairs(result, "wool")[("A", "B")]  # R: B-A -5.777778 [-12.12841, 0.5728505]
-    assert wool["ci"] == pytest.approx([-12.12841, 0.5728505], abs=5e-6)
+    assert wool.ci == pytest.approx([-12.12841, 0.5728505], abs=5e-6)
 
 
 def test_toothgrowth_supp_times_dose() -> None:
@@ -248,18 +245,18 @@ def test_toothgrowth_supp_times_dose() -> None:
     )
     assert [round(terms[t].F, 3) for t in ("supp", "dose", "supp:dose")] == [15.572, 92.0, 4.107]
     assert round(terms["supp"].p, 6) == 0.000231 and round(terms["supp:dose"].p, 6) == 0.021860
-    assert result.error["df"] == 54 and round(result.error["sum_sq"], 1) == 712.1
-    assert result.coding["dose"]["kind"] == "categorical"  # 1 is not the midpoint of 0.5, 2
+    assert result.error.df == 54 and round(result.error.sum_sq, 1) == 712.1
+    assert result.coding["dose"].kind == "categorical"  # 1 is not the midpoint of 0.5, 2
     dose = _pairs(result, "dose")
     for pair, (diff, low, high) in {
         ("0.5", "1"): (9.130, 6.362488, 11.897512),
         ("0.5", "2"): (15.495, 12.727488, 18.262512),
         ("1", "2"): (6.365, 3.597488, 9.132512),
     }.items():
-        assert dose[pair]["mean_difference"] == pytest.approx(diff, abs=5e-4)
-        assert dose[pair]["ci"] == pytest.approx([low, high], abs=5e-7)
-    assert f"{dose[('1', '2')]['p_adjusted']:.1e}" == "2.7e-06"
-    assert _pairs(result, "supp")[("OJ", "VC")]["ci"] == pytest.approx(
+        assert dose[pair].mean_difference == pytest.approx(diff, abs=5e-4)
+        assert dose[pair].ci == pytest.approx([low, high], abs=5e-7)
+    assert f"{dose[('1', '2')].p_adjusted:.1e}" == "2.7e-06"
+    assert _pairs(result, "supp")[("OJ", "VC")].ci == pytest.approx(
         [-5.579828, -1.820172], abs=5e-7
     )
 
@@ -273,7 +270,7 @@ def test_plantgrowth_one_way() -> None:
     (group,) = result.terms
     assert (group.df, round(group.sum_sq, 3), round(group.mean_sq, 4)) == (2, 3.766, 1.8832)
     assert (round(group.F, 3), round(group.p, 4)) == (4.846, 0.0159)
-    assert result.error["df"] == 27 and round(result.error["mean_sq"], 4) == 0.3886
+    assert result.error.df == 27 and round(result.error.mean_sq, 4) == 0.3886
     printed = {
         ("ctrl", "trt1"): (-0.371, -1.0622161, 0.3202161, 0.3908711),
         ("ctrl", "trt2"): (0.494, -0.1972161, 1.1852161, 0.1979960),
@@ -282,9 +279,9 @@ def test_plantgrowth_one_way() -> None:
     pairs = _pairs(result, "group")
     assert list(pairs) == list(printed)
     for pair, (diff, low, high, p) in printed.items():
-        assert pairs[pair]["mean_difference"] == pytest.approx(diff, abs=1e-12)
-        assert pairs[pair]["ci"] == pytest.approx([low, high], abs=5e-8)
-        assert pairs[pair]["p_adjusted"] == pytest.approx(p, abs=5e-8)
+        assert pairs[pair].mean_difference == pytest.approx(diff, abs=1e-12)
+        assert pairs[pair].ci == pytest.approx([low, high], abs=5e-8)
+        assert pairs[pair].p_adjusted == pytest.approx(p, abs=5e-8)
 
 
 def test_npk_blocks_confound_npk_and_lenth_stays_out() -> None:
@@ -293,9 +290,9 @@ def test_npk_blocks_confound_npk_and_lenth_stays_out() -> None:
     2.146 0.16865; P:K 0.5 0.031 0.86275; Residuals 12 185.3 15.44; N:P:K not estimable."""
     result = _one(anova_table(FIXTURES / "npk.csv", "yield", ["N", "P", "K"], block="block"))
     assert result.confounded == ["N:P:K"]
-    assert result.block is not None and result.block["df"] == 5
-    assert (round(result.block["sum_sq"], 1), round(result.block["F"], 3)) == (343.3, 4.447)
-    assert round(result.block["p"], 5) == 0.01594
+    assert result.block is not None and result.block.df == 5
+    assert (round(result.block.sum_sq, 1), round(result.block.F, 3)) == (343.3, 4.447)
+    assert round(result.block.p, 5) == 0.01594
     printed = {
         "N": (189.3, 12.259, 0.00437), "P": (8.4, 0.544, 0.47490), "K": (95.2, 6.166, 0.02880),
         "N:P": (21.3, 1.378, 0.26317), "N:K": (33.1, 2.146, 0.16865),
@@ -303,8 +300,8 @@ def test_npk_blocks_confound_npk_and_lenth_stays_out() -> None:
     }  # fmt: skip
     for term, row in _terms(result).items():
         assert (round(row.sum_sq, 1), round(row.F, 3), round(row.p, 5)) == printed[term]
-    assert result.error["df"] == 12 and round(result.error["mean_sq"], 2) == 15.44
-    assert round(result.error["sum_sq"], 1) == 185.3
+    assert result.error.df == 12 and round(result.error.mean_sq, 2) == 15.44
+    assert round(result.error.sum_sq, 1) == 185.3
     # One verdict per term: the design has error df, so F decides and Lenth is not shown.
     assert result.lenth is None and "Lenth" not in anova_text(result)
 
@@ -328,13 +325,13 @@ def test_kidney_sums_of_squares_of_each_type(tmp_path: Path) -> None:
     assert [t.sum_sq for t in balanced.terms] == pytest.approx(
         [2.339693, 16.97129, 0.6356584], abs=5e-6
     )
-    assert balanced.error["sum_sq"] == pytest.approx(28.9892, abs=5e-5)
+    assert balanced.error.sum_sq == pytest.approx(28.9892, abs=5e-5)
     path = _kidney(tmp_path, 3)
     expected = {2: [3.067066, 13.27205, 0.1905093], 3: [2.904723, 13.45718, 0.1905093]}
     for ss_type, values in expected.items():
         result = _one(anova_table(path, "log_days", factors, ss_type=ss_type))
         assert [t.sum_sq for t in result.terms] == pytest.approx(values, abs=5e-6)
-        assert result.error == pytest.approx(
+        assert dataclasses.asdict(result.error) == pytest.approx(
             {"df": 51, "sum_sq": 27.60181, "mean_sq": 27.60181 / 51}, abs=5e-6
         )
     # Type 1 in the order of --factors: duration first is its unadjusted SS (3.990);
@@ -396,8 +393,8 @@ def test_type_1_follows_the_order_given_in_every_order(order: tuple[str, ...]) -
     expected = _hand_sequence(y, values, list(order))
     assert [t.term.split(":")[0] for t in result.terms[:3]] == list(order)
     assert [t.sum_sq for t in result.terms] == pytest.approx(expected, rel=1e-9, abs=1e-9)
-    assert sum(t.sum_sq for t in result.terms) + result.error["sum_sq"] == pytest.approx(
-        result.total["sum_sq"], rel=1e-12
+    assert sum(t.sum_sq for t in result.terms) + result.error.sum_sq == pytest.approx(
+        result.total.sum_sq, rel=1e-12
     )
 
 
@@ -415,7 +412,7 @@ def test_a_symbolic_centre_point_written_0_is_a_centre_point(
     path.write_text("A,B,y\n" + "".join(f"{a},{b},{y}\n" for a, b, y in rows))
     result = _one(anova_table(path, "y", ["A", "B"]))
     assert result.centre_points == 5 and result.curvature is not None
-    assert round(result.curvature["sum_sq"], 4) == 0.0027
+    assert round(result.curvature.sum_sq, 4) == 0.0027
     assert [round(t.sum_sq, 4) for t in result.terms] == [2.4025, 0.4225, 0.0025]
     given = _one(anova_table(path, "y", ["A", "B"], levels=[f"A={low}:{high}"]))
     assert given.centre_points == 5
@@ -426,7 +423,7 @@ def test_factor_kinds_can_be_asked_for_and_are_checked() -> None:
     result = _one(
         anova_table(tooth, "len", ["supp", "dose"], categorical=["supp"], posthoc="tukey")
     )
-    assert result.coding["supp"]["kind"] == "categorical"
+    assert result.coding["supp"].kind == "categorical"
     assert _terms(result)["supp"].effect is None and "supp" in result.level_means
     assert round(_terms(result)["supp"].sum_sq, 2) == 205.35
     with pytest.raises(AnalysisError, match="not numbers"):
@@ -477,9 +474,9 @@ def test_dunnett_one_way_matches_scipy() -> None:
     ours = _pairs(result, "group")
     assert list(ours) == [("ctrl", "trt1"), ("ctrl", "trt2")]
     for i, pair in enumerate(ours):
-        assert ours[pair]["test"] == "dunnett"
-        assert ours[pair]["p_adjusted"] == pytest.approx(oracle.pvalue[i], abs=2e-3)
-        assert ours[pair]["ci"] == pytest.approx([interval.low[i], interval.high[i]], abs=2e-3)
+        assert ours[pair].test == "dunnett"
+        assert ours[pair].p_adjusted == pytest.approx(oracle.pvalue[i], abs=2e-3)
+        assert ours[pair].ci == pytest.approx([interval.low[i], interval.high[i]], abs=2e-3)
 
 
 def test_dunnett_in_a_factorial_uses_the_models_error_and_the_control_asked() -> None:
@@ -499,16 +496,16 @@ def test_dunnett_in_a_factorial_uses_the_models_error_and_the_control_asked() ->
     )
     temperature = _pairs(result, "temperature")
     assert list(temperature) == [("70", "15"), ("70", "125")]
-    assert temperature[("70", "15")]["mean_difference"] == pytest.approx(144.833333 - 107.583333)
+    assert temperature[("70", "15")].mean_difference == pytest.approx(144.833333 - 107.583333)
     row = temperature[("70", "125")]
-    se = math.sqrt(result.error["mean_sq"] * (1 / 12 + 1 / 12))
+    se = math.sqrt(result.error.mean_sq * (1 / 12 + 1 / 12))
     rng = np.random.default_rng(8)
     groups = [rng.normal(0, 1, 10) for _ in range(3)]
     oracle = dunnett(*groups[1:], control=groups[0], random_state=rng)
     low = oracle.confidence_interval(0.95).low[0]
     pooled_se = math.sqrt(np.mean([np.var(g, ddof=1) for g in groups]) * (2 / 10))
     c_oracle = (np.mean(groups[1]) - np.mean(groups[0]) - low) / pooled_se
-    assert (row["ci"][1] - row["mean_difference"]) / se == pytest.approx(c_oracle, abs=3e-3)
+    assert (row.ci[1] - row.mean_difference) / se == pytest.approx(c_oracle, abs=3e-3)
     with pytest.raises(AnalysisError, match="temperature's levels are 15, 70, 125"):
         anova_table(FIXTURES / "battery.csv", "life", ["material", "temperature"],
                     posthoc="dunnett", controls=["temperature=80"])  # fmt: skip
@@ -530,8 +527,8 @@ def test_a_level_written_nan_is_a_level_and_a_missing_response_is_refused(tmp_pa
     runs = [("off", 1.0), ("on", 2.0), ("nan", 3.5), ("off", 1.2), ("on", 2.4), ("nan", 3.1)]
     path.write_text("g,y\n" + "".join(f"{g},{y}\n" for g, y in runs))
     result = _one(anova_table(path, "y", ["g"], posthoc="tukey"))
-    assert result.terms[0].df == 2 and result.error["df"] == 3 and len(result.cells) == 3
-    assert result.coding["g"]["levels"] == ["off", "on", "nan"]
+    assert result.terms[0].df == 2 and result.error.df == 3 and len(result.cells) == 3
+    assert result.coding["g"].levels == ["off", "on", "nan"]
     design = code_design({"g": ["a", "b", "a", "b", "c", "c"]}, ["g"])
     with pytest.raises(AnalysisError, match="run 2: the response is nan"):
         from collabassess.analysis.linear_anova import analyse_design

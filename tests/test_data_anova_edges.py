@@ -91,7 +91,7 @@ def test_near_zero_error_counts_as_zero_relative_to_the_total() -> None:
     base = np.where(LEVELS_2X2[:, 0], 2000.0, 1000.0)
     y = base + np.array([0, 0, 0, 0, 1e-4, -1e-4, 1e-4, -1e-4])
     result = factorial_anova(y, LEVELS_2X2, ["A", "B"])
-    assert 0 < result.error["sum_sq"] < 1e-12 * result.total["sum_sq"]
+    assert 0 < result.error.sum_sq < 1e-12 * result.total.sum_sq
     assert any("error sum of squares is zero" in note for note in result.notes)
     assert all(t.F is None and t.p is None for t in result.terms)
 
@@ -99,7 +99,7 @@ def test_near_zero_error_counts_as_zero_relative_to_the_total() -> None:
 def test_constant_response_and_zero_means() -> None:
     """y = 5 everywhere: no variation, shares 0; y = 0 where A is off: no % change."""
     flat = factorial_anova(np.full(8, 5.0), LEVELS_2X2, ["A", "B"])
-    assert flat.total["sum_sq"] == 0.0
+    assert flat.total.sum_sq == 0.0
     assert [t.percent_contribution for t in flat.terms] == [0.0, 0.0, 0.0]
     assert [t.percent_change for t in flat.terms] == [0.0, 0.0, 0.0]
     zero_off = factorial_anova(np.where(LEVELS_2X2[:, 0], 4.0, 0.0), LEVELS_2X2, ["A", "B"])
@@ -127,4 +127,4 @@ def test_the_rounding_said_is_carried() -> None:
     levels = np.array([(0, 0), (0, 0), (1, 0), (1, 0), (0, 1), (0, 1), (1, 1), (1, 1)], bool)
     assert factorial_anova(y, levels, ["A", "B"], rounded_to=3).rounded_to == 3
     # Within-cell squares: 4.5 + 8 + 0.5 + 0.5 = 13.5 on 4 df.
-    assert math.isclose(factorial_anova(y, levels, ["A", "B"]).error["mean_sq"], 13.5 / 4)
+    assert math.isclose(factorial_anova(y, levels, ["A", "B"]).error.mean_sq, 13.5 / 4)

@@ -37,8 +37,8 @@ def test_lenth_of_no_effects_computes_no_median() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         none = lenth_summary({}, 0.05)
-    assert none["pse"] == 0.0 and none["effects"] == {}
-    assert math.isnan(none["margin_of_error"])
+    assert none.pse == 0.0 and none.effects == {}
+    assert math.isnan(none.margin_of_error)
 
 
 def test_integer_money_inputs_give_floats() -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import tomllib
+from pathlib import Path
 
 import pytest
 
@@ -64,3 +65,35 @@ def test_a_pattern_argues_only_for_its_functions(monkeypatch: pytest.MonkeyPatch
     outside = Mutant("n", "m.py", "g", "survived", removed, "x = np.asarray(x, )", "")
     assert mutation._argument_for(inside, [pattern]) == "float arithmetic follows"
     assert mutation._argument_for(outside, [pattern]) is None
+
+
+def test_the_report_was_made_from_the_current_code() -> None:
+    """Every mutated module's code (AST without docstrings) hashes as when the report was made."""
+    reported = mutation.reported_hashes(mutation.REPORT.read_text())
+    modules = mutation._modules()
+    assert set(reported) == set(modules), (
+        "mutation/REPORT.md lists no code hash for some mutated module: "
+        "rerun `python -m tests.mutation`"
+    )
+    stale = [m for m in modules if mutation.code_hash(mutation.ROOT / m) != reported[m]]
+    assert not stale, (
+        f"{', '.join(stale)} changed since mutation/REPORT.md was written: "
+        "rerun `python -m tests.mutation` (about 40 min) and review the survivors"
+    )
+
+
+def test_the_code_hash_ignores_docstrings_and_comments_but_not_code(tmp_path: Path) -> None:
+    base = tmp_path / "a.py"
+    base.write_text('"""Module."""\n\ndef f(x):\n    """Doc."""\n    return x + 1\n')
+    reworded = tmp_path / "b.py"
+    reworded.write_text('"""Other words."""\n\n\ndef f(x):  # a comment\n    return x + 1\n')
+    changed = tmp_path / "c.py"
+    changed.write_text('"""Module."""\n\ndef f(x):\n    """Doc."""\n    return x + 2\n')
+    assert mutation.code_hash(base) == mutation.code_hash(reworded)
+    assert mutation.code_hash(base) != mutation.code_hash(changed)
+
+
+def test_reported_hashes_are_read_back_from_a_rendered_report() -> None:
+    module = "collabassess/kinematics/fcam.py"
+    text = render([_mutant(module, "killed")])
+    assert mutation.reported_hashes(text) == {module: mutation.code_hash(mutation.ROOT / module)}

@@ -21,12 +21,18 @@ import itertools
 import math
 from collections.abc import Mapping, Sequence
 from decimal import ROUND_HALF_UP, Decimal
-from typing import Any
 
 import numpy as np
 
 from collabassess.exception import AnalysisError
-from collabassess.results import AnovaResult, AnovaTerm
+from collabassess.results import (
+    AnovaResult,
+    AnovaTerm,
+    ErrorRow,
+    LenthEffect,
+    LenthSummary,
+    SumOfSquares,
+)
 
 __all__ = [
     "all_terms",
@@ -108,13 +114,7 @@ def factorial_anova(
     levels = np.asarray(levels, dtype=bool)
     n = _replicates(y, levels, factors)
     every = all_terms(factors)
-    model = (every if n > 1 else every[:-1]) if terms is None else list(terms)
-    if n == 1 and len(model) >= len(every):
-        raise AnalysisError(
-            "an unreplicated design has no degrees of freedom left for error "
-            "with every term in the model: leave at least one term out of "
-            "--terms (it is pooled as error)"
-        )
+    model = _model(every, n, terms)
     pooled = [term_name(t) for t in every if t not in model]
     contrasts = _contrasts(y, levels, factors)
     effects_all = {t: c / (n * 2 ** (len(factors) - 1)) for t, (c, _) in contrasts.items()}
@@ -124,16 +124,10 @@ def factorial_anova(
     df_error = len(y) - 1 - len(model)
     ss_error = max(ss_total - ss_model, 0.0)
     notes = _error_notes(n, pooled)
-    zero_error = ss_error <= 1e-12 * max(ss_total, np.finfo(float).tiny)
-    # df_E >= 1 always: an unreplicated model must leave a term out (refused above),
-    # and n >= 2 replicates leave at least 2^k degrees of freedom.
+    zero_error = _zero_error(ss_error, ss_total, notes)
+    # df_E >= 1 always: an unreplicated model must leave a term out (refused in
+    # _model), and n >= 2 replicates leave at least 2^k degrees of freedom.
     ms_error = ss_error / df_error
-    if zero_error:
-        notes.append(
-            "the error sum of squares is zero: F and p are undefined (the pooled "
-            "terms fit exactly); judge the effects by size or Lenth's margin"
-        )
-    f_crit = _f_quantile(1 - alpha, df_error)
     table = [
         _term(
             y,
@@ -149,9 +143,10 @@ def factorial_anova(
         )
         for term in in_model
     ]
-    fitted = float(y.mean()) + sum(
-        effects_all[t] / 2 * contrasts[t][1] for t in in_model
-    ) * np.ones(len(y))
+    fitted = _fitted(y, {t: (effects_all[t], contrasts[t][1]) for t in in_model})
+    lenth = (
+        lenth_summary({term_name(t): e for t, e in effects_all.items()}, alpha) if n == 1 else None
+    )
     return AnovaResult(
         fitted=[float(v) for v in fitted],
         residuals=[float(v) for v in y - fitted],
@@ -161,24 +156,59 @@ def factorial_anova(
         replicates=n,
         runs=len(y),
         terms=table,
-        error={
-            "df": df_error,
-            "sum_sq": ss_error,
-            "mean_sq": ms_error,
-        },
-        total={"df": len(y) - 1, "sum_sq": ss_total},
+        error=ErrorRow(df=df_error, sum_sq=ss_error, mean_sq=ms_error),
+        total=SumOfSquares(df=len(y) - 1, sum_sq=ss_total),
         alpha=alpha,
-        f_critical=f_crit,
+        f_critical=_f_quantile(1 - alpha, df_error),
         pooled=pooled,
-        error_source=(
-            "pooled interactions" if n == 1 else "residual" + (" + pooled terms" if pooled else "")
-        ),
-        lenth=lenth_summary({term_name(t): e for t, e in effects_all.items()}, alpha)
-        if n == 1
-        else None,
+        error_source=_error_source(n, pooled),
+        lenth=lenth,
         notes=notes,
         rounded_to=rounded_to,
     )
+
+
+def _fitted(
+    y: np.ndarray, effect_and_sign: Mapping[tuple[str, ...], tuple[float, np.ndarray]]
+) -> np.ndarray:
+    """The model's fitted value per run: ybar + sum of effect / 2 * (+-1 of the term)."""
+    return float(y.mean()) + sum(e / 2 * sign for e, sign in effect_and_sign.values()) * np.ones(
+        len(y)
+    )
+
+
+def _error_source(n: int, pooled: list[str]) -> str:
+    """What the error row is: pooled interactions (unreplicated) or the residual."""
+    return "pooled interactions" if n == 1 else "residual" + (" + pooled terms" if pooled else "")
+
+
+def _zero_error(ss_error: float, ss_total: float, notes: list[str]) -> bool:
+    """Whether SS_E is zero against SS_T (then F and p are undefined: noted)."""
+    zero = ss_error <= 1e-12 * max(ss_total, np.finfo(float).tiny)
+    if zero:
+        notes.append(
+            "the error sum of squares is zero: F and p are undefined (the pooled "
+            "terms fit exactly); judge the effects by size or Lenth's margin"
+        )
+    return zero
+
+
+def _model(
+    every: list[tuple[str, ...]], n: int, terms: Sequence[tuple[str, ...]] | None
+) -> list[tuple[str, ...]]:
+    """The model's terms; an unreplicated model of every term is refused.
+
+    By default every term when replicated, all but the k-way interaction when
+    not (it is the error).
+    """
+    model = (every if n > 1 else every[:-1]) if terms is None else list(terms)
+    if n == 1 and len(model) >= len(every):
+        raise AnalysisError(
+            "an unreplicated design has no degrees of freedom left for error "
+            "with every term in the model: leave at least one term out of "
+            "--terms (it is pooled as error)"
+        )
+    return model
 
 
 def _replicates(y: np.ndarray, levels: np.ndarray, factors: Sequence[str]) -> int:
@@ -312,7 +342,7 @@ def two_way_means(
     return out
 
 
-def lenth_summary(effects: Mapping[str, float], alpha: float) -> dict[str, Any]:
+def lenth_summary(effects: Mapping[str, float], alpha: float) -> LenthSummary:
     """Lenth's method for the m effects of an unreplicated two-level design.
 
     s0 = 1.5 median|e|; PSE = 1.5 median{|e| : |e| < 2.5 s0}; with d = m/3
@@ -331,19 +361,19 @@ def lenth_summary(effects: Mapping[str, float], alpha: float) -> dict[str, Any]:
     pse = 1.5 * float(np.median(trimmed)) if trimmed.size else 0.0
     d = m / 3.0
     gamma = (1 + (1 - alpha) ** (1 / m)) / 2 if m else math.nan
-    per_effect = {}
+    per_effect: dict[str, LenthEffect] = {}
     for name, size in zip(names, magnitude.tolist(), strict=True):
         t = size / pse if pse > 0 else None
-        per_effect[name] = {
-            "effect": effects[name],
-            "t": t,
-            "p": float(2 * stats.t.sf(t, d)) if t is not None else None,
-        }
-    return {
-        "pse": pse,
-        "margin_of_error": float(stats.t.ppf(1 - alpha / 2, d)) * pse if m else math.nan,
-        "simultaneous_margin_of_error": float(stats.t.ppf(gamma, d)) * pse if m else math.nan,
-        "df": d,
-        "effects": per_effect,
-        "method": "Lenth (1989): PSE from the effects, t reference on m/3 df",
-    }
+        per_effect[name] = LenthEffect(
+            effect=effects[name],
+            t=t,
+            p=float(2 * stats.t.sf(t, d)) if t is not None else None,
+        )
+    return LenthSummary(
+        pse=pse,
+        margin_of_error=float(stats.t.ppf(1 - alpha / 2, d)) * pse if m else math.nan,
+        simultaneous_margin_of_error=float(stats.t.ppf(gamma, d)) * pse if m else math.nan,
+        df=d,
+        effects=per_effect,
+        method="Lenth (1989): PSE from the effects, t reference on m/3 df",
+    )

@@ -49,7 +49,15 @@ from collabassess.analysis.anova import (
 from collabassess.analysis.design import CONTINUOUS, Design, natural_key
 from collabassess.analysis.posthoc import cell_table, posthoc_rows
 from collabassess.exception import AnalysisError
-from collabassess.results import AnovaResult, AnovaTerm
+from collabassess.results import (
+    AnovaResult,
+    AnovaTerm,
+    ErrorRow,
+    FactorCoding,
+    PosthocComparison,
+    SumOfSquares,
+    TestedRow,
+)
 
 __all__ = [
     "alias_structure",
@@ -422,7 +430,7 @@ def _level_means(design: Design, y: NDArray[np.float64]) -> dict[str, dict[str, 
     return out
 
 
-def coding_table(design: Design) -> dict[str, dict[str, Any]]:
+def coding_table(design: Design) -> dict[str, FactorCoding]:
     """How each factor was read: its levels, low and high, midpoint and half-range.
 
     Every factor has the same keys: ``low`` and ``high`` are None unless it has
@@ -431,15 +439,15 @@ def coding_table(design: Design) -> dict[str, dict[str, Any]]:
     out = {}
     for c in design.codings:
         two = c.two_level
-        out[c.name] = {
-            "levels": list(c.levels),
-            "read_as": c.how,
-            "kind": c.kind,
-            "low": c.levels[0] if two else None,
-            "high": c.levels[1] if two else None,
-            "midpoint": c.midpoint,
-            "half_range": c.half_range if c.midpoint is not None else None,
-        }
+        out[c.name] = FactorCoding(
+            levels=list(c.levels),
+            read_as=c.how,
+            kind=c.kind,
+            low=c.levels[0] if two else None,
+            high=c.levels[1] if two else None,
+            midpoint=c.midpoint,
+            half_range=c.half_range if c.midpoint is not None else None,
+        )
     return out
 
 
@@ -589,7 +597,7 @@ def _posthoc(
     posthoc: str | None,
     notes: list[str],
     controls: dict[str, str] | None,
-) -> list[dict[str, Any]]:
+) -> list[PosthocComparison]:
     if posthoc is None:
         return []
     if ms_error is None or ms_error <= 0:
@@ -617,27 +625,27 @@ def _assemble(
 ) -> dict[str, Any]:
     from scipy import stats
 
-    def special(name: str) -> dict[str, Any]:
+    def special(name: str) -> TestedRow:
         row = table.loc[name]
-        return {
-            "df": round(float(row["df"])),
-            "sum_sq": float(row["sum_sq"]),
-            "F": _finite(row["F"]),
-            "p": _finite(row["PR(>F)"]),
-        }
+        return TestedRow(
+            df=round(float(row["df"])),
+            sum_sq=float(row["sum_sq"]),
+            F=_finite(row["F"]),
+            p=_finite(row["PR(>F)"]),
+        )
 
     pure_ss, pure_df = _pure_error(design, y, blocks)
     lack = None
-    pure = {"df": pure_df, "sum_sq": pure_ss} if pure_df > 0 else None
+    pure = SumOfSquares(df=pure_df, sum_sq=pure_ss) if pure_df > 0 else None
     if 0 < pure_df < df_error:
         lack_ss, lack_df = max(ss_error - pure_ss, 0.0), df_error - pure_df
         f_lack = (lack_ss / lack_df) / (pure_ss / pure_df) if pure_ss > 0 else None
-        lack = {
-            "df": lack_df,
-            "sum_sq": lack_ss,
-            "F": f_lack,
-            "p": float(stats.f.sf(f_lack, lack_df, pure_df)) if f_lack is not None else None,
-        }
+        lack = TestedRow(
+            df=lack_df,
+            sum_sq=lack_ss,
+            F=f_lack,
+            p=float(stats.f.sf(f_lack, lack_df, pure_df)) if f_lack is not None else None,
+        )
     intercept = float(fit.params["Intercept"])
     coded_coefficients = {"Intercept": intercept} | {
         term_name(t): v for t, v in coefficients.items()
@@ -655,8 +663,8 @@ def _assemble(
         "replicates": round(int((~design.centre).sum()) / max(cells, 1)),
         "runs": len(y),
         "terms": rows,
-        "error": {"df": df_error, "sum_sq": ss_error, "mean_sq": ms_error},
-        "total": {"df": len(y) - 1, "sum_sq": ss_total},
+        "error": ErrorRow(df=df_error, sum_sq=ss_error, mean_sq=ms_error),
+        "total": SumOfSquares(df=len(y) - 1, sum_sq=ss_total),
         "alpha": alpha,
         "f_critical": float(stats.f.ppf(1 - alpha, 1, df_error)) if df_error > 0 else None,
         "error_source": "residual" if df_error > 0 else "none (saturated design)",

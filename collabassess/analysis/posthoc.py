@@ -38,6 +38,7 @@ from numpy.typing import NDArray
 
 from collabassess.analysis.design import CONTINUOUS, Design, natural_key
 from collabassess.exception import AnalysisError
+from collabassess.results import DesignCell, PosthocComparison
 
 __all__ = ["cell_table", "dunnett", "posthoc_rows", "run_levels", "tukey_hsd"]
 
@@ -195,7 +196,7 @@ def posthoc_rows(
     alpha: float,
     test: str,
     controls: dict[str, str] | None = None,
-) -> list[dict[str, Any]]:
+) -> list[PosthocComparison]:
     """Tukey's HSD or Dunnett's test (``test``) per factor, overall and within each slice.
 
     Every factor read as levels is compared, over all runs and within each
@@ -220,7 +221,7 @@ def posthoc_rows(
     factors = [j for j, c in enumerate(design.codings) if c.kind != CONTINUOUS]
     levels = {j: run_levels(design, j) for j in factors}
     everywhere = np.ones(len(y), dtype=bool)
-    out: list[dict[str, Any]] = []
+    out: list[PosthocComparison] = []
     for j in factors:
         name = design.factors[j]
         method, order = method_for(name, design.codings[j].levels)
@@ -233,16 +234,21 @@ def posthoc_rows(
         for within, rows in slices:
             for entry in _compare(y, levels[j], order, rows, method):
                 out.append(
-                    {"test": test, "factor": name, "within": within}
-                    | entry
-                    | {"ms_error": ms_error, "df_error": df_error}
+                    PosthocComparison(
+                        test=test,
+                        factor=name,
+                        within=within,
+                        **entry,
+                        ms_error=ms_error,
+                        df_error=df_error,
+                    )
                 )
     return out
 
 
 def cell_table(
     design: Design, y: NDArray[np.float64], fitted: NDArray[np.float64]
-) -> list[dict[str, Any]]:
+) -> list[DesignCell]:
     """Per combination of factor values present: runs, observed mean and the model's fitted mean.
 
     Cells come in the natural order of their levels (centre points form a
@@ -260,11 +266,11 @@ def cell_table(
         ],
     )
     return [
-        {
-            "levels": dict(zip(design.factors, cell, strict=True)),
-            "n": len(groups[cell]),
-            "mean": float(y[groups[cell]].mean()),
-            "fitted": float(fitted[groups[cell]].mean()),
-        }
+        DesignCell(
+            levels=dict(zip(design.factors, cell, strict=True)),
+            n=len(groups[cell]),
+            mean=float(y[groups[cell]].mean()),
+            fitted=float(fitted[groups[cell]].mean()),
+        )
         for cell in order
     ]

@@ -173,46 +173,8 @@ def measure_experiments(
     rows: list[dict[str, Any]] = [
         {str(k): v for k, v in row.items()} for row in frame.to_dict("records")
     ]
-    by_experiment: dict[str, list[int]] = {}
-    for i, row in enumerate(rows):
-        name = str(row["experiment"]).strip()
-        if not name:
-            raise data_error(
-                file,
-                int(row[LINE]),
-                "experiment",
-                "empty-cell",
-                "the experiment name is empty",
-                "name every row's experiment",
-            )
-        action = str(row["action"]).strip()
-        if action not in model.actions:
-            raise data_error(
-                file,
-                int(row[LINE]),
-                "action",
-                "unknown-action",
-                f"action {action!r} is not in the spec",
-                "use the spec's action ids",
-            )
-        success = str(row["success"]).strip()
-        if success not in {"0", "1", "0.0", "1.0", "true", "false", "True", "False"}:
-            raise data_error(
-                file,
-                int(row[LINE]),
-                "success",
-                "bad-success",
-                f"success must be 0 or 1, got {success!r}",
-                "write 1 when the action succeeded, 0 when it failed",
-            )
-        by_experiment.setdefault(name, []).append(i)
-    for name in task_plans or ():
-        if name not in spec.model.task_plans:
-            raise SelectionError(
-                "task_plan",
-                name,
-                "is not a task plan of this spec; it has " + ", ".join(spec.model.task_plans),
-            )
+    by_experiment = _rows_by_experiment(rows, model.actions, file)
+    _check_task_plans(spec, task_plans)
     experiments = []
     episode_times: list[EpisodeSubPlanTime] = []
     tasks = [
@@ -237,6 +199,61 @@ def measure_experiments(
         experiments.append(result)
         episode_times.extend(per_episode)
     return MeasuredStudy(str(file), meta_columns, experiments, episode_times)
+
+
+def _rows_by_experiment(
+    rows: list[dict[str, Any]], actions: Any, file: CsvSource
+) -> dict[str, list[int]]:
+    """The row indices of each experiment, in file order.
+
+    Every row's experiment name, action and success are checked on the way
+    (located errors).
+    """
+    by_experiment: dict[str, list[int]] = {}
+    for i, row in enumerate(rows):
+        name = str(row["experiment"]).strip()
+        if not name:
+            raise data_error(
+                file,
+                int(row[LINE]),
+                "experiment",
+                "empty-cell",
+                "the experiment name is empty",
+                "name every row's experiment",
+            )
+        action = str(row["action"]).strip()
+        if action not in actions:
+            raise data_error(
+                file,
+                int(row[LINE]),
+                "action",
+                "unknown-action",
+                f"action {action!r} is not in the spec",
+                "use the spec's action ids",
+            )
+        success = str(row["success"]).strip()
+        if success not in {"0", "1", "0.0", "1.0", "true", "false", "True", "False"}:
+            raise data_error(
+                file,
+                int(row[LINE]),
+                "success",
+                "bad-success",
+                f"success must be 0 or 1, got {success!r}",
+                "write 1 when the action succeeded, 0 when it failed",
+            )
+        by_experiment.setdefault(name, []).append(i)
+    return by_experiment
+
+
+def _check_task_plans(spec: Spec, task_plans: list[str] | None) -> None:
+    """Refuse a ``task_plans`` selection naming a plan the spec does not have."""
+    for name in task_plans or ():
+        if name not in spec.model.task_plans:
+            raise SelectionError(
+                "task_plan",
+                name,
+                "is not a task plan of this spec; it has " + ", ".join(spec.model.task_plans),
+            )
 
 
 @dataclass
@@ -572,6 +589,46 @@ def _concurrent(
     return answer.apr, list(answer.states), answer.stationary
 
 
+def _measured_information(
+    spec: Spec, chosen: VariantModel, tally: _Tally
+) -> tuple[dict[str, NDArray[np.float64]], dict[str, NDArray[np.float64]]]:
+    """Each action's mean time and success rate as measured.
+
+    The time is the mean over attempts; a detection action's success is
+    successes / attempts; an action never attempted keeps its nominal values.
+    """
+    attempts = tally.attempts
+    mean_t = {
+        a: np.array([tally.sums[a] / attempts[a] if a in attempts else nominal])
+        for a, nominal in chosen.times.items()
+    }
+    rate = {
+        a: np.array(
+            [
+                tally.successes[a] / attempts[a]
+                if a in attempts and spec.model.actions[a].detection
+                else nominal
+            ]
+        )
+        for a, nominal in chosen.successes.items()
+    }
+    return mean_t, rate
+
+
+def _refuse_zero_times(exp: _Experiment, tau: NDArray[np.float64], ids: list[str]) -> None:
+    """A sub-plan measured at 0 s has no rate: refuse it, located at the experiment."""
+    if np.any(tau <= 0):
+        j = int(np.flatnonzero(tau <= 0)[0])
+        raise data_error(
+            exp.file,
+            exp.line(0),
+            "time",
+            "subplan-zero-time",
+            f"sub-plan {ids[j]} of experiment {exp.name!r} has a mean time of 0 s",
+            "times must be measured in seconds and > 0",
+        )
+
+
 def _result(
     spec: Spec,
     exp: _Experiment,
@@ -585,37 +642,14 @@ def _result(
     An action's time is its mean over attempts; a detection action's success
     is successes / attempts; unmeasured actions keep their nominal values.
     """
-    chosen, model = exp.chosen, spec.model
-    attempts = tally.attempts
-    mean_t = {
-        a: np.array([tally.sums[a] / attempts[a] if a in attempts else nominal])
-        for a, nominal in chosen.times.items()
-    }
-    rate = {
-        a: np.array(
-            [
-                tally.successes[a] / attempts[a]
-                if a in attempts and model.actions[a].detection
-                else nominal
-            ]
-        )
-        for a, nominal in chosen.successes.items()
-    }
+    chosen, attempts = exp.chosen, tally.attempts
+    mean_t, rate = _measured_information(spec, chosen, tally)
     tau, r = segment_information(chosen.reduction, mean_t, rate)
     tau, r = tau[0], r[0]
     t0 = float(mean_t[chosen.resolved.setup][0])
     t_r = float(mean_t[chosen.resolved.troubleshooting][0])
     ids = [f"SP{j + 1}" for j in range(len(tau))]
-    if np.any(tau <= 0):
-        j = int(np.flatnonzero(tau <= 0)[0])
-        raise data_error(
-            exp.file,
-            exp.line(0),
-            "time",
-            "subplan-zero-time",
-            f"sub-plan {ids[j]} of experiment {exp.name!r} has a mean time of 0 s",
-            "times must be measured in seconds and > 0",
-        )
+    _refuse_zero_times(exp, tau, ids)
     params = ChainParameters.of(tau, r, t0, t_r)
     states, meanings = params.states, state_meanings(ids)
     pi = (

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from collabassess.exception import ParameterError
+
 __all__ = [
     "IRR_MAX",
     "EconomicInputs",
@@ -59,7 +61,7 @@ def cash_flow_per_second(
     flow: NDArray[np.float64] = (
         np.asarray(apr, dtype=float) * inputs.profit_per_product
         - (inputs.system_cost_per_second + rework)
-        - np.asarray(failure_rate_cost)
+        - np.asarray(failure_rate_cost, dtype=float)
     )
     return flow
 
@@ -80,7 +82,7 @@ def failure_flow_cost(
 def _discount_log(interest_rate: float) -> float:
     """L = ln(1 + i), exact for tiny i (so that v^t = exp(-t L) keeps its precision)."""
     if not (math.isfinite(interest_rate) and interest_rate > -1):
-        raise ValueError(f"interest_rate={interest_rate!r} must be a finite number > -1")
+        raise ParameterError(f"interest_rate={interest_rate!r} must be a finite number > -1")
     return math.log1p(interest_rate)
 
 
@@ -186,7 +188,7 @@ def irr(cash_flow: float, inputs: EconomicInputs) -> float:
     """
     from scipy.optimize import brentq
 
-    per_period = cash_flow * inputs.seconds_per_period
+    per_period = float(cash_flow) * inputs.seconds_per_period
     # P >= I covers I <= 0 too (P > 0 there): the first flow repays it all.
     if (
         inputs.periods < 1

@@ -21,6 +21,7 @@ from enum import Enum
 
 import numpy as np
 
+from collabassess.exception import ParameterError
 from collabassess.kinematics.se3 import Array, exp_so3, log_so3, rot_z
 
 __all__ = [
@@ -44,13 +45,20 @@ Y_UP_TO_Z_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 MIRROR = np.diag([-1.0, 1.0, 1.0])
 
 
+def _float64(values: Array) -> Array:
+    """Poses are computed in float64 whatever the caller's dtype (float32 tracker data)."""
+    return np.asarray(values, dtype=np.float64)
+
+
 def y_up_to_z_up(rotation: Array, position: Array) -> tuple[Array, Array]:
     """A y-up tracker pose in the z-up convention (x stays, y becomes z, z becomes -y)."""
+    rotation, position = _float64(rotation), _float64(position)
     return Y_UP_TO_Z_UP @ rotation @ Y_UP_TO_Z_UP.T, Y_UP_TO_Z_UP @ position
 
 
 def heading(rotation: Array) -> float:
     """Psi = atan2(R10, R00): the yaw of a z-up rotation (Thm 3.3.1, eq. 5.1)."""
+    rotation = _float64(rotation)
     return float(np.arctan2(rotation[1, 0], rotation[0, 0]))
 
 
@@ -68,12 +76,12 @@ class Calibration:
     def apply(self, rotation: Array, position: Array) -> tuple[Array, Array]:
         """A z-up tracker pose in the robot-aligned (calibrated) frame."""
         c = rot_z(-self.psi)
-        return c @ rotation, c @ position
+        return c @ _float64(rotation), c @ _float64(position)
 
 
 def mirror(rotation: Array, position: Array) -> tuple[Array, Array]:
     """Conjugation by the Y-Z reflection (Def. 3.3.1): mirror x, keep y and z."""
-    return MIRROR @ rotation @ MIRROR, MIRROR @ position
+    return MIRROR @ _float64(rotation) @ MIRROR, MIRROR @ _float64(position)
 
 
 @dataclass(frozen=True)
@@ -111,7 +119,7 @@ class Retargeter:
 
     def anchor(self, hand_rotation: Array, hand_position: Array) -> None:
         """Record hand and robot poses; later motion is relative to them (no jump)."""
-        self._hand_anchor = self._hand(np.asarray(hand_rotation), np.asarray(hand_position))
+        self._hand_anchor = self._hand(_float64(hand_rotation), _float64(hand_position))
         self._robot_anchor = (self.target_rotation.copy(), self.target_position.copy())
 
     def set_gains(self, gains: Gains, hand_rotation: Array, hand_position: Array) -> None:
@@ -132,7 +140,7 @@ class Retargeter:
         if self.clutched:
             return self.target_rotation, self.target_position
         assert self._hand_anchor is not None
-        rotation, position = self._hand(np.asarray(hand_rotation), np.asarray(hand_position))
+        rotation, position = self._hand(_float64(hand_rotation), _float64(hand_position))
         r_h0, p_h0 = self._hand_anchor
         r_e0, p_e0 = self._robot_anchor
         increment = rotation @ r_h0.T
@@ -159,9 +167,10 @@ def capture_hand(
     shoulder -> elbow -> wrist -> palm.
     """
     x = np.array([1.0, 0.0, 0.0])
-    elbow = shoulder + upper_arm @ x * upper_length
-    wrist = elbow + forearm @ x * forearm_length
-    palm = wrist + hand @ x * hand_length
+    shoulder, upper_arm, forearm, hand = (_float64(a) for a in (shoulder, upper_arm, forearm, hand))
+    elbow = shoulder + upper_arm @ x * float(upper_length)
+    wrist = elbow + forearm @ x * float(forearm_length)
+    palm = wrist + hand @ x * float(hand_length)
     return hand, palm
 
 
@@ -191,7 +200,7 @@ class OperationFlow:
         """Press ``button`` (B1, B2, trigger, clutch, menu); returns the new phase."""
         before = self.phase
         if self.phase is Phase.ENDED:
-            raise ValueError(f"the demonstration has ended; {button!r} is ignored")
+            raise ParameterError(f"the demonstration has ended; {button!r} is ignored")
         if button == "B1" and self.phase is Phase.IDLE:
             self.phase = Phase.LARGE_SCALE
         elif button == "B2" and self.phase is Phase.LARGE_SCALE:
@@ -205,6 +214,6 @@ class OperationFlow:
         elif button == "menu" and self.phase is not Phase.IDLE:
             self.phase = Phase.ENDED
         else:
-            raise ValueError(f"button {button!r} does nothing in phase {self.phase.value!r}")
+            raise ParameterError(f"button {button!r} does nothing in phase {self.phase.value!r}")
         self.log.append((button, f"{before.value} -> {self.phase.value}"))
         return self.phase

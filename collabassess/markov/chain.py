@@ -133,10 +133,12 @@ def attempt_time(
     troubleshooting_time: ArrayLike,
 ) -> NDArray[np.float64]:
     """E[attempt] = sum_j P_j tau_j + (1 - P_m)(tR + t0), in s; vectorised over leading axes."""
+    tau, r = np.asarray(tau, dtype=np.float64), np.asarray(r, dtype=np.float64)
     reach = _reach_probabilities(r)
     failure = _failure_probability(reach, r)
     total: NDArray[np.float64] = np.einsum("...k,...k->...", reach, tau) + failure * (
-        np.asarray(troubleshooting_time) + np.asarray(setup_time)
+        np.asarray(troubleshooting_time, dtype=np.float64)
+        + np.asarray(setup_time, dtype=np.float64)
     )
     return total
 
@@ -160,7 +162,8 @@ def apr_closed_form(
     reach = _reach_probabilities(r_a)
     good = reach[..., -1] * r_a[..., -1]
     attempt = np.einsum("...k,...k->...", reach, tau_a) + _failure_probability(reach, r_a) * (
-        np.asarray(troubleshooting_time) + np.asarray(setup_time)
+        np.asarray(troubleshooting_time, dtype=np.float64)
+        + np.asarray(setup_time, dtype=np.float64)
     )
     apr: NDArray[np.float64] = good / attempt
     return apr
@@ -182,6 +185,7 @@ def stationary_closed_form_batch(
     troubleshooting_time: ArrayLike,
 ) -> NDArray[np.float64]:
     """Vectorised :func:`stationary_closed_form` for arrays of shape (n, m) -> (n, m + 2)."""
+    tau, r = np.asarray(tau, dtype=np.float64), np.asarray(r, dtype=np.float64)
     reach = _reach_probabilities(r)
     failure = _failure_probability(reach, r)
     t0 = np.broadcast_to(np.asarray(setup_time, dtype=float), failure.shape)
@@ -222,6 +226,7 @@ def stationary_explicit(q: NDArray[np.float64]) -> NDArray[np.float64]:
     subtraction, so every pi_i carries a small *relative* error even when it
     is tiny - which a plain LU solve of [Q^T; 1^T] does not give.
     """
+    q = np.asarray(q, dtype=np.float64)
     n = q.shape[0]
     if q.ndim != 2 or q.shape != (n, n):
         raise ChainError(f"Q must be square, got shape {q.shape}")
@@ -274,7 +279,7 @@ def _gth(rates: NDArray[np.float64]) -> NDArray[np.float64]:
 def apr_from_stationary(pi: NDArray[np.float64], params: ChainParameters) -> float:
     """APR = pi_m r_m / tau_m (eq. 3.50), products per s."""
     m = len(params.tau)
-    return float(pi[m] * params.r[m - 1] / params.tau[m - 1])
+    return float(np.float64(pi[m]) * params.r[m - 1] / params.tau[m - 1])
 
 
 STATE_MEANINGS_SETUP = "setup"

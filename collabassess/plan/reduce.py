@@ -278,8 +278,8 @@ def segment_information(
     """
     taus, rs = [], []
     for segment in reduction.segments:
-        t = np.stack([times[a] for a in segment.actions], axis=1)
-        s = np.stack([successes[a] for a in segment.actions], axis=1)
+        t = np.stack([np.asarray(times[a], dtype=np.float64) for a in segment.actions], axis=1)
+        s = np.stack([np.asarray(successes[a], dtype=np.float64) for a in segment.actions], axis=1)
         taus.append(segment.time(t))
         rs.append(np.prod(s, axis=1))
     return np.stack(taus, axis=1), np.stack(rs, axis=1)

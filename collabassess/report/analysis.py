@@ -3,12 +3,19 @@
 from __future__ import annotations
 
 import math
-from typing import Any
 
 from collabassess.levels import variant_label
 from collabassess.report.jsonout import json_document
 from collabassess.report.serialize import anova_dict
-from collabassess.results import AnovaResult, Comparison, TTestResult, WhatIf
+from collabassess.results import (
+    AnovaResult,
+    Comparison,
+    ErrorRow,
+    SumOfSquares,
+    TestedRow,
+    TTestResult,
+    WhatIf,
+)
 
 __all__ = [
     "ANOVA_HEADER",
@@ -60,17 +67,16 @@ def _title(result: AnovaResult) -> str:
     )
 
 
-def _plain_row(name: str, part: dict[str, Any]) -> list[str]:
-    df = part.get("df")
-    ss = part.get("sum_sq")
-    ms = ss / df if isinstance(ss, float) and df else part.get("mean_sq")
+def _plain_row(name: str, part: SumOfSquares | ErrorRow | TestedRow) -> list[str]:
+    df, ss = part.df, part.sum_sq
+    ms = ss / df if isinstance(ss, float) and df else getattr(part, "mean_sq", None)
     return [
         name,
         str(df),
         _num(ss, 4),
         _num(ms, 4),
-        _num(part.get("F"), 4),
-        _num(part.get("p"), 3),
+        _num(getattr(part, "F", None), 4),
+        _num(getattr(part, "p", None), 3),
         *[""] * 6,
     ]
 
@@ -99,7 +105,7 @@ def anova_rows(result: AnovaResult) -> list[list[str]]:
         )
     if result.curvature is not None:
         rows.append(_plain_row("Curvature", result.curvature))
-    rows.append(_plain_row("Error", dict(result.error)))
+    rows.append(_plain_row("Error", result.error))
     if result.lack_of_fit is not None:
         rows.append(_plain_row("  Lack of fit", result.lack_of_fit))
     if result.pure_error is not None:
@@ -107,8 +113,8 @@ def anova_rows(result: AnovaResult) -> list[list[str]]:
     rows.append(
         [
             "Total",
-            str(result.total["df"]),
-            _num(result.total["sum_sq"], 4),
+            str(result.total.df),
+            _num(result.total.sum_sq, 4),
             *[""] * 9,
         ]
     )
@@ -149,12 +155,12 @@ def anova_design_lines(result: AnovaResult) -> list[str]:
                 "real effects"
             )
         lines.append(
-            f"Lenth: PSE = {_num(lenth['pse'], 4)}, margin of error = "
-            f"{_num(lenth['margin_of_error'], 4)}, simultaneous margin = "
-            f"{_num(lenth.get('simultaneous_margin_of_error'), 4)} (df {_num(lenth['df'], 3)})"
+            f"Lenth: PSE = {_num(lenth.pse, 4)}, margin of error = "
+            f"{_num(lenth.margin_of_error, 4)}, simultaneous margin = "
+            f"{_num(lenth.simultaneous_margin_of_error, 4)} (df {_num(lenth.df, 3)})"
         )
-        for term, entry in lenth.get("effects", {}).items():
-            lines.append(f"  Lenth {term}: t = {_num(entry['t'], 4)}, p = {_num(entry['p'], 3)}")
+        for term, entry in lenth.effects.items():
+            lines.append(f"  Lenth {term}: t = {_num(entry.t, 4)}, p = {_num(entry.p, 3)}")
     return lines
 
 
@@ -163,19 +169,19 @@ def _posthoc_lines(result: AnovaResult) -> list[str]:
     if not result.posthoc:
         return []
     first = result.posthoc[0]
-    test = "Tukey" if first["test"] == "tukey" else "Dunnett"
+    test = "Tukey" if first.test == "tukey" else "Dunnett"
     what = "Tukey's HSD" if test == "Tukey" else "Dunnett's test against the control a"
     lines = [
-        f"{what} on the model's error (MS_E = {_num(first['ms_error'], 5)} on "
-        f"{first['df_error']} df), difference = mean of b - mean of a:"
+        f"{what} on the model's error (MS_E = {_num(first.ms_error, 5)} on "
+        f"{first.df_error} df), difference = mean of b - mean of a:"
     ]
     for row in result.posthoc:
-        within = "".join(f" within {k}={v}" for k, v in row["within"].items())
+        within = "".join(f" within {k}={v}" for k, v in row.within.items())
         lines.append(
-            f"{test} {row['factor']}{within}: {row['a']} vs {row['b']}: difference "
-            f"{_num(row['mean_difference'], 5)}, adjusted p = {_num(row['p_adjusted'], 3)}, "
-            f"CI [{_num(row['ci'][0], 5)}, {_num(row['ci'][1], 5)}]"
-            + (" (differs)" if row["differs"] else "")
+            f"{test} {row.factor}{within}: {row.a} vs {row.b}: difference "
+            f"{_num(row.mean_difference, 5)}, adjusted p = {_num(row.p_adjusted, 3)}, "
+            f"CI [{_num(row.ci[0], 5)}, {_num(row.ci[1], 5)}]"
+            + (" (differs)" if row.differs else "")
         )
     return lines
 
@@ -184,9 +190,9 @@ def _critical_values(result: AnovaResult) -> str:
     """F(alpha; df, df_E) once per df pair of the table's terms."""
     pairs = dict.fromkeys((t.df, t.f_critical) for t in result.terms if t.f_critical is not None)
     if not pairs:
-        return f"F({result.alpha:g}; 1, {result.error['df']}) = {_num(result.f_critical, 5)}"
+        return f"F({result.alpha:g}; 1, {result.error.df}) = {_num(result.f_critical, 5)}"
     return "; ".join(
-        f"F({result.alpha:g}; {df}, {result.error['df']}) = {_num(value, 5)}" for df, value in pairs
+        f"F({result.alpha:g}; {df}, {result.error.df}) = {_num(value, 5)}" for df, value in pairs
     )
 
 

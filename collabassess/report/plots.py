@@ -155,11 +155,11 @@ def _standardised(result: AnovaResult) -> tuple[np.ndarray, float | None, str]:
 
     terms = _two_level_terms(result)
     effects = np.array([t.effect for t in terms], dtype=float)
-    if result.lenth and result.lenth["pse"] > 0:
-        line = result.lenth["margin_of_error"] / result.lenth["pse"]
-        return np.abs(effects) / result.lenth["pse"], line, "|effect| / Lenth's PSE"
+    if result.lenth and result.lenth.pse > 0:
+        margin = result.lenth.margin_of_error / result.lenth.pse
+        return np.abs(effects) / result.lenth.pse, margin, "|effect| / Lenth's PSE"
     f_values = np.array([t.F if t.F is not None else np.nan for t in terms], dtype=float)
-    df = result.error["df"]
+    df = result.error.df
     line = float(stats.t.ppf(1 - result.alpha / 2, df)) if df else None
     return np.sqrt(f_values), line, "|t| = sqrt(F0)"
 
@@ -254,7 +254,7 @@ def _pareto_plot(result: AnovaResult, path: Path, force: bool, about: str) -> Pa
     ax.barh(names[desc][::-1], np.abs(effects[desc])[::-1])
     if result.lenth:
         ax.axvline(
-            result.lenth["margin_of_error"],
+            result.lenth.margin_of_error,
             color="red",
             linestyle="--",
             label="Lenth margin of error",

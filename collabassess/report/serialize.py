@@ -155,6 +155,11 @@ def ttest_dict(result: TTestResult) -> dict[str, Any]:
     return out
 
 
+def _row_dict(row: Any) -> dict[str, Any] | None:
+    """A row of an ANOVA table (a frozen dataclass, or None) as JSON-ready data."""
+    return None if row is None else asdict(row)
+
+
 def anova_dict(result: AnovaResult) -> dict[str, Any]:
     """An ANOVA table as JSON-ready data."""
     return {
@@ -163,30 +168,30 @@ def anova_dict(result: AnovaResult) -> dict[str, Any]:
         "replicates": result.replicates,
         "runs": result.runs,
         "terms": [asdict(t) for t in result.terms],
-        "error": result.error,
-        "total": result.total,
+        "error": _row_dict(result.error),
+        "total": _row_dict(result.total),
         "alpha": result.alpha,
         "f_critical": result.f_critical,
         "pooled_into_error": result.pooled,
         "error_source": result.error_source,
-        "lenth": result.lenth,
+        "lenth": _row_dict(result.lenth),
         "notes": result.notes,
         "rounded_to": result.rounded_to,
         "method": result.method,
         "ss_type": result.ss_type,
-        "block": result.block,
+        "block": _row_dict(result.block),
         "confounded": result.confounded,
         "defining_relation": result.defining_relation,
         "aliases": result.aliases,
-        "curvature": result.curvature,
-        "lack_of_fit": result.lack_of_fit,
-        "pure_error": result.pure_error,
+        "curvature": _row_dict(result.curvature),
+        "lack_of_fit": _row_dict(result.lack_of_fit),
+        "pure_error": _row_dict(result.pure_error),
         "coefficients": result.coefficients,
         "natural_coefficients": result.natural_coefficients,
-        "coding": result.coding,
+        "coding": {name: asdict(c) for name, c in result.coding.items()},
         "level_means": result.level_means,
-        "posthoc": result.posthoc,
-        "cells": result.cells,
+        "posthoc": [asdict(row) for row in result.posthoc],
+        "cells": [asdict(cell) for cell in result.cells],
         "centre_points": result.centre_points,
         "averaged_by": result.averaged_by,
     }
