@@ -26,6 +26,7 @@ from collabassess.economics import cashflow
 from collabassess.economics.cashflow import EconomicInputs
 from collabassess.kinematics import fcam, se3
 from collabassess.markov import chain
+from collabassess.plan.reduce import Segment
 from tests.conftest import run_cli
 
 # --- float32 in, float64 out ---------------------------------------------------------
@@ -49,6 +50,8 @@ def _wide(value: Any) -> Any:
     """The same values as float64 (float32 -> float64 is exact)."""
     if isinstance(value, np.ndarray) and value.dtype == np.float32:
         return value.astype(np.float64)
+    if isinstance(value, dict):
+        return {k: _wide(v) for k, v in value.items()}
     if isinstance(value, np.floating):
         return np.float64(value)
     return value
@@ -58,6 +61,9 @@ def _leaves(result: Any) -> Iterator[Any]:
     if isinstance(result, tuple | list):
         for part in result:
             yield from _leaves(part)
+    elif isinstance(result, dict):
+        for key in result:
+            yield from _leaves(result[key])
     elif hasattr(result, "__dataclass_fields__"):
         for name in result.__dataclass_fields__:
             yield from _leaves(getattr(result, name))
@@ -75,7 +81,21 @@ def _params32() -> chain.ChainParameters:
     return chain.ChainParameters.of(TAU32[0], R32[0], np.float32(0.7), np.float32(2.3))
 
 
+CHAIN = Segment(("A", "B", "C", "D"), ((), (0,), (1,), (2,)), (3,), True)
+#: A fork: A before B and C, both before D.
+FORK = Segment(("A", "B", "C", "D"), ((), (0,), (0,), (1, 2)), (3,), False)
+
+
+def _lenth(effects: np.ndarray) -> Any:
+    from collabassess.analysis.anova import lenth_summary
+
+    return lenth_summary({f"E{i}": e for i, e in enumerate(effects)}, 0.05)
+
+
 CASES: dict[str, tuple[Callable[..., Any], tuple[Any, ...]]] = {
+    "segment_time_chain": (CHAIN.time, (TAU32,)),
+    "segment_time_fork": (FORK.time, (TAU32,)),
+    "lenth_summary": (_lenth, (np.array([1.1, -2.3, 4.7, 0.3, -11.9, 0.8], dtype=np.float32),)),
     "apr_closed_form": (chain.apr_closed_form, (TAU32, R32, np.float32(0.7), np.float32(2.3))),
     "attempt_time": (chain.attempt_time, (TAU32, R32, np.float32(0.7), np.float32(2.3))),
     "stationary_closed_form_batch": (
@@ -133,7 +153,7 @@ def test_float32_input_gives_the_float64_result_of_the_same_values(name: str) ->
             numbers += 1
             assert np.asarray(got).dtype == np.float64, name
             np.testing.assert_array_equal(got, want)
-        elif isinstance(want, list | dict):
+        else:
             assert got == want
     assert numbers > 0
 
@@ -191,12 +211,19 @@ def _irr_values(document: Any) -> Iterator[Any]:
             yield from _irr_values(value)
 
 
-@pytest.mark.parametrize("semantics", ["thesis", "concurrent"])
-def test_zero_profit_and_zero_costs_print_no_irr(tmp_path: Path, semantics: str) -> None:
-    """Nothing earned, nothing spent, 40 periods: every IRR is null and the run succeeds."""
+@pytest.mark.parametrize(("semantics", "investment"), [("thesis", 0), ("concurrent", 5000)])
+def test_zero_profit_and_zero_costs_print_no_irr(
+    tmp_path: Path, semantics: str, investment: int
+) -> None:
+    """Nothing earned, nothing spent, 40 periods: every IRR is null and the run succeeds.
+
+    With an investment, NPV(-1 + 1e-12) = 0 * A - I is NaN (A overflows at 40
+    periods), so the refusal of P <= 0 must come before any bracket is tried.
+    """
     spec = tmp_path / "free.yaml"
     data = copy.deepcopy(FREE)
     data["defaults"] = {"cv": 0.5}
+    data["agents"]["R"]["investment"] = investment
     spec.write_text(yaml.safe_dump(data))
     done = run_cli("evaluate", str(spec), "-f", "json", "--semantics", semantics)
     assert done.returncode == 0, done.stderr
@@ -266,3 +293,47 @@ def test_pi_is_listed_up_to_the_explicit_solve_limit(
         assert result.stationary == pytest.approx([0.0] + [1 / subplans] * subplans + [0.0])
     else:
         assert result.stationary == []
+
+
+# --- other dtypes and warnings on the ANOVA and IRR paths ----------------------------
+
+
+def _two_by_two() -> tuple[np.ndarray, np.ndarray]:
+    levels = np.array([[a, b] for _ in range(3) for a in (0, 1) for b in (0, 1)], dtype=bool)
+    y = np.array([28, 36, 18, 31, 25, 32, 19, 30, 27, 32, 23, 29], dtype=np.float32) / 3
+    return y, levels
+
+
+def test_factorial_anova_reads_float32_responses_and_numeric_levels_as_float64_and_bool() -> None:
+    """float32 y is converted to float64 first; 0/1 levels (int or float) read as False/True."""
+    from collabassess.analysis.anova import factorial_anova
+    from collabassess.report.serialize import anova_dict
+
+    y, levels = _two_by_two()
+    reference = anova_dict(factorial_anova(y.astype(np.float64), levels, ["A", "B"]))
+    assert anova_dict(factorial_anova(y, levels, ["A", "B"])) == reference
+    for numeric in (levels.astype(np.int64), levels.astype(np.float64)):
+        assert anova_dict(factorial_anova(y.astype(np.float64), numeric, ["A", "B"])) == reference
+
+
+def test_anova_and_irr_raise_no_warning() -> None:
+    """No deprecated numpy call on the way (a warning would reach the user's terminal)."""
+    import warnings
+
+    from collabassess.analysis.anova import factorial_anova
+
+    y, levels = _two_by_two()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        factorial_anova(y, levels, ["A", "B"])
+        factorial_anova(y[:4], levels[:4], ["A", "B"], terms=[("A",), ("B",)])
+        for investment in (5.0, 7.0):  # IRR 0.5 and -0.25: both brackets
+            cashflow.irr(3 / 28800, EconomicInputs(0, 0, investment, 0.01, 1, 28800.0))
+
+
+@pytest.mark.parametrize(("investment", "rate"), [(5.0, 0.5), (7.0, -0.25), (4.0, 2.0)])
+def test_irr_of_one_period_in_closed_form(investment: float, rate: float) -> None:
+    """N = 1: P (1 + 1 / (1 + r)) = I gives r = (2P - I) / (I - P), exact here (P = 3)."""
+    inputs = EconomicInputs(0.0, 0.0, investment, 0.01, 1, 28800.0)
+    assert (2 * 3 - investment) / (investment - 3) == rate
+    assert cashflow.irr(3 / 28800, inputs) == pytest.approx(rate, rel=4e-15, abs=4e-15)

@@ -97,3 +97,20 @@ def test_reported_hashes_are_read_back_from_a_rendered_report() -> None:
     module = "collabassess/kinematics/fcam.py"
     text = render([_mutant(module, "killed")])
     assert mutation.reported_hashes(text) == {module: mutation.code_hash(mutation.ROOT / module)}
+
+
+def _all_row(report: str) -> list[str]:
+    (row,) = [line for line in report.splitlines() if line.startswith("| **all** |")]
+    return [cell.strip() for cell in row.strip("|").split("|")][1:]
+
+
+def test_the_verification_doc_states_the_reported_score() -> None:
+    """docs/verification.md quotes the report's totals, not an older run's."""
+    mutants, killed, survived, argued, unchecked, _, score = _all_row(mutation.REPORT.read_text())
+    doc = " ".join((mutation.ROOT / "docs" / "verification.md").read_text().split())
+    assert (
+        f"{mutants} mutants, {killed} killed by the quick tests, {survived} survivors, "
+        f"{argued} of them argued equivalent"
+    ) in doc
+    assert f"score of {score}" in doc
+    assert (unchecked == "0") or f"{unchecked} mutants were not checked" in doc

@@ -354,7 +354,7 @@ def lenth_summary(effects: Mapping[str, float], alpha: float) -> LenthSummary:
     from scipy import stats
 
     names = list(effects)
-    magnitude = np.abs(np.array([effects[n] for n in names], dtype=float))
+    magnitude = np.abs(np.array([float(effects[n]) for n in names], dtype=float))
     m = len(names)
     s0 = 1.5 * float(np.median(magnitude)) if m else 0.0
     trimmed = magnitude[magnitude < 2.5 * s0]
@@ -365,7 +365,7 @@ def lenth_summary(effects: Mapping[str, float], alpha: float) -> LenthSummary:
     for name, size in zip(names, magnitude.tolist(), strict=True):
         t = size / pse if pse > 0 else None
         per_effect[name] = LenthEffect(
-            effect=effects[name],
+            effect=float(effects[name]),
             t=t,
             p=float(2 * stats.t.sf(t, d)) if t is not None else None,
         )

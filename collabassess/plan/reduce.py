@@ -58,6 +58,7 @@ class Segment:
 
     def time(self, times: NDArray[np.float64]) -> NDArray[np.float64]:
         """Critical-path length for times of shape (variants, len(actions))."""
+        times = np.asarray(times, dtype=np.float64)
         if self.is_chain:
             return np.asarray(times.sum(axis=1), dtype=np.float64)
         finish: list[NDArray[np.float64]] = []
