@@ -99,8 +99,8 @@ def _hash_lines(modules: list[str]) -> list[str]:
     return [
         HASH_HEADING,
         "",
-        "The run judged the code with these hashes (`tests.mutation.code_hash`: the AST",
-        "without docstrings); a test fails when a module's code has changed since.",
+        "This report was made from the code with these hashes (`tests.mutation.code_hash`:",
+        "the AST without docstrings); a test fails when a module's code has changed since.",
         "",
         *[
             f"- `{module}`: `{code_hash(ROOT / module)}`"
@@ -204,7 +204,7 @@ def render(mutants: list[Mutant]) -> str:
         unchecked = len(group) - killed - len(survivors)
         argued = sum(_argument_for(m, arguments) is not None for m in survivors)
         denominator = killed + len(survivors) - argued
-        score = killed / denominator if denominator else 1.0
+        score = killed / denominator if denominator else None
         total.update(
             mutants=len(group),
             killed=killed,
@@ -212,19 +212,21 @@ def render(mutants: list[Mutant]) -> str:
             argued=argued,
             unchecked=unchecked,
         )
-        mark = "" if score >= TARGET else " (below 90 %)"
+        # No checked mutant, no score: a module the run has not reached claims nothing.
+        shown = "-" if score is None else f"{100 * score:.1f} %"
+        mark = "" if score is None or score >= TARGET else " (below 90 %)"
         raw = _percent(killed, killed + len(survivors))
         lines.append(
             f"| `{module}` | {len(group)} | {killed} | {len(survivors)} | {argued} "
-            f"| {unchecked} | {raw} | {100 * score:.1f} %{mark} |"
+            f"| {unchecked} | {raw} | {shown}{mark} |"
         )
     denominator = total["killed"] + total["survived"] - total["argued"]
-    overall = total["killed"] / denominator if denominator else 1.0
+    overall = f"{100 * total['killed'] / denominator:.1f} %" if denominator else "-"
     lines += [
         f"| **all** | {total['mutants']} | {total['killed']} | {total['survived']} | "
         f"{total['argued']} | {total['unchecked']} | "
         f"{_percent(total['killed'], total['killed'] + total['survived'])} | "
-        f"{100 * overall:.1f} % |",
+        f"{overall} |",
         "",
     ]
     if total["unchecked"]:

@@ -112,5 +112,16 @@ def test_the_verification_doc_states_the_reported_score() -> None:
         f"{mutants} mutants, {killed} killed by the quick tests, {survived} survivors, "
         f"{argued} of them argued equivalent"
     ) in doc
-    assert f"score of {score}" in doc
-    assert (unchecked == "0") or f"{unchecked} mutants were not checked" in doc
+    if unchecked == "0":
+        assert f"score of {score}" in doc
+    else:
+        assert f"{unchecked} mutants were not checked" in doc
+    if score == "-":
+        assert "states no score" in doc
+
+
+def test_a_module_the_run_has_not_reached_has_no_score() -> None:
+    text = render([_mutant("m.py", "not checked"), _mutant("m.py", "not checked")])
+    assert "| `m.py` | 2 | 0 | 0 | 0 | 2 | - | - |" in text
+    assert "| **all** | 2 | 0 | 0 | 0 | 2 | - | - |" in text
+    assert "The run was not finished: 2 mutants were not checked." in text
