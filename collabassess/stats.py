@@ -259,11 +259,11 @@ def anova(
 
     >>> runs = {"A": [0, 1, 0, 1], "B": [0, 0, 1, 1], "y": [28.0, 36.0, 18.0, 31.0]}
     >>> table = anova(runs, ["A", "B"], "y", terms="A,B")
-    >>> [(t.term, t.effect, t.sum_sq) for t in table.terms], table.error["sum_sq"]
+    >>> [(t.term, t.effect, t.sum_sq) for t in table.terms], table.error.sum_sq
     ([('A', 10.5, 110.25), ('B', -7.5, 56.25)], 6.25)
     >>> runs = {"m": [1, 2, 3] * 2, "y": [4.0, 6.0, 9.0, 5.0, 6.0, 10.0]}
     >>> one_way = anova(runs, ["m"], "y")
-    >>> one_way.terms[0].df, one_way.coding["m"]["kind"]
+    >>> one_way.terms[0].df, one_way.coding["m"].kind
     (2, 'categorical')
     """
     columns = {name: list(np.asarray(data[name]).tolist()) for name in (*factors, response)}

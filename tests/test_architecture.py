@@ -71,14 +71,6 @@ MAX_BODY_LINES = 60
 #: The prefix of the one reason comment that lets a function be longer.
 LONG_REASON = "# long:"
 
-#: Long functions in files other helpers own this round; they split them there.  The lead
-#: removes this set on merge (an entry that is no longer long fails, as a reminder).
-PENDING_SPLIT = {
-    "collabassess.data.experiments.measure_experiments",
-    "collabassess.data.experiments._result",
-    "collabassess.analysis.anova.factorial_anova",
-}
-
 
 def _module_name(path: Path) -> str:
     parts = list(path.relative_to(ROOT).with_suffix("").parts)
@@ -284,7 +276,7 @@ def test_functions_are_short_or_say_why() -> None:
     long = [
         f"{name} ({length} body lines)"
         for name, (length, reason) in sorted(function_lengths().items())
-        if length > MAX_BODY_LINES and reason is None and name not in PENDING_SPLIT
+        if length > MAX_BODY_LINES and reason is None
     ]
     assert not long, (
         f"functions with more than {MAX_BODY_LINES} body lines and no {LONG_REASON!r} comment "
@@ -299,9 +291,6 @@ def test_every_long_reason_is_current_and_says_something() -> None:
     stale = sorted(name for name, (n, _) in reasons.items() if n <= MAX_BODY_LINES)
     assert not empty, f"a {LONG_REASON!r} comment must say why: {empty}"
     assert not stale, f"these are no longer long; drop their {LONG_REASON!r} comment: {stale}"
-    assert set(PENDING_SPLIT) <= set(lengths), sorted(set(PENDING_SPLIT) - set(lengths))
-    split = sorted(name for name in PENDING_SPLIT if lengths[name][0] <= MAX_BODY_LINES)
-    assert not split, f"split already: remove them from PENDING_SPLIT: {split}"
 
 
 def test_body_lines_count_what_the_rule_says() -> None:

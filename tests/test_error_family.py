@@ -34,8 +34,6 @@ BUILTIN_ERRORS = {
     for name, value in vars(builtins).items()
     if isinstance(value, type) and issubclass(value, BaseException)
 }
-#: The mutation helper owns these modules' code this round (a change would stale its report).
-FROZEN = "mutated module: its code is frozen until its mutation report is redone"
 #: Built-in raises that stay, each with its reason: (path, line's exception) -> reason.
 RAISE_ALLOWED = {
     ("__init__.py", "AttributeError"): "a module __getattr__ must raise AttributeError",
@@ -44,8 +42,6 @@ RAISE_ALLOWED = {
     # Pydantic catches a validator's ValueError and makes it a located finding of the
     # spec: a family class would be caught the same and never reach a caller as itself.
     ("taskspec/models.py", "ValueError"): "pydantic validators raise ValueError",
-    ("economics/cashflow.py", "ValueError"): FROZEN,
-    ("kinematics/fcam.py", "ValueError"): FROZEN,
 }
 #: Exception classes defined outside exception.py that stay, with the reason.
 CLASS_ALLOWED = {

@@ -49,7 +49,15 @@ from collabassess.analysis.anova import (
 from collabassess.analysis.design import CONTINUOUS, Design, natural_key
 from collabassess.analysis.posthoc import cell_table, posthoc_rows
 from collabassess.exception import AnalysisError
-from collabassess.results import AnovaResult, AnovaTerm
+from collabassess.results import (
+    AnovaResult,
+    AnovaTerm,
+    ErrorRow,
+    FactorCoding,
+    PosthocComparison,
+    SumOfSquares,
+    TestedRow,
+)
 
 __all__ = [
     "alias_structure",
@@ -476,10 +484,10 @@ def _level_means(design: Design, y: NDArray[np.float64]) -> dict[str, dict[str, 
     return out
 
 
-def coding_table(design: Design) -> dict[str, dict[str, Any]]:
+def coding_table(design: Design) -> dict[str, FactorCoding]:
     """How each factor was read: its levels, low and high, midpoint and half-range.
 
-    Every factor has the same keys: ``low`` and ``high`` are None unless it has
+    Every factor has the same fields: ``low`` and ``high`` are None unless it has
     two levels, ``midpoint`` and ``half_range`` None unless its levels are numbers.
 
     Parameters
@@ -489,7 +497,7 @@ def coding_table(design: Design) -> dict[str, dict[str, Any]]:
 
     Returns
     -------
-    dict of str to dict
+    dict of str to FactorCoding
         Per factor: ``levels``, ``read_as``, ``kind``, ``low``, ``high``,
         ``midpoint``, ``half_range``.
 
@@ -497,21 +505,21 @@ def coding_table(design: Design) -> dict[str, dict[str, Any]]:
     --------
     >>> from collabassess.analysis.design import code_design
     >>> table = coding_table(code_design({"A": ["4", "6", "4", "6"]}, ["A"]))
-    >>> table["A"]["midpoint"], table["A"]["half_range"], table["A"]["kind"]
+    >>> table["A"].midpoint, table["A"].half_range, table["A"].kind
     (5.0, 1.0, 'two-level')
     """
     out = {}
     for c in design.codings:
         two = c.two_level
-        out[c.name] = {
-            "levels": list(c.levels),
-            "read_as": c.how,
-            "kind": c.kind,
-            "low": c.levels[0] if two else None,
-            "high": c.levels[1] if two else None,
-            "midpoint": c.midpoint,
-            "half_range": c.half_range if c.midpoint is not None else None,
-        }
+        out[c.name] = FactorCoding(
+            levels=list(c.levels),
+            read_as=c.how,
+            kind=c.kind,
+            low=c.levels[0] if two else None,
+            high=c.levels[1] if two else None,
+            midpoint=c.midpoint,
+            half_range=c.half_range if c.midpoint is not None else None,
+        )
     return out
 
 
@@ -588,7 +596,7 @@ def least_squares_anova(
     >>> table = least_squares_anova(y, design, terms=[("wool",), ("tension",)])
     >>> [(t.term, round(t.sum_sq, 1), round(t.F, 3), round(t.p, 5)) for t in table.terms]
     [('wool', 450.7, 3.339, 0.07361), ('tension', 2034.3, 7.537, 0.00138)]
-    >>> table.error["df"]
+    >>> table.error.df
     50
     """
     if ss_type not in (1, 2, 3):
@@ -706,7 +714,7 @@ def _posthoc(
     posthoc: str | None,
     notes: list[str],
     controls: dict[str, str] | None,
-) -> list[dict[str, Any]]:
+) -> list[PosthocComparison]:
     if posthoc is None:
         return []
     if ms_error is None or ms_error <= 0:
@@ -722,7 +730,7 @@ def _lack_of_fit(
     *,
     df_error: int,
     ss_error: float,
-) -> tuple[dict[str, Any] | None, dict[str, Any] | None]:
+) -> tuple[TestedRow | None, SumOfSquares | None]:
     """The lack-of-fit test and the pure error it is measured against (None where undefined).
 
     The residual sum of squares splits into pure error (replicates of one cell) and lack of
@@ -733,17 +741,17 @@ def _lack_of_fit(
     from scipy import stats
 
     pure_ss, pure_df = _pure_error(design, y, blocks)
-    pure = {"df": pure_df, "sum_sq": pure_ss} if pure_df > 0 else None
+    pure = SumOfSquares(df=pure_df, sum_sq=pure_ss) if pure_df > 0 else None
     if not 0 < pure_df < df_error:
         return None, pure
     lack_ss, lack_df = max(ss_error - pure_ss, 0.0), df_error - pure_df
     f_lack = (lack_ss / lack_df) / (pure_ss / pure_df) if pure_ss > 0 else None
-    lack = {
-        "df": lack_df,
-        "sum_sq": lack_ss,
-        "F": f_lack,
-        "p": float(stats.f.sf(f_lack, lack_df, pure_df)) if f_lack is not None else None,
-    }
+    lack = TestedRow(
+        df=lack_df,
+        sum_sq=lack_ss,
+        F=f_lack,
+        p=float(stats.f.sf(f_lack, lack_df, pure_df)) if f_lack is not None else None,
+    )
     return lack, pure
 
 
@@ -776,14 +784,14 @@ def _assemble(
 ) -> dict[str, Any]:
     from scipy import stats
 
-    def special(name: str) -> dict[str, Any]:
+    def special(name: str) -> TestedRow:
         row = table.loc[name]
-        return {
-            "df": round(float(row["df"])),
-            "sum_sq": float(row["sum_sq"]),
-            "F": _finite(row["F"]),
-            "p": _finite(row["PR(>F)"]),
-        }
+        return TestedRow(
+            df=round(float(row["df"])),
+            sum_sq=float(row["sum_sq"]),
+            F=_finite(row["F"]),
+            p=_finite(row["PR(>F)"]),
+        )
 
     lack, pure = _lack_of_fit(design, y, blocks, df_error=df_error, ss_error=ss_error)
     intercept = float(fit.params["Intercept"])
@@ -797,8 +805,8 @@ def _assemble(
         "replicates": round(int((~design.centre).sum()) / max(cells, 1)),
         "runs": len(y),
         "terms": rows,
-        "error": {"df": df_error, "sum_sq": ss_error, "mean_sq": ms_error},
-        "total": {"df": len(y) - 1, "sum_sq": ss_total},
+        "error": ErrorRow(df=df_error, sum_sq=ss_error, mean_sq=ms_error),
+        "total": SumOfSquares(df=len(y) - 1, sum_sq=ss_total),
         "alpha": alpha,
         "f_critical": float(stats.f.ppf(1 - alpha, 1, df_error)) if df_error > 0 else None,
         "error_source": "residual" if df_error > 0 else "none (saturated design)",

@@ -38,6 +38,7 @@ from numpy.typing import NDArray
 
 from collabassess.analysis.design import CONTINUOUS, Design, natural_key
 from collabassess.exception import AnalysisError
+from collabassess.results import DesignCell, PosthocComparison
 
 __all__ = ["cell_table", "dunnett", "posthoc_rows", "run_levels", "tukey_hsd"]
 
@@ -291,7 +292,7 @@ def posthoc_rows(
     alpha: float,
     test: str,
     controls: dict[str, str] | None = None,
-) -> list[dict[str, Any]]:
+) -> list[PosthocComparison]:
     """Tukey's HSD or Dunnett's test (``test``) per factor, overall and within each slice.
 
     Every factor read as levels is compared, over all runs and within each
@@ -319,7 +320,7 @@ def posthoc_rows(
 
     Returns
     -------
-    list of dict
+    list of PosthocComparison
         One row per comparison: ``factor``, ``within`` (the slice), levels
         ``a`` and ``b`` with their means, and the figures of :func:`tukey_hsd`.
 
@@ -338,7 +339,7 @@ def posthoc_rows(
     >>> y = np.array([float(r["weight"]) for r in runs])
     >>> design = code_design({"group": [r["group"] for r in runs]}, ["group"])
     >>> row = posthoc_rows(design, y, 10.49209 / 27, 27, 0.05, "tukey")[2]
-    >>> row["a"], row["b"], round(row["p_adjusted"], 5)
+    >>> row.a, row.b, round(row.p_adjusted, 5)
     ('trt1', 'trt2', 0.01201)
     """
     rng = np.random.default_rng(20)  # seeds Dunnett's quasi-Monte Carlo integrals
@@ -357,7 +358,7 @@ def posthoc_rows(
     factors = [j for j, c in enumerate(design.codings) if c.kind != CONTINUOUS]
     levels = {j: run_levels(design, j) for j in factors}
     everywhere = np.ones(len(y), dtype=bool)
-    out: list[dict[str, Any]] = []
+    out: list[PosthocComparison] = []
     for j in factors:
         name = design.factors[j]
         method, order = method_for(name, design.codings[j].levels)
@@ -370,16 +371,21 @@ def posthoc_rows(
         for within, rows in slices:
             for entry in _compare(y, levels[j], order, rows, method):
                 out.append(
-                    {"test": test, "factor": name, "within": within}
-                    | entry
-                    | {"ms_error": ms_error, "df_error": df_error}
+                    PosthocComparison(
+                        test=test,
+                        factor=name,
+                        within=within,
+                        **entry,
+                        ms_error=ms_error,
+                        df_error=df_error,
+                    )
                 )
     return out
 
 
 def cell_table(
     design: Design, y: NDArray[np.float64], fitted: NDArray[np.float64]
-) -> list[dict[str, Any]]:
+) -> list[DesignCell]:
     """Per combination of factor values present: runs, observed mean and the model's fitted mean.
 
     Cells come in the natural order of their levels (centre points form a
@@ -396,7 +402,7 @@ def cell_table(
 
     Returns
     -------
-    list of dict
+    list of DesignCell
         Per cell: ``levels``, ``n``, ``mean`` and ``fitted``.
 
     Examples
@@ -407,8 +413,8 @@ def cell_table(
     >>> y, fitted = np.array([5.0, 1.0, 7.0, 3.0]), np.array([6.0, 2.0, 6.0, 2.0])
     >>> for cell in cell_table(design, y, fitted):
     ...     print(cell)
-    {'levels': {'m': '1'}, 'n': 2, 'mean': 2.0, 'fitted': 2.0}
-    {'levels': {'m': '2'}, 'n': 2, 'mean': 6.0, 'fitted': 6.0}
+    DesignCell(levels={'m': '1'}, n=2, mean=2.0, fitted=2.0)
+    DesignCell(levels={'m': '2'}, n=2, mean=6.0, fitted=6.0)
     """
     groups: dict[tuple[str, ...], list[int]] = {}
     for r in range(len(y)):
@@ -422,11 +428,11 @@ def cell_table(
         ],
     )
     return [
-        {
-            "levels": dict(zip(design.factors, cell, strict=True)),
-            "n": len(groups[cell]),
-            "mean": float(y[groups[cell]].mean()),
-            "fitted": float(fitted[groups[cell]].mean()),
-        }
+        DesignCell(
+            levels=dict(zip(design.factors, cell, strict=True)),
+            n=len(groups[cell]),
+            mean=float(y[groups[cell]].mean()),
+            fitted=float(fitted[groups[cell]].mean()),
+        )
         for cell in order
     ]

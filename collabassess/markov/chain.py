@@ -207,10 +207,12 @@ def attempt_time(
     >>> round(float(attempt_time(np.array([4.0, 1.0]), np.array([0.8, 1.0]), 1.0, 10.0)), 12)
     7.0
     """
+    tau, r = np.asarray(tau, dtype=np.float64), np.asarray(r, dtype=np.float64)
     reach = _reach_probabilities(r)
     failure = _failure_probability(reach, r)
     total: NDArray[np.float64] = np.einsum("...k,...k->...", reach, tau) + failure * (
-        np.asarray(troubleshooting_time) + np.asarray(setup_time)
+        np.asarray(troubleshooting_time, dtype=np.float64)
+        + np.asarray(setup_time, dtype=np.float64)
     )
     return total
 
@@ -253,7 +255,8 @@ def apr_closed_form(
     reach = _reach_probabilities(r_a)
     good = reach[..., -1] * r_a[..., -1]
     attempt = np.einsum("...k,...k->...", reach, tau_a) + _failure_probability(reach, r_a) * (
-        np.asarray(troubleshooting_time) + np.asarray(setup_time)
+        np.asarray(troubleshooting_time, dtype=np.float64)
+        + np.asarray(setup_time, dtype=np.float64)
     )
     apr: NDArray[np.float64] = good / attempt
     return apr
@@ -322,6 +325,7 @@ def stationary_closed_form_batch(
     >>> [round(float(p * 8.5), 12) for p in pi[1]]
     [0.5, 2.0, 1.0, 5.0]
     """
+    tau, r = np.asarray(tau, dtype=np.float64), np.asarray(r, dtype=np.float64)
     reach = _reach_probabilities(r)
     failure = _failure_probability(reach, r)
     t0 = np.broadcast_to(np.asarray(setup_time, dtype=float), failure.shape)
@@ -411,6 +415,7 @@ def stationary_explicit(q: NDArray[np.float64]) -> NDArray[np.float64]:
     >>> [round(float(p), 12) for p in pi]
     [0.6, 0.4]
     """
+    q = np.asarray(q, dtype=np.float64)
     n = q.shape[0]
     if q.ndim != 2 or q.shape != (n, n):
         raise ChainError(f"Q must be square, got shape {q.shape}")
@@ -489,7 +494,7 @@ def apr_from_stationary(pi: NDArray[np.float64], params: ChainParameters) -> flo
     0.114285714286
     """
     m = len(params.tau)
-    return float(pi[m] * params.r[m - 1] / params.tau[m - 1])
+    return float(np.float64(pi[m]) * params.r[m - 1] / params.tau[m - 1])
 
 
 STATE_MEANINGS_SETUP = "setup"

@@ -58,6 +58,7 @@ class Segment:
 
     def time(self, times: NDArray[np.float64]) -> NDArray[np.float64]:
         """Critical-path length for times of shape (variants, len(actions))."""
+        times = np.asarray(times, dtype=np.float64)
         if self.is_chain:
             return np.asarray(times.sum(axis=1), dtype=np.float64)
         finish: list[NDArray[np.float64]] = []
@@ -278,8 +279,8 @@ def segment_information(
     """
     taus, rs = [], []
     for segment in reduction.segments:
-        t = np.stack([times[a] for a in segment.actions], axis=1)
-        s = np.stack([successes[a] for a in segment.actions], axis=1)
+        t = np.stack([np.asarray(times[a], dtype=np.float64) for a in segment.actions], axis=1)
+        s = np.stack([np.asarray(successes[a], dtype=np.float64) for a in segment.actions], axis=1)
         taus.append(segment.time(t))
         rs.append(np.prod(s, axis=1))
     return np.stack(taus, axis=1), np.stack(rs, axis=1)
