@@ -23,7 +23,7 @@ from collabassess.markov.concurrent import (
     network_from_lists,
     solve_chain,
 )
-from collabassess.markov.montecarlo import draw_times
+from collabassess.markov.montecarlo import TimedNetwork, draw_times
 from collabassess.markov.shares import (
     concurrent_busy_shares,
     concurrent_oee_split,
@@ -275,3 +275,60 @@ def test_a_shift_of_a_two_lane_plan_takes_the_renewal_limit_by_work() -> None:
     assert shift.horizon is not None
     assert shift.horizon.method.startswith("renewal limit (CLT): uniformisation would take about")
     assert shift.horizon.expected == pytest.approx(28800 * evaluation.plans[0].apr[0], rel=1e-3)
+
+
+def test_a_chain_too_large_simulates_the_shift_and_agrees_with_the_exact_one() -> None:
+    """hrc-direct, 1 h from cold, its chain refused at 10 states: the simulated shifts
+    against the exact figures of the worked example (test above) within 4 standard errors."""
+    done = run_cli(
+        "evaluate", str(SPECS / "hrc-direct.yaml"), "-q", "--semantics", "concurrent",
+        "--max-states", "10", "--horizon", "1h", "--target", "300", "-f", "json",
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    h = json.loads(done.stdout)["results"][0]["horizon"]
+    shifts = 4000
+    assert h["method"].startswith(f"Monte Carlo: {shifts:,} simulated shifts")
+    exact_mean, exact_sd, exact_p = 311.177, 7.79378, 0.932083
+    assert abs(h["expected"] - exact_mean) < 4 * exact_sd / math.sqrt(shifts)
+    # The sd of a sample sd is about sd / sqrt(2 n).
+    assert abs(h["sd"] - exact_sd) < 4 * exact_sd / math.sqrt(2 * shifts)
+    assert abs(h["p_at_least"]["p"] - exact_p) < 4 * math.sqrt(exact_p * (1 - exact_p) / shifts)
+    # About 1.2 million simulated cycles: their mean is known to well under 1 %.
+    assert h["first_product_time"] == pytest.approx(13.0492, rel=0.01)
+    assert h["renewal"]["sd"] == pytest.approx(7.79340, rel=0.02)
+    assert h["renewal"]["expected"] == pytest.approx(exact_mean, rel=0.01)
+    assert h["steps"] == 0
+
+
+def test_simulated_cycles_have_the_exact_chains_mean() -> None:
+    """The mean product cycle of the simulation is 1 / APR of the exact chain (TWO_LANES)."""
+    from collabassess.markov.montecarlo import simulate_cycles
+
+    _, solution = _solved(TWO_LANES)
+    timed = TimedNetwork(
+        TWO_LANES.actions,
+        TWO_LANES.predecessors,
+        np.asarray(TWO_LANES.time),
+        np.array(
+            [
+                p.cv() if t > 0 else 0.0
+                for p, t in zip(TWO_LANES.phase_types, TWO_LANES.time, strict=True)
+            ]
+        ),
+        np.asarray(TWO_LANES.success),
+        np.asarray(TWO_LANES.detection),
+        TWO_LANES.setup_time,
+        TWO_LANES.troubleshooting_time,
+    )
+    cycles = simulate_cycles(timed, 200_000, np.random.default_rng(7))
+    se = cycles.std() / math.sqrt(cycles.size)
+    assert abs(cycles.mean() - 1 / solution.apr) < 4 * se
+
+
+def test_a_steady_start_on_a_chain_too_large_is_refused_with_what_to_do() -> None:
+    done = run_cli(
+        "evaluate", str(SPECS / "hrc-direct.yaml"), "-q", "--semantics", "concurrent",
+        "--max-states", "10", "--horizon", "1h", "--from", "steady",
+    )  # fmt: skip
+    assert done.returncode != 0 and "Traceback" not in done.stderr
+    assert "steady start" in done.stderr and "from a cold start it is simulated" in done.stderr

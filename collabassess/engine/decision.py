@@ -10,16 +10,18 @@ variant's concurrent chain (its generator, with the product transitions marked).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
 
-from collabassess.engine.concurrent import solve_variant
+from collabassess.engine.concurrent import solve_variant, variant_seed
 from collabassess.engine.evaluate import Evaluation, PlanEvaluation, variant_network
 from collabassess.exception import StateSpaceTooLarge
 from collabassess.levels import variant_label
 from collabassess.markov.chain import ChainParameters
+from collabassess.markov.montecarlo import DEFAULT_SHIFTS, TimedNetwork, simulate_shifts
 from collabassess.markov.shares import (
     busy_shares,
     concurrent_busy_shares,
@@ -32,6 +34,7 @@ from collabassess.markov.transient import (
     DEFAULT_TRUNCATION,
     Start,
     chain_parts_in_horizon,
+    check_horizon_request,
     concurrent_counting_chain,
     parts_in_horizon,
 )
@@ -99,6 +102,44 @@ def agent_shares(model: SpecModel, plan: PlanEvaluation, row: int) -> dict[str, 
     return dict(zip(owners, shares, strict=True))
 
 
+def _simulated_horizon(
+    net: TimedNetwork, plan: PlanEvaluation, row: int, request: DecisionRequest
+) -> PartsInHorizon:
+    """N(T) from a cold start by simulated shifts, for a chain too large to solve.
+
+    The mean, sd and P(N(T) >= n) are those of :data:`DEFAULT_SHIFTS` shifts; the time
+    to the first product is E[setup] + mu and the renewal limits T / mu + (s^2 + mu^2) /
+    (2 mu^2) - E[X1] / mu and sqrt(T s^2 / mu^3) (X1 = setup + cycle, the first interval
+    of the delayed renewal process), with mu and s^2 the mean and variance of the
+    simulated product cycles.
+    """
+    assert request.horizon is not None
+    seconds, options = request.horizon, plan.options
+    check_horizon_request(seconds, request.start, request.target)
+    rng = np.random.default_rng(variant_seed(options.seed, plan.plan_id, plan.variant_dict(row)))
+    counts, cycles = simulate_shifts(net, seconds, DEFAULT_SHIFTS, rng, options.distribution)
+    mu, var = float(cycles.mean()), float(cycles.var(ddof=1)) if cycles.size > 1 else 0.0
+    first = net.setup_time + mu
+    return PartsInHorizon(
+        seconds=seconds,
+        start="cold",
+        expected=float(counts.mean()),
+        sd=float(counts.std(ddof=1)),
+        target=request.target,
+        p_at_least=None if request.target is None else float(np.mean(counts >= request.target)),
+        first_product_time=first,
+        method=(
+            f"Monte Carlo: {DEFAULT_SHIFTS:,} simulated shifts (seed {options.seed}; the "
+            f"chain has more than {options.max_states:,} states), standard error of the "
+            f"mean {float(counts.std(ddof=1)) / math.sqrt(DEFAULT_SHIFTS):.3g}"
+        ),
+        steps=0,
+        neglected=math.nan,
+        renewal_expected=seconds / mu + (var + mu**2) / (2 * mu**2) - first / mu,
+        renewal_sd=math.sqrt(seconds * var / mu**3),
+    )
+
+
 def _concurrent_decision(
     model: SpecModel, plan: PlanEvaluation, row: int, request: DecisionRequest
 ) -> tuple[PartsInHorizon | None, TimeShares | None, OeeSplit | None, dict[str, AgentShare] | None]:
@@ -108,12 +149,17 @@ def _concurrent_decision(
     try:
         solved = solve_variant(net, plan.options.max_states)
     except StateSpaceTooLarge:
-        raise StateSpaceTooLarge(
-            f"{variant_label(plan.plan_id, plan.variant_dict(row))}: the horizon and time "
-            "shares under the concurrent semantics come from the variant's exact chain, which "
-            f"has more than {plan.options.max_states:,} states; raise --max-states, give the "
-            "actions larger cvs (fewer phases), or use --semantics thesis for these figures"
-        ) from None
+        if request.shares or request.start == "steady":
+            asked = "time shares" if request.shares else "a horizon from a steady start"
+            raise StateSpaceTooLarge(
+                f"{variant_label(plan.plan_id, plan.variant_dict(row))}: {asked} under the "
+                "concurrent semantics come from the variant's exact chain, which has more "
+                f"than {plan.options.max_states:,} states; raise --max-states, give the actions "
+                "larger cvs (fewer phases), or use --semantics thesis for these figures"
+                + ("" if request.shares else " (from a cold start it is simulated)"),
+                parameter="max_states",
+            ) from None
+        return _simulated_horizon(net, plan, row, request), None, None, None
     pi = solved.solution.stationary
     horizon = shares = oee = agents = None
     if request.horizon is not None:

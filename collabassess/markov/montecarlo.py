@@ -53,8 +53,10 @@ from collabassess.parallel import Runner
 
 __all__ = [
     "CHUNK_EPISODES",
+    "DEFAULT_SHIFTS",
     "DISTRIBUTIONS",
     "ESTIMATORS",
+    "MIN_SIMULATED_SUCCESS",
     "Z95",
     "ChunkWork",
     "MonteCarloResult",
@@ -69,6 +71,8 @@ __all__ = [
     "run_chunks",
     "simulate_attempts",
     "simulate_chunk",
+    "simulate_cycles",
+    "simulate_shifts",
     "summarise",
 ]
 
@@ -413,14 +417,7 @@ def _crude(
     if not layout.checks:
         y[0] = 1.0
         return y, np.array(end)
-    draws = rng.random((len(layout.checks), size))
-    earliest = np.full(size, np.inf)
-    first = np.zeros(size, dtype=np.intp)
-    for a, (check, r) in enumerate(zip(layout.checks, layout.r, strict=True)):
-        # Strictly earlier only: a tie stays with the check earlier in topological order.
-        sooner = (draws[a] >= r) & (finish[check] < earliest)
-        np.copyto(earliest, finish[check], where=sooner)
-        first[sooner] = a
+    earliest, first = _earliest_failure(layout, rng, finish)
     aborted = np.isfinite(earliest)
     y[0] = ~aborted
     for a, slot in enumerate(layout.slots):
@@ -611,3 +608,99 @@ def simulate_attempts(
             yield part
 
     return summarise(work, merge_all(counted()), chunks)
+
+
+#: Shifts simulated for a horizon whose chain is too large to solve.
+DEFAULT_SHIFTS = 4_000
+#: Below this chance that an attempt makes a product, simulating cycles is refused.
+MIN_SIMULATED_SUCCESS = 1e-4
+
+
+def _earliest_failure(
+    layout: _Layout, rng: np.random.Generator, finish: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+    """Each attempt's first failing check: when it completes and which one it is.
+
+    The time is in s (inf where no check failed); the index is into ``layout.checks``
+    (0 where none failed).
+    """
+    size = finish.shape[1]
+    earliest, first = np.full(size, np.inf), np.zeros(size, dtype=np.intp)
+    if layout.checks:
+        draws = rng.random((len(layout.checks), size))
+        for a, (check, r) in enumerate(zip(layout.checks, layout.r, strict=True)):
+            # Strictly earlier only: a tie stays with the check earlier in topological order.
+            sooner = (draws[a] >= r) & (finish[check] < earliest)
+            np.copyto(earliest, finish[check], where=sooner)
+            first[sooner] = a
+    return earliest, first
+
+
+def simulate_cycles(
+    net: TimedNetwork, size: int, rng: np.random.Generator, distribution: str = "phase-type"
+) -> NDArray[np.float64]:
+    """``size`` product cycles (s): attempts until one passes every check.
+
+    A cycle starts when an attempt starts and ends with the good product.  An attempt
+    that fails ends when its first failing check completes and costs a troubleshooting
+    and a setup time (drawn with their cvs) before the next attempt; a good one ends when
+    its last action completes.  These are the renewal cycles of the concurrent chain
+    (every product restarts the next attempt from the same state).
+
+    Raises
+    ------
+    LimitError
+        An attempt succeeds with probability below :data:`MIN_SIMULATED_SUCCESS`.
+    """
+    check_options(distribution)
+    layout = _layout(net)
+    success = math.prod(layout.r)
+    if success < MIN_SIMULATED_SUCCESS:
+        raise LimitError(
+            f"an attempt makes a product with probability {success:.3g}: too rare to simulate "
+            f"shifts (at least {MIN_SIMULATED_SUCCESS:g} is needed)"
+        )
+    total = np.zeros(size)
+    pending = np.arange(size)
+    while pending.size:
+        finish = _finish_times(net, rng, pending.size, distribution)
+        earliest, _ = _earliest_failure(layout, rng, finish)
+        good = ~np.isfinite(earliest)
+        total[pending] += np.where(good, _end_times(layout, finish), earliest)
+        pending = pending[~good]
+        for mean, cv in (
+            (net.troubleshooting_time, net.troubleshooting_cv),
+            (net.setup_time, net.setup_cv),
+        ):
+            total[pending] += draw_times(rng, mean, cv, pending.size, distribution)
+    return total
+
+
+def simulate_shifts(
+    net: TimedNetwork,
+    seconds: float,
+    shifts: int,
+    rng: np.random.Generator,
+    distribution: str = "phase-type",
+) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    """N(T) of ``shifts`` simulated shifts of ``seconds`` (s) from a cold start.
+
+    Each shift starts with a setup time, then runs product cycles
+    (:func:`simulate_cycles`) back to back; N(T) counts the cycles that end by T.
+    Returns the counts and every cycle drawn (each shift's last one ends after T,
+    drawn whole, so the cycles are an unbiased sample of the cycle time by Wald's
+    identity).
+    """
+    clock = draw_times(rng, net.setup_time, net.setup_cv, shifts, distribution)
+    counts = np.zeros(shifts, dtype=np.int64)
+    drawn: list[NDArray[np.float64]] = []
+    alive = np.flatnonzero(clock <= seconds)
+    while alive.size:
+        cycles = simulate_cycles(net, alive.size, rng, distribution)
+        drawn.append(cycles)
+        clock[alive] += cycles
+        counts[alive] += clock[alive] <= seconds
+        alive = alive[clock[alive] <= seconds]
+    if not drawn:  # every setup outlasted the shift: the cycle law still gives the limits
+        drawn.append(simulate_cycles(net, shifts, rng, distribution))
+    return counts, np.concatenate(drawn)

@@ -70,6 +70,7 @@ __all__ = [
     "chain_count_distribution",
     "chain_parts_in_horizon",
     "chain_renewal_moments",
+    "check_horizon_request",
     "concurrent_counting_chain",
     "count_distribution",
     "expected_products",
@@ -491,7 +492,8 @@ def _method_choice(
     return None
 
 
-def _checked_request(seconds: float, start: str, target: int | None) -> None:
+def check_horizon_request(seconds: float, start: str, target: int | None) -> None:
+    """Refuse a horizon that is not finite and > 0 s, an unknown start or a negative target."""
     if not (math.isfinite(seconds) and seconds > 0):
         raise ChainError(f"the horizon must be a finite time > 0 s, got {seconds!r}")
     if start not in ("cold", "steady"):
@@ -559,7 +561,7 @@ def parts_in_horizon(
     ChainError
         ``seconds`` not finite and > 0, ``start`` unknown or ``target`` negative.
     """
-    _checked_request(seconds, start, target)
+    check_horizon_request(seconds, start, target)
     moments = renewal_moments(params)
     reason = None
     if method == "auto" and math.isfinite(moments.mean):
@@ -667,7 +669,7 @@ def chain_parts_in_horizon(
     ChainError
         ``seconds`` not finite and > 0, ``start`` unknown or ``target`` negative.
     """
-    _checked_request(seconds, start, target)
+    check_horizon_request(seconds, start, target)
     moments = chain_renewal_moments(chain, stationary)
     reason = None
     if method == "auto" and math.isfinite(moments.mean):
@@ -769,7 +771,7 @@ def expected_products_batch(
     ChainError
         ``seconds`` not finite and > 0, or ``start`` unknown.
     """
-    _checked_request(seconds, start, None)
+    check_horizon_request(seconds, start, None)
     tau, r = np.atleast_2d(tau).astype(float), np.atleast_2d(r).astype(float)
     t0, t_r = np.asarray(setup_time, dtype=float), np.asarray(troubleshooting_time, dtype=float)
     if start == "steady":
