@@ -29,6 +29,7 @@ __all__ = [
     "ExperimentResult",
     "FactorCoding",
     "GroupSummary",
+    "InputChances",
     "LenthEffect",
     "LenthSummary",
     "MeasuredStudy",
@@ -624,6 +625,26 @@ class MeasuredStudy:
     metadata_columns: list[str]
     experiments: list[ExperimentResult]
     subplan_times: list[EpisodeSubPlanTime]
+
+
+@dataclass(frozen=True)
+class InputChances:
+    """How sure a nominal evaluation is over ``draws`` joint draws of its ranged inputs.
+
+    ``variants`` maps a variant (:meth:`key`) to its APR interval (1/s, at ``level``)
+    and its P(best) by ``best_by`` over the draws; ``inputs`` counts the ranged inputs.
+    """
+
+    draws: int
+    inputs: int
+    level: float
+    best_by: str
+    variants: dict[tuple[str, tuple[tuple[str, bool], ...]], tuple[tuple[float, float], float]]
+
+    @staticmethod
+    def key(plan_id: str, variant: dict[str, bool]) -> tuple[str, tuple[tuple[str, bool], ...]]:
+        """A variant's key: its task plan and its strategies' levels, sorted by name."""
+        return plan_id, tuple(sorted(variant.items()))
 
 
 @dataclass(frozen=True)

@@ -148,6 +148,39 @@ def test_probability_best_and_better_match_a_direct_count() -> None:
     )
 
 
+def test_the_verdict_of_input_draws_says_how_sure_by_a_direct_count() -> None:
+    """The verdict over input draws: the nominal ranking, with each contender's P(best)
+    equal to a direct count of the draws its plain spec wins, and its APR interval."""
+    from collabassess.engine.verdict import decide
+    from collabassess.report.verdict import how_sure
+
+    data = _spec_data(
+        time={"value": 2.0, "low": 1.5, "high": 3.0},
+        other_time={"value": 3.4, "low": 2.6, "high": 4.2, "distribution": "uniform"},
+    )
+    spec = from_dict(data)
+    draws = 60
+    u = input_uncertainty(spec, draws, rng=np.random.default_rng(3))
+    values = draw_inputs(ranged_inputs(spec.model), draws, np.random.default_rng(3))
+    apr_p = [_apr(_spec_data(time=float(a), other_time=float(b)), "P") for a, b in values]
+    apr_q = [_apr(_spec_data(time=float(a), other_time=float(b)), "Q") for a, b in values]
+    wins = {"P": np.mean(np.greater(apr_p, apr_q)), "Q": np.mean(np.greater(apr_q, apr_p))}
+    verdict = decide(u.evaluation)
+    assert verdict.certainty == "input-draws" and verdict.level == 0.95
+    assert verdict.separated is None and verdict.ranged_inputs == 2
+    nominal = decide(evaluate(spec))
+    assert verdict.best.label == nominal.best.label and nominal.certainty == "exact"
+    assert verdict.runner_up is not None
+    for contender in (verdict.best, verdict.runner_up):
+        drawn = {"P": apr_p, "Q": apr_q}[contender.task_plan]
+        assert contender.p_best == pytest.approx(wins[contender.task_plan])
+        assert contender.apr_interval is not None
+        low, high = contender.apr_interval
+        assert low <= float(np.median(drawn)) <= high
+        assert np.mean(np.less(drawn, low)) == pytest.approx(0.025, abs=1.5 / draws)
+    assert "over joint draws of the 2 input(s) given as ranges" in how_sure(verdict)
+
+
 def test_a_ranged_strategy_effect_is_drawn_into_the_variant_with_it_on() -> None:
     def data(scale: Any) -> dict[str, Any]:
         spec = _spec_data()
@@ -226,14 +259,19 @@ def test_input_draws_on_the_cli(tmp_path: Any) -> None:
     text = run_cli("evaluate", spec, "--input-draws", "40", "--ci-level", "0.9")
     assert text.returncode == 0, text.stderr
     assert "How sure: 40 joint draws of 11 ranged inputs" in text.stdout
-    # The draws only add to the output: the nominal part is the plain run's.
+    # The draws add to the output and say how sure in the verdict; the rest is the plain run's.
     plain = run_cli("evaluate", spec)
-    assert text.stdout.startswith(plain.stdout) and len(text.stdout) > len(plain.stdout)
+    before, _, _ = plain.stdout.partition("Verdict:")
+    assert text.stdout.startswith(before) and len(text.stdout) > len(plain.stdout)
+    assert "how sure   over joint draws of the 11 input(s) given as ranges" in text.stdout
     as_json = run_cli("evaluate", spec, "--input-draws", "40", "-f", "json")
     whole = json.loads(as_json.stdout)
     doc = whole.pop("input_uncertainty")
     nominal = json.loads(run_cli("evaluate", spec, "-f", "json").stdout)
+    drawn_verdict, nominal_verdict = whole.pop("verdict"), nominal.pop("verdict")
     assert nominal.pop("input_uncertainty") is None and whole == nominal
+    assert (drawn_verdict["certainty"], nominal_verdict["certainty"]) == ("input-draws", "exact")
+    assert drawn_verdict["best"]["label"] == nominal_verdict["best"]["label"]
     u = input_draws(spec, 40, seed=2026)
     assert [v["probability_best"] for v in doc["variants"]] == [
         v.probability_best for v in u.variants

@@ -46,7 +46,7 @@ from collabassess.plan.variants import (
     select_variants,
     structural_strategies,
 )
-from collabassess.results import PlanSummary
+from collabassess.results import InputChances, PlanSummary
 from collabassess.taskspec.models import SpecModel
 from collabassess.taskspec.spec import Spec
 
@@ -486,6 +486,9 @@ class Evaluation:
     top: int | None = None
     #: What ranking and dominance order by (:data:`collabassess.engine.ranking.RANK_BY`).
     rank_by: str = "apr"
+    #: Over joint draws of the ranged inputs (``evaluate --input-draws``), how sure each
+    #: variant's place is; None for a nominal answer alone.
+    input_chances: InputChances | None = None
 
 
 def selected_plans(

@@ -42,6 +42,7 @@ from collabassess.engine.uncertainty import DEFAULT_CI_LEVEL, percentile_interva
 from collabassess.exception import AnalysisError
 from collabassess.levels import variant_words
 from collabassess.markov.transient import Start, expected_products_batch
+from collabassess.results import InputChances
 from collabassess.taskspec.models import RANGE_SUFFIX, InputRange, SpecModel, ranged_fields
 from collabassess.taskspec.spec import Spec
 
@@ -429,7 +430,22 @@ def input_uncertainty(
         spreads,
         _better(samples, p_best, level),
         samples,
-        Evaluation(spec, nominal_plans, options, rank_by=rank_by),
+        Evaluation(
+            spec,
+            nominal_plans,
+            options,
+            rank_by=rank_by,
+            input_chances=InputChances(
+                draws,
+                len(inputs),
+                level,
+                best_by,
+                {
+                    InputChances.key(s.plan_id, s.variant): (s.apr_interval, s.probability_best)
+                    for s in spreads
+                },
+            ),
+        ),
         horizon,
         start,
     )

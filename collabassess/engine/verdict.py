@@ -17,7 +17,11 @@ or a measured study (``--data``: one variant per experiment) and returns a
   simulation, and ``separated`` says whether the two intervals are apart) or
   ``bootstrap`` (measured data: each experiment's bootstrap interval at
   ``level`` and P(best), the share of joint draws in which it has the largest
-  APR; see :mod:`collabassess.engine.uncertainty`);
+  APR; see :mod:`collabassess.engine.uncertainty`) or ``input-draws``
+  (``evaluate --input-draws``: the variants are ranked at the inputs' values,
+  and each contender has its APR interval at ``level`` and its P(best) over the
+  joint draws of the inputs given as ranges; ``separated`` is None, as both
+  APRs move with the same draws and P(best) measures the order);
 - the **payback**: each contender's discounted payback of its own investment
   (periods), and, when the best costs more up front, the discounted payback of
   that extra investment from the extra cash flow, Delta I = I_best - I_runner
@@ -53,7 +57,7 @@ from collabassess.engine.materialise import ranking
 from collabassess.engine.sensitivity import Lever, levers
 from collabassess.exception import AnalysisError, SelectionError
 from collabassess.levels import strategies_on, variant_label
-from collabassess.results import ExperimentResult, MeasuredStudy
+from collabassess.results import ExperimentResult, InputChances, MeasuredStudy
 from collabassess.taskspec.spec import Spec
 
 __all__ = [
@@ -122,7 +126,7 @@ class Verdict:
     best: Contender
     runner_up: Contender | None
     margin: Margin | None
-    certainty: str  # "exact", "monte-carlo" or "bootstrap"
+    certainty: str  # "exact", "monte-carlo", "bootstrap" or "input-draws"
     level: float | None  # of the intervals (None when exact)
     separated: bool | None  # the two APR intervals do not overlap (None without both)
     currency: str
@@ -223,6 +227,9 @@ def _contender(
 ) -> tuple[Contender, tuple[str, set[str], set[str]]]:
     plan, row = locate_variant(evaluation, plan_id, variant)
     interval = plan.concurrent[row].apr_ci if plan.concurrent is not None else None
+    chance = None
+    if evaluation.input_chances is not None:
+        interval, chance = evaluation.input_chances.variants[InputChances.key(plan_id, variant)]
     contender = Contender(
         rank,
         plan_id,
@@ -235,6 +242,7 @@ def _contender(
         investment=_money(plan, row, "investment"),
         cash_flow_per_second=_money(plan, row, "cash_flow_per_second"),
         apr_interval=interval,
+        p_best=chance,
     )
     group, _ = plan.group_of(row)
     uses = set(plan.resolved.applied) | set(strategies_on(variant)) | set(plan.resolved.agent_ids)
@@ -272,6 +280,8 @@ def _decide_evaluation(
     monte_carlo = best.apr_interval is not None or (
         runner is not None and runner.apr_interval is not None
     )
+    chances = evaluation.input_chances
+    certainty = "input-draws" if chances else ("monte-carlo" if monte_carlo else "exact")
     econ = evaluation.spec.model.economics
     extra, extra_payback = _extra_payback(evaluation, best, runner)
     return Verdict(
@@ -282,9 +292,11 @@ def _decide_evaluation(
         best=best,
         runner_up=runner,
         margin=_margin(best, runner),
-        certainty="monte-carlo" if monte_carlo else "exact",
-        level=0.95 if monte_carlo else None,
-        separated=_separated(best, runner),
+        certainty=certainty,
+        level=chances.level if chances else (0.95 if monte_carlo else None),
+        # Joint draws: both APRs move with the same inputs, so whether the marginal
+        # intervals overlap says little; P(best) is the measure.
+        separated=None if chances else _separated(best, runner),
         currency=(econ.currency if econ else "") or "",
         extra_investment=extra,
         extra_payback_periods=extra_payback,

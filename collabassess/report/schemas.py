@@ -263,7 +263,7 @@ _VERDICT = obj(
         "margin": nullable(
             obj({"apr": NUMBER, "apr_percent": NUMBER, "npv": NUMBER, "npv_percent": NUMBER})
         ),
-        "certainty": {"enum": ["exact", "monte-carlo", "bootstrap"]},
+        "certainty": {"enum": ["exact", "monte-carlo", "bootstrap", "input-draws"]},
         "how_sure": STRING,
         "level": NUMBER,
         "separated": nullable(BOOLEAN),
