@@ -119,15 +119,23 @@ def test_a_degenerate_range_draws_the_nominal_apr_exactly(
         assert (u.samples[plan] == nominal).all()
 
 
-def test_probability_best_and_better_match_a_direct_count() -> None:
-    data = _spec_data(
-        time={"value": 2.0, "low": 1.5, "high": 3.0},
-        other_time={"value": 3.4, "low": 2.6, "high": 4.2, "distribution": "uniform"},
+def _two_ranged_times() -> tuple[Any, int, Any, Any]:
+    """P and Q with a ranged time each: the spec, 60 draws, their result and the drawn values
+    (drawn again from the same seed, for a direct count)."""
+    spec = from_dict(
+        _spec_data(
+            time={"value": 2.0, "low": 1.5, "high": 3.0},
+            other_time={"value": 3.4, "low": 2.6, "high": 4.2, "distribution": "uniform"},
+        )
     )
-    spec = from_dict(data)
     draws = 60
     u = input_uncertainty(spec, draws, rng=np.random.default_rng(3))
     values = draw_inputs(ranged_inputs(spec.model), draws, np.random.default_rng(3))
+    return spec, draws, u, values
+
+
+def test_probability_best_and_better_match_a_direct_count() -> None:
+    _, draws, u, values = _two_ranged_times()
     wins = 0
     for a_time, b_time in values:
         plain = _spec_data(time=float(a_time), other_time=float(b_time))
@@ -154,14 +162,7 @@ def test_the_verdict_of_input_draws_says_how_sure_by_a_direct_count() -> None:
     from collabassess.engine.verdict import decide
     from collabassess.report.verdict import how_sure
 
-    data = _spec_data(
-        time={"value": 2.0, "low": 1.5, "high": 3.0},
-        other_time={"value": 3.4, "low": 2.6, "high": 4.2, "distribution": "uniform"},
-    )
-    spec = from_dict(data)
-    draws = 60
-    u = input_uncertainty(spec, draws, rng=np.random.default_rng(3))
-    values = draw_inputs(ranged_inputs(spec.model), draws, np.random.default_rng(3))
+    spec, draws, u, values = _two_ranged_times()
     apr_p = [_apr(_spec_data(time=float(a), other_time=float(b)), "P") for a, b in values]
     apr_q = [_apr(_spec_data(time=float(a), other_time=float(b)), "Q") for a, b in values]
     wins = {"P": np.mean(np.greater(apr_p, apr_q)), "Q": np.mean(np.greater(apr_q, apr_p))}
