@@ -66,7 +66,11 @@ def _storm_agrees(nets: list[ActionNetwork], horizons: tuple[float, ...], tmp: P
         counting = concurrent_counting_chain(chain)
         text = concurrent_prism_model(net)
         for seconds in horizons:
-            ours = chain_parts_in_horizon(counting, solution.stationary, seconds, "cold")
+            # Exact even where "auto" would take the renewal limit for the work it saves:
+            # the uniformisation is what Storm's transient answer checks.
+            ours = chain_parts_in_horizon(
+                counting, solution.stationary, seconds, "cold", method="exact"
+            )
             assert ours.method.startswith("uniformisation")
             storm = _storm_check(text, f'R{{"products"}}=? [ C<={seconds!r} ]', tmp)
             assert ours.expected == pytest.approx(storm, rel=1e-6, abs=1e-9), (net, seconds)
