@@ -114,7 +114,10 @@ def test_the_examples_are_found() -> None:
     assert sum(found.values()) >= 100, sum(found.values())
 
 
-def test_printing_is_fixed_and_extras_are_blocked() -> None:
+def test_printing_is_fixed_and_extras_are_blocked(monkeypatch: pytest.MonkeyPatch) -> None:
+    # An extra another test imported stays importable (see _stable_run): forget rosbags
+    # for this test, so that it is blocked as in a fresh interpreter.
+    monkeypatch.delitem(sys.modules, "rosbags", raising=False)
     probe = ModuleType("collabassess_probe")
     probe.__doc__ = "\n".join(
         [
