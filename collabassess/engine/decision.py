@@ -119,19 +119,19 @@ def _simulated_horizon(
     rng = np.random.default_rng(variant_seed(options.seed, plan.plan_id, plan.variant_dict(row)))
     counts, cycles = simulate_shifts(net, seconds, DEFAULT_SHIFTS, rng, options.distribution)
     mu, var = float(cycles.mean()), float(cycles.var(ddof=1)) if cycles.size > 1 else 0.0
-    first = net.setup_time + mu
+    first, sd = net.setup_time + mu, float(counts.std(ddof=1))
     return PartsInHorizon(
         seconds=seconds,
         start="cold",
         expected=float(counts.mean()),
-        sd=float(counts.std(ddof=1)),
+        sd=sd,
         target=request.target,
         p_at_least=None if request.target is None else float(np.mean(counts >= request.target)),
         first_product_time=first,
         method=(
             f"Monte Carlo: {DEFAULT_SHIFTS:,} simulated shifts (seed {options.seed}; the "
             f"chain has more than {options.max_states:,} states), standard error of the "
-            f"mean {float(counts.std(ddof=1)) / math.sqrt(DEFAULT_SHIFTS):.3g}"
+            f"mean {sd / math.sqrt(DEFAULT_SHIFTS):.3g}"
         ),
         steps=0,
         neglected=math.nan,

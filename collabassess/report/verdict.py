@@ -92,12 +92,9 @@ def how_sure(v: Verdict) -> str:
             )
         return NO_UNCERTAINTY
     level = f"{100 * v.level:g} %" if v.level is not None else "its"
-    what = {"monte-carlo": "Monte Carlo", "input-draws": "input-draws"}.get(
-        v.certainty, "bootstrap"
-    )
+    what = {"monte-carlo": "Monte Carlo", "input-draws": "joint-draw"}.get(v.certainty, "bootstrap")
     parts = []
     if v.certainty == "input-draws":
-        what = "joint-draw"
         parts.append(f"over joint draws of the {v.ranged_inputs} input(s) given as ranges")
     if v.best.p_best is not None:
         parts.append(f"P(best) {v.best.p_best:.3f}")
