@@ -18,6 +18,8 @@ segmented exact solver (collabassess.markov.segmented) against the full
 product chain on pih.yaml (all 24 variants), hrc-screwing.yaml's dual-arm
 plan, a three-lane cell and a 10^5-state four-lane cell, with CPU and wall
 seconds (medians), the work's size and the solver's peak memory (tracemalloc).
+``python bench_concurrent.py work`` compares the solver's work estimate (which
+refuses a variant above MAX_WORK before any step) with its CPU time.
 """
 
 from __future__ import annotations
@@ -293,6 +295,35 @@ def segmented_solver() -> None:
     print(f"  process peak RSS (full chains included): {rss:.0f} MB")
 
 
+def _estimated_work(net: ActionNetwork) -> float:
+    blocks = segmented.segment_blocks(net)
+    return sum(segmented.chains_work(net, b.branches) for b in blocks if b.kind == "chains")
+
+
+def work_limit() -> None:
+    """The segmented solver's work estimate against its CPU time: what MAX_WORK means in s."""
+    print(f"Work estimate vs CPU time (the limit MAX_WORK = {segmented.MAX_WORK:.0e}):")
+    cases = [
+        ("pih.yaml RD-T1, cv 0.03", spec_networks("pih.yaml")[0]),
+        ("pih.yaml RD-T1, cv 0.01", spec_networks("pih.yaml", cv=0.01)[0]),
+        ("three-lane cell, cv 0.05", three_lane_cell(0.05)),
+        ("kitting.yaml, cv 0.03", spec_networks("kitting.yaml", cv=0.03)[0]),
+    ]
+    rates = []
+    for label, net in cases:
+        work = _estimated_work(net)
+
+        def cold(net: ActionNetwork = net) -> None:
+            segmented._CACHE.clear()
+            solve_segmented(net)
+
+        cpu = _cpu_and_wall(cold, 3)[0]
+        rates.append(cpu / work)
+        print(f"  {label}: estimate {work:.3g}, {cpu:.3f} s CPU, {cpu / work * 1e9:.1f} ns each")
+    per = statistics.median(rates)
+    print(f"  median {per * 1e9:.1f} ns each: the limit is about {per * segmented.MAX_WORK:.0f} s")
+
+
 def pih_networks() -> list[tuple[str, TimedNetwork]]:
     """The 24 variants of specs/pih.yaml as networks (cv 0.03 from the spec's defaults)."""
     spec = load_spec(PIH)
@@ -379,6 +410,9 @@ def pih_precision() -> None:
 if __name__ == "__main__":
     if sys.argv[1:] == ["segmented"]:
         segmented_solver()
+        work_limit()
+    elif sys.argv[1:] == ["work"]:
+        work_limit()
     elif sys.argv[1:] == ["precision"]:
         kernel()
         pih_precision()
@@ -389,3 +423,4 @@ if __name__ == "__main__":
         kernel()
         pih_precision()
         segmented_solver()
+        work_limit()

@@ -190,12 +190,32 @@ class ChainError(ParameterError):
 
 
 class StateSpaceTooLarge(ChainError):
-    """A chain with more reachable states than allowed (refused before it is built).
+    """A chain with more reachable states (or more work) than allowed, refused before it is built.
 
-    ``parameter`` is the limit that refused it: ``"max_states"`` unless said otherwise.
+    ``reason`` says what is too large, ``advice`` what to do instead; the
+    message is both.  ``parameter`` is the limit that refused it:
+    ``"max_states"`` unless said otherwise.
+
+    Examples
+    --------
+    >>> error = StateSpaceTooLarge("the chain has more than 3 states")
+    >>> error.reason, error.parameter
+    ('the chain has more than 3 states', 'max_states')
+    >>> str(error)
+    'the chain has more than 3 states; raise max_states, or estimate the APR by Monte Carlo'
     """
 
     parameter: str | None = "max_states"
+
+    def __init__(
+        self,
+        reason: str,
+        advice: str = "raise max_states, or estimate the APR by Monte Carlo",
+        *,
+        parameter: str | None = None,
+    ) -> None:
+        self.reason, self.advice = reason, advice
+        super().__init__(f"{reason}; {advice}", parameter=parameter)
 
 
 class ExactUnavailable(ChainError):

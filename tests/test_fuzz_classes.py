@@ -475,3 +475,37 @@ def test_a_duplicated_csv_header_is_refused(tmp_path: Path) -> None:
     table.write_text("A,B,A,y\n0,0,1,1\n")
     result = run_cli("anova", str(table), "--factors", "A,B", "--response", "y")
     assert result.returncode == 2 and "d.csv:1:3: A: error[duplicate-column]" in result.stderr
+
+
+# -- an exact concurrent answer whose work is out of reach is refused before it starts --------
+
+
+def test_a_tiny_cv_under_auto_is_simulated_not_stepped() -> None:
+    """cv 1e-3 needs 10^6 phases per action: ``auto`` simulates instead of hanging."""
+    result = run_cli("evaluate", str(SPECS / "pih.yaml"), "--semantics", "concurrent",
+                     "--cv", "1e-3", "-f", "json")  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    import json
+
+    methods = {v["method"] for v in json.loads(result.stdout)["results"]}
+    assert methods == {"monte-carlo"}
+
+
+@pytest.mark.parametrize(
+    ("spec", "flags", "said"),
+    [
+        ("pih.yaml", ["--cv", "1e-3"], r"needs 1,000,000 phases .* more than the 100,000"),
+        ("kitting.yaml", ["--cv", "0.01", "--max-states", "3"], r"about .* array operations"),
+        ("rrc-internal.yaml", ["--cv", "0.01"], r"about .* array operations"),
+    ],
+)
+def test_an_exact_answer_out_of_reach_exits_2_before_the_work(
+    spec: str, flags: list[str], said: str
+) -> None:
+    import re
+
+    result = run_cli("evaluate", str(SPECS / spec), "--semantics", "concurrent",
+                     "--method", "exact", *flags)  # fmt: skip
+    assert result.returncode == 2
+    assert re.search(said, result.stderr), result.stderr
+    assert "--method monte-carlo" in result.stderr and "max_" not in result.stderr

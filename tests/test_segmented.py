@@ -378,3 +378,58 @@ def test_the_three_lane_cell_at_cv_05_equals_the_full_chain() -> None:
     net = three_lane_cell(0.5)
     assert [b.kind for b in segment_blocks(net)] == ["chains", "single", "single"]
     assert_equal_to_full_chain(net)
+
+
+# --- the work limit, checked before any step ---------------------------------------------------
+
+
+def _two_lanes(cv: float) -> ActionNetwork:
+    return network_from_lists(
+        ["A", "B", "C"], [(), (0,), ()], [2.0, 1.5, 3.0], [1, 0.9, 1], [False, True, False],
+        [cv] * 3, 1.0, 2.0,
+    )  # fmt: skip
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    st.lists(st.floats(0.2, 4.0), min_size=2, max_size=4),
+    st.floats(0.05, 0.6),
+)
+def test_lane_steps_match_their_estimate(times: list[float], cv: float) -> None:
+    """The estimate L E[T] against the steps the lane chain really took before truncation."""
+    n = len(times)
+    net = network_from_lists(
+        [f"A{i}" for i in range(n)], [(), *[(i,) for i in range(n - 1)]], times, [1] * n,
+        [False] * n, [cv] * n, 1.0, 1.0,
+    )  # fmt: skip
+    _, expected_steps, work = segmented._lane_work(net, range(n))
+    taken = len(segmented._branch_lane(net, range(n)).run)
+    assert expected_steps <= taken <= 3 * expected_steps + 200
+    assert work >= taken * sum(segmented._phase_type(net, i).phase_count for i in range(n))
+
+
+def test_a_variant_above_the_work_limit_is_refused_before_any_step(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    def stepped(*_: object) -> None:
+        raise AssertionError("a lane chain was stepped")
+
+    net = _two_lanes(0.004)  # 62,500 phases per action
+    assert segmented.chains_work(net, segment_blocks(net)[0].branches) > segmented.MAX_WORK
+    monkeypatch.setattr(segmented, "_branch_lane", stepped)
+    with pytest.raises(StateSpaceTooLarge, match=r"about .* array operations .* Monte Carlo") as e:
+        solve_segmented(net)
+    assert e.value.parameter == "method" and "array operations" in e.value.reason
+
+
+def test_blocks_already_solved_do_not_count_against_the_work_limit(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    net = _two_lanes(0.1)
+    segmented._CACHE.clear()
+    first = solve_segmented(net).apr
+    monkeypatch.setattr(segmented, "MAX_WORK", 0.0)
+    assert solve_segmented(net).apr == first  # cached: nothing left to do
+    segmented._CACHE.clear()
+    with pytest.raises(StateSpaceTooLarge):
+        solve_segmented(net)

@@ -31,6 +31,7 @@ __all__ = [
     "EXIT_UNUSABLE",
     "FLAGS",
     "UsageProblem",
+    "as_flags",
     "flagged_message",
     "run_command",
     "show_warning",
@@ -69,6 +70,10 @@ FLAGS = {
     "max_extra": "--max-extra",
     "cost_ratio": "--cost-ratio",
     "ss_type": "--ss-type",
+    "force": "--force",
+    "input_draws": "--input-draws",
+    "where": "--where",
+    "scheduler": "--scheduler",
 }
 
 
@@ -77,18 +82,46 @@ def _keyword(parameter: str) -> re.Pattern[str]:
 
     A bare ``max_states`` is code wherever it appears, but a bare ``episodes``
     or ``seed`` is an ordinary word of the sentence ("1/sqrt(episodes)").
+    ``force=True`` is the flag alone.
     """
-    assignment = r"=(?:'([^']*)'|(?=\S))"
+    assignment = r"=(?:'([^']*)'|(True)\b|(?=\S))"
     tail = f"(?:{assignment})?" if "_" in parameter else assignment
     return re.compile(rf"(?<![\w-]){re.escape(parameter)}\b{tail}")
 
 
-def flagged_message(exc: BaseException) -> str:
-    """The error's message with its ``parameter`` keyword written as the user's flag.
+def _as_flag(flag: str) -> Callable[[re.Match[str]], str]:
+    def replace(match: re.Match[str]) -> str:
+        quoted = match.group(1)
+        if quoted is not None:
+            return f"{flag} {quoted}"
+        if match.group(2) is not None:  # force=True
+            return flag
+        return f"{flag} " if match.group(0).endswith("=") else flag
+
+    return replace
+
+
+def as_flags(message: str) -> str:
+    """A library message with every keyword of :data:`FLAGS` written as the user's flag.
 
     ``max_states=2 must be at least 3`` reads ``--max-states 2 must be at least
-    3``; ``method='monte-carlo'`` reads ``--method monte-carlo``.  A keyword
-    without a flag (or an error without a parameter) leaves the message as it is.
+    3``; ``method='monte-carlo'`` reads ``--method monte-carlo``; ``force=True``
+    reads ``--force``.  Words that are no keyword are left as they are.
+
+    Examples
+    --------
+    >>> as_flags("raise max_states, or use method='monte-carlo'")
+    'raise --max-states, or use --method monte-carlo'
+    >>> as_flags("pass force=True to overwrite it; the seed is kept")
+    'pass --force to overwrite it; the seed is kept'
+    """
+    for parameter, flag in FLAGS.items():
+        message = _keyword(parameter).sub(_as_flag(flag), message)
+    return message
+
+
+def flagged_message(exc: BaseException) -> str:
+    """The error's message with the library's keywords written as the user's flags.
 
     Examples
     --------
@@ -96,19 +129,7 @@ def flagged_message(exc: BaseException) -> str:
     >>> flagged_message(ChainError("max_states=2 must be at least 3", parameter="max_states"))
     '--max-states 2 must be at least 3'
     """
-    message = str(exc)
-    parameter = getattr(exc, "parameter", None)
-    flag = FLAGS.get(parameter) if parameter else None
-    if flag is None:
-        return message
-
-    def as_flag(match: re.Match[str]) -> str:
-        quoted = match.group(1)
-        if quoted is not None:
-            return f"{flag} {quoted}"
-        return f"{flag} " if match.group(0).endswith("=") else flag
-
-    return _keyword(str(parameter)).sub(as_flag, message)
+    return as_flags(str(exc))
 
 
 def _selection_message(exc: SelectionError) -> str:
@@ -121,7 +142,7 @@ def _selection_message(exc: SelectionError) -> str:
 def _exact_message(exc: ExactUnavailable) -> str:
     route = "raise --max-states, or " if exc.limit is not None else ""
     return (
-        f"no exact answer for {exc.where or 'this variant'}: {exc.reason}; {route}"
+        f"no exact answer for {exc.where or 'this variant'}: {as_flags(exc.reason)}; {route}"
         "use --method monte-carlo (simulated to --precision) or --method auto"
     )
 
@@ -146,7 +167,7 @@ def show_warning(
     message says in words.
     """
     stream = sys.stderr if file is None else file
-    text = " ".join(str(message).split())
+    text = as_flags(" ".join(str(message).split()))
     print(paint(f"warning: {text}", "yellow", stream), file=stream)
 
 

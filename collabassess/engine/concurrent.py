@@ -298,9 +298,9 @@ def solve_variant(net: TimedNetwork, max_states: int = DEFAULT_MAX_STATES) -> Co
         if t > 0 and cv > 0 and phases_needed(float(cv)) + 2 > max_states:
             raise StateSpaceTooLarge(
                 f"{action!r}: cv {cv:g} needs {phases_needed(float(cv)):,} phases, so the "
-                f"concurrent chain would have more than {max_states:,} states; raise "
-                "max_states, give a larger cv, or estimate the APR by Monte Carlo, which "
-                "has no state limit"
+                f"concurrent chain would have more than {max_states:,} states",
+                "raise max_states, give a larger cv, or estimate the APR by Monte Carlo, "
+                "which has no state limit",
             )
     network = action_network(net)
     chain = build_chain(network, max_states)

@@ -47,6 +47,7 @@ from collabassess.markov.montecarlo import TimedNetwork
 __all__ = [
     "GAP_PRECISION",
     "LISTED_STATES",
+    "MAX_EXACT_PHASES",
     "ConcurrentAnswer",
     "answer_variant",
     "gap_solver",
@@ -56,6 +57,10 @@ __all__ = [
 
 #: Product chains up to this many states are solved whole, and list their states and pi.
 LISTED_STATES = 2_000
+#: The most phases one action's fit may have in an exact answer (cv about 0.003): beyond it
+#: the fit alone is slow, and any block of parallel lanes is above the segmented solver's work
+#: limit; such a variant is simulated (``method="auto"``) or refused (``"exact"``).
+MAX_EXACT_PHASES = 100_000
 #: A Monte Carlo that only decides a 2 % gap warning needs no more precision than this.
 GAP_PRECISION = 0.005
 
@@ -137,11 +142,29 @@ def _deterministic(net: TimedNetwork) -> ConcurrentAnswer:
     )  # fmt: skip
 
 
+def _check_phases(net: TimedNetwork) -> None:
+    """Refuse, before any fit is built, an action whose cv needs more than MAX_EXACT_PHASES."""
+    from collabassess.markov.phasetype import phases_needed
+
+    for action, cv, t in zip(net.actions, net.cv, net.time, strict=True):
+        if t > 0 and cv > 0 and (k := phases_needed(float(cv))) > MAX_EXACT_PHASES:
+            raise StateSpaceTooLarge(
+                f"{action!r}: cv {cv:g} needs {k:,} phases (ceil(1 / cv^2)), more than the "
+                f"{MAX_EXACT_PHASES:,} an exact answer allows",
+                "give the action a larger cv, or estimate the APR by Monte Carlo",
+                parameter="method",
+            )
+
+
 def _phase_type(net: TimedNetwork, options: EvaluationOptions) -> ConcurrentAnswer:
     """Exact under phase-type times: the whole chain when small, else by parts."""
+    _check_phases(net)
     network, notes = phase_network(net)
     names, success = _detections(net)
-    count = count_states(network, LISTED_STATES)
+    # An action of more phases than the listed chain's states rules that chain out uncounted
+    # (counting would first copy every phase's rates).
+    fits = max(network.phases, default=0) + 2 <= LISTED_STATES
+    count = count_states(network, LISTED_STATES) if fits else LISTED_STATES + 1
     if count <= min(LISTED_STATES, options.max_states):
         chain = build_chain(network, LISTED_STATES)
         solution = solve_chain(chain)
@@ -243,8 +266,8 @@ def answer_variant(
     except StateSpaceTooLarge as exc:
         if options.method == "exact":
             # The chain's own advice names library parameters; the refusal gives its own.
-            reason = str(exc).split("; raise", 1)[0]
-            raise ExactUnavailable(where, reason, limit=options.max_states) from None
+            limit = options.max_states if exc.parameter == "max_states" else None
+            raise ExactUnavailable(where, exc.reason, limit=limit) from None
         return _monte_carlo(net, options, seed, "phase-type", progress)
 
 

@@ -67,6 +67,12 @@ __all__ = [
 #: The explicit oracle solves by GTH (dense) up to this many recurrent states, by sparse LU above.
 DENSE_SOLVE_MAX_STATES = 300
 
+#: What to do when the chain is too large.
+_ADVICE = (
+    "raise max_states, use fewer phases (a larger cv), or estimate the APR by Monte Carlo, "
+    "which has no state limit"
+)
+
 SETUP = "setup"
 TROUBLESHOOTING = "troubleshooting"
 
@@ -217,9 +223,7 @@ class _Builder:
         if found is None:
             if len(self.index) + 2 > self.max_states:
                 raise StateSpaceTooLarge(
-                    f"the concurrent chain has more than {self.max_states:,} states; raise "
-                    "max_states, use fewer phases (a larger cv), or estimate the APR by "
-                    "Monte Carlo, which has no state limit"
+                    f"the concurrent chain has more than {self.max_states:,} states", _ADVICE
                 )
             found = self.index[state] = len(self.order)
             self.order.append(state)
@@ -444,9 +448,7 @@ def build_chain(net: ActionNetwork, max_states: int = DEFAULT_MAX_STATES) -> Con
     expected = count_states(net, max_states)
     if expected > max_states:
         raise StateSpaceTooLarge(
-            f"the concurrent chain would have more than {max_states:,} states; raise "
-            "max_states, use fewer phases (a larger cv), or estimate the APR by Monte "
-            "Carlo, which has no state limit"
+            f"the concurrent chain would have more than {max_states:,} states", _ADVICE
         )
     builder = _Builder(net, max_states)
     offset = 2

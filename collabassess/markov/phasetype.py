@@ -259,6 +259,7 @@ def fit_two_moments(mean: float, cv: float, *, max_phases: int | None = None) ->
     if max_phases is not None and k > max_phases:
         raise StateSpaceTooLarge(
             f"cv {cv:g} needs {k:,} phases (ceil(1 / cv^2)), more than max_phases={max_phases:,}",
+            "give a larger cv, or estimate the APR by Monte Carlo",
             parameter="max_phases",
         )
     if cv > 1:

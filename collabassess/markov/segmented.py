@@ -93,6 +93,7 @@ import math
 from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -112,10 +113,12 @@ from collabassess.markov.phasetype import Coxian
 __all__ = [
     "EPS_BAND",
     "EPS_STEPS",
+    "MAX_WORK",
     "Block",
     "BlockSolution",
     "SegmentedSolution",
     "StateSpaceTooLarge",
+    "chains_work",
     "segment_blocks",
     "solve_segmented",
 ]
@@ -128,6 +131,12 @@ EPS_BAND = 1e-20
 CHUNK_ELEMENTS = 1 << 17
 #: A lane chain that has not finished after this many steps is refused.
 MAX_STEPS = 50_000_000
+#: Estimated work of a variant's blocks of parallel chains (array elements touched) above which
+#: it is refused before any step is taken (benchmarks/bench_concurrent.py prints the time per
+#: unit).
+MAX_WORK = 1e9
+#: The fixed cost of one lane-chain step (a few small numpy calls), in array elements.
+STEP_COST = 2_000
 
 SINGLE, CHAINS, PRODUCT = "single", "chains", "product-chain"
 
@@ -745,6 +754,44 @@ def _phases(net: ActionNetwork, branch: Sequence[int]) -> int:
     return sum(_phase_type(net, a).phase_count for a in branch if net.time[a] > 0)
 
 
+def _lane_work(net: ActionNetwork, branch: Sequence[int]) -> tuple[float, float, float]:
+    """A branch's lane chain, estimated: (its rate L (1/s), expected steps, work).
+
+    The chain is stepped about L E[T] times (E[T] the branch's mean time),
+    each step touching its P phases, unless one action whose phases all run
+    at L is walked in closed form (P elements).
+    """
+    types = [_phase_type(net, a) for a in branch if net.time[a] > 0]
+    if not types:
+        return 0.0, 0.0, 0.0
+    rate = max(float(np.max(c.rates)) for c in types)
+    steps = rate * float(sum(net.time[a] for a in branch))
+    phases = sum(c.phase_count for c in types)
+    if len(types) == 1 and bool(np.all(types[0].rates == rate)):
+        return rate, steps, float(phases)
+    return rate, steps, steps * (phases + STEP_COST)
+
+
+def chains_work(net: ActionNetwork, branches: Sequence[Sequence[int]]) -> float:
+    """The estimated work of solving parallel chains: lane chains, then their combinations.
+
+    A combination at rate L_A + L_B runs for about as many steps as its parts
+    together, each step summing a binomial band of 2 H terms per row
+    (:func:`_half_width`); the lanes' own work is :func:`_lane_work`.
+    """
+    lanes = [lane for lane in map(partial(_lane_work, net), branches) if lane[0] > 0]
+    if not lanes:
+        return 0.0
+    work = sum(w for _, _, w in lanes)
+    rate, steps = lanes[0][0], lanes[0][1]
+    rows = 4 + sum(1 for branch in branches for a in branch if _failure(net, a) > 0)
+    for other_rate, other_steps, _ in lanes[1:]:
+        p = rate / (rate + other_rate)
+        rate, steps = rate + other_rate, steps + other_steps
+        work += steps * 2 * _half_width(math.ceil(steps), p) * rows
+    return work
+
+
 def _chains_after_start(
     net: ActionNetwork, branches: Sequence[Sequence[int]]
 ) -> tuple[float, dict[int, float], float, float]:
@@ -794,8 +841,8 @@ def _product_after_start(
     if states > max_states:
         raise StateSpaceTooLarge(
             f"the block of actions {names} has more than {max_states:,} states (counted "
-            f"{states:,} before stopping); raise max_states, or estimate the APR by Monte Carlo, "
-            "which has no state limit"
+            f"{states:,} before stopping)",
+            "raise max_states, or estimate the APR by Monte Carlo, which has no state limit",
         )
     chain = build_chain(sub, max_states)
     stats = attempt_statistics(chain)
@@ -921,12 +968,26 @@ def solve_segmented(net: ActionNetwork, max_states: int = DEFAULT_MAX_STATES) ->
     Raises
     ------
     StateSpaceTooLarge
-        A block that is not made of parallel chains has more than ``max_states`` states.
+        A block that is not made of parallel chains has more than ``max_states`` states,
+        or the blocks of parallel chains not yet solved (cached) would take more than
+        MAX_WORK array operations (:func:`chains_work`), estimated before any is solved.
     ChainError
         The actions are not in topological order.
     """
-    solved = [_solved(net, block, max_states) for block in segment_blocks(net)]
-    return _assemble(net, solved)
+    blocks = segment_blocks(net)
+    work = sum(
+        chains_work(net, block.branches)
+        for block in blocks
+        if block.kind == CHAINS and _block_key(net, block, max_states) not in _CACHE
+    )
+    if work > MAX_WORK:
+        raise StateSpaceTooLarge(
+            f"solving it exactly would take about {work:.2g} array operations (the limit is "
+            f"{MAX_WORK:.0e}): the cvs of its parallel lanes need that many phases",
+            "give the actions larger cvs (fewer phases), or estimate the APR by Monte Carlo",
+            parameter="method",
+        )
+    return _assemble(net, [_solved(net, block, max_states) for block in blocks])
 
 
 def _assemble(net: ActionNetwork, solved: Sequence[BlockSolution]) -> SegmentedSolution:
