@@ -189,4 +189,5 @@ def __getattr__(name: str) -> Any:
 
 
 def __dir__() -> list[str]:
-    return sorted(set(__all__) | set(globals()))
+    # The public names only (as pydantic does): not the imports this module needs itself.
+    return sorted(__all__)

@@ -15,6 +15,8 @@ waiting to be written in order stay few.
 from __future__ import annotations
 
 import contextlib
+import itertools
+import warnings
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any, Protocol, TypeVar
 
@@ -67,14 +69,36 @@ class LocalRunner:
 
         context = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=self.jobs, mp_context=context) as pool:
-            yield from pool.map(work, tasks)
+            for outcome in pool.map(_apply, itertools.repeat(work), tasks):
+                yield _delivered(outcome)
 
     def close(self) -> None:
         """Nothing to release."""
 
 
-def _apply(work: Callable[[Any], Any], task: Any) -> Any:
-    return work(task)
+#: What a worker sends back: the result and the warnings raised meanwhile (text, category).
+_Outcome = tuple[Any, list[tuple[str, type[Warning]]]]
+
+
+def _apply(work: Callable[[Any], Any], task: Any) -> _Outcome:
+    """``work(task)`` in a worker, with its warnings kept to be raised again by the caller.
+
+    A warning printed in a worker process would bypass the caller's way of
+    showing warnings (the command line's one-line ``warning: ...``); sent back,
+    it is shown there, once per task that raised it.
+    """
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")  # the caller's filters decide when it raises them again
+        result = work(task)
+    return result, [(str(w.message), w.category) for w in caught]
+
+
+def _delivered(outcome: _Outcome) -> Any:
+    """The worker's result, after raising its warnings again here."""
+    result, raised = outcome
+    for message, category in raised:
+        warnings.warn(message, category, stacklevel=2)
+    return result
 
 
 class DaskRunner:
@@ -100,9 +124,9 @@ class DaskRunner:
             for task in tasks:
                 pending.append(self.client.submit(_apply, shared, task, pure=False))
                 if len(pending) >= self.window:
-                    yield pending.pop(0).result()
+                    yield _delivered(pending.pop(0).result())
             while pending:
-                yield pending.pop(0).result()
+                yield _delivered(pending.pop(0).result())
         except CollabassessError:
             raise
         except Exception as exc:

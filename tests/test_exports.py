@@ -48,6 +48,13 @@ def test_every_public_name_of_the_package_resolves(name: str) -> None:
     assert getattr(collabassess, name) is not None
 
 
+def test_the_package_lists_only_its_public_names() -> None:
+    import collabassess.api  # loaded names stay out of dir() too
+
+    assert dir(collabassess) == sorted(collabassess.__all__)
+    assert collabassess.api is not None
+
+
 @pytest.mark.parametrize("package_name", _packages())
 def test_every_name_of_every_package_resolves(package_name: str) -> None:
     package = importlib.import_module(package_name)
