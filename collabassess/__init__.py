@@ -177,7 +177,7 @@ _LAZY = {
 
 
 def __getattr__(name: str) -> Any:
-    # The API pulls numpy, networkx and pydantic: load it when a name is first used.
+    # The API pulls numpy, scipy and pydantic: load it when a name is first used.
     if name == "stats":
         return importlib.import_module("collabassess.stats")
     module = _LAZY.get(name)

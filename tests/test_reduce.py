@@ -11,6 +11,7 @@ import pytest
 from collabassess.engine.check import load_spec, load_spec_text
 from collabassess.engine.evaluate import evaluate_plan
 from collabassess.exception import StructureError
+from collabassess.plan.dag import Dag
 from collabassess.plan.reduce import END, START, build_graph, reduce_structure
 from collabassess.plan.structure import PlanStructure
 from tests.conftest import SPECS
@@ -84,10 +85,18 @@ def test_peg_in_hole_plans_have_thesis_shape(plan_id: str, subplans: int) -> Non
         assert len(result.states) == subplans + 2
 
 
+def as_networkx(graph: Dag[str]) -> nx.DiGraph:
+    """The same graph as networkx's: nodes with their attributes, then the edges, in order."""
+    out = nx.DiGraph()
+    out.add_nodes_from(graph.nodes(data=True))
+    out.add_edges_from(graph.edges)
+    return out
+
+
 def brute_force(lanes, coordination, times, successes, detection):
     """Oracle: cut points by path enumeration, segment time as max over all paths."""
     s = structure(lanes, coordination)
-    graph = build_graph(s)
+    graph = as_networkx(build_graph(s))
     paths = list(nx.all_simple_paths(graph, START, END))
     common = set.intersection(*(set(p) for p in paths))
     order = list(nx.topological_sort(graph))

@@ -14,8 +14,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
-#: Loaded by no validation of a spec.
-NEVER = ("collabassess.analysis", "collabassess.engine.sweep", "collabassess.export")
+#: Loaded by no validation of a spec (networkx by no command at all: it is a test oracle).
+NEVER = ("collabassess.analysis", "collabassess.engine.sweep", "collabassess.export", "networkx")
 #: Loaded only for a structure with parallel lanes.
 LANES = ("collabassess.engine.concurrent", "collabassess.markov.montecarlo")
 
@@ -47,3 +47,22 @@ def test_validate_loads_only_what_the_check_needs(spec: str, lanes: bool) -> Non
     assert "collabassess.plan.checks" in loaded  # the probe did validate
     assert _under(loaded, NEVER) == []
     assert bool(_under(loaded, LANES)) is lanes
+
+
+def test_an_evaluation_loads_no_networkx() -> None:
+    """The plan's graph is its own (plan/dag.py); networkx stays a test dependency."""
+    probe = (
+        "import sys\n"
+        "from collabassess.cli.app import main\n"
+        "sys.argv = ['collabassess', 'evaluate', 'specs/pih.yaml', '--semantics', 'concurrent']\n"
+        "try:\n"
+        "    main()\n"
+        "except SystemExit:\n"
+        "    pass\n"
+        "print('loaded:', *(m for m in sys.modules if m.startswith('networkx')), file=sys.stderr)\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, check=True
+    )
+    assert "Verdict" in done.stdout
+    assert done.stderr.splitlines()[-1] == "loaded:"

@@ -17,11 +17,11 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
-import networkx as nx
 import numpy as np
 from numpy.typing import NDArray
 
 from collabassess.exception import StructureError
+from collabassess.plan.dag import Dag
 from collabassess.plan.structure import PlanStructure
 
 __all__ = [
@@ -80,7 +80,7 @@ class Reduction:
 
     structure: PlanStructure
     segments: tuple[Segment, ...]
-    graph: nx.DiGraph
+    graph: Dag[str]
 
     @property
     def actions(self) -> list[str]:
@@ -110,7 +110,7 @@ def action_order(reduction: Reduction) -> tuple[tuple[str, ...], tuple[tuple[int
     into the returned order.
     """
     graph = reduction.graph
-    order = [n for n in nx.topological_sort(graph) if graph.nodes[n]["kind"] == "action"]
+    order = [n for n in _order(graph) if graph.nodes[n]["kind"] == "action"]
     index = {a: i for i, a in enumerate(order)}
     preds: list[tuple[int, ...]] = []
     for action in order:
@@ -131,12 +131,12 @@ def depends_on(reduction: Reduction, earlier: str, action: str) -> bool:
     Actions that are not downstream of a failed detection action (the other
     arm of a coordination product) may still run to their end.
     """
-    return action == earlier or bool(nx.has_path(reduction.graph, earlier, action))
+    return reduction.graph.has_path(earlier, action)
 
 
-def build_graph(structure: PlanStructure) -> nx.DiGraph:
+def build_graph(structure: PlanStructure) -> Dag[str]:
     """The DAG of a variant, START and END included; barrier nodes hold their members."""
-    graph = nx.DiGraph()
+    graph: Dag[str] = Dag()
     graph.add_node(START, kind="start")
     graph.add_node(END, kind="end")
     barrier_of: dict[str, str] = {}
@@ -164,8 +164,15 @@ def build_graph(structure: PlanStructure) -> nx.DiGraph:
     return graph
 
 
-def _cycle_message(graph: nx.DiGraph) -> str:
-    cycle = nx.find_cycle(graph)
+def _order(graph: Dag[str]) -> list[str]:
+    """The topological order of a graph that :func:`reduce_structure` found acyclic."""
+    order = graph.topological_order()
+    assert order is not None
+    return order
+
+
+def _cycle_message(graph: Dag[str]) -> str:
+    cycle = graph.find_cycle()
     names = [u for u, _ in cycle] + [cycle[-1][1]]
     shown = [n if not n.startswith("\x00") else "(coordination)" for n in names]
     return " -> ".join(shown)
@@ -182,16 +189,15 @@ def reduce_structure(structure: PlanStructure, is_detection: Callable[[str], boo
         checkpoint closes a part with no action.
     """
     graph = build_graph(structure)
-    try:
-        order = list(nx.topological_sort(graph))
-    except nx.NetworkXUnfeasible:
+    order = graph.topological_order()
+    if order is None:
         raise StructureError(
             ("lanes",),
             "plan-cycle",
             f"the lanes order joint actions or coordination products "
             f"inconsistently: {_cycle_message(graph)}",
             "every lane must meet shared actions in the same order",
-        ) from None
+        )
     position = {node: i for i, node in enumerate(order)}
     cover = np.zeros(len(order) + 1, dtype=np.int64)
     for u, v in graph.edges:
@@ -230,7 +236,7 @@ def reduce_structure(structure: PlanStructure, is_detection: Callable[[str], boo
     return Reduction(structure, tuple(segments), graph)
 
 
-def _make_segment(graph: nx.DiGraph, actions: list[str], closing: str) -> Segment:
+def _make_segment(graph: Dag[str], actions: list[str], closing: str) -> Segment:
     local = {a: i for i, a in enumerate(actions)}
 
     def action_preds(node: str, seen: set[str] | None = None) -> set[int]:
@@ -253,7 +259,7 @@ def _make_segment(graph: nx.DiGraph, actions: list[str], closing: str) -> Segmen
     return Segment(tuple(actions), preds, closing_preds, chain, closers)
 
 
-def _is_before(barrier: str, actions: list[str], graph: nx.DiGraph) -> bool:
+def _is_before(barrier: str, actions: list[str], graph: Dag[str]) -> bool:
     """A barrier belongs to this segment unless all its members are outside it."""
     members = graph.nodes[barrier]["members"]
     return not any(m in actions for m in members)

@@ -35,7 +35,6 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Iterator
 
-import networkx as nx
 import numpy as np
 
 from collabassess.diagnostics import Diagnostic, KeyPath, Severity
@@ -124,7 +123,7 @@ def _with(shape: StructureVariant) -> str:
 def _spanning(shape: StructureVariant, action: str) -> str:
     """Which actions run alongside ``action``: those neither before nor after it, per lane."""
     graph = shape.reduction.graph
-    ordered = nx.ancestors(graph, action) | nx.descendants(graph, action) | {action}
+    ordered = graph.ancestors(action) | graph.descendants(action) | {action}
     parts = []
     for lane, sequence in shape.structure.lanes:
         spans = [a for a in sequence if a not in ordered]

@@ -212,7 +212,7 @@ _BEST = obj({"apr": NUMBER, "variant": mapping(BOOLEAN)})
 
 # The verdict's and the levers' objects are written out rather than read from their
 # dataclasses (engine.verdict, engine.sensitivity): importing the engine would cost
-# ``collabassess schema`` and the shell completion a second (numpy, networkx).
+# ``collabassess schema`` and the shell completion a second (numpy, scipy, pydantic).
 _LEVER = obj(
     {
         "action": STRING,
