@@ -8,8 +8,8 @@ machine the CPU time is the steadier figure); then,
 for the statistics facade, whether networkx, pydantic or the engine were
 loaded.  Then ``validate`` on each bundled spec, in CPU seconds and as a ratio
 to ``--help`` (the same interpreter, typer and the command table, doing no
-work), beside the floor of what validating needs at all: numpy, networkx
-(the plan reduction), pydantic (the spec models), typer and PyYAML.
+work), beside the floor of what validating needs at all: numpy (the plan
+reduction), pydantic (the spec models), typer and PyYAML.
 
 The subprocesses may write bytecode (``PYTHONDONTWRITEBYTECODE`` is dropped)
 and each case is run once before it is timed, as an installed package runs:
@@ -37,9 +37,9 @@ CASES = {
     "import numpy": ["-c", "import numpy"],
     "import collabassess.stats": ["-c", "import collabassess.stats"],
     "collabassess --help": ["-m", "collabassess", "--help"],
-    "numpy, networkx, pydantic, typer, yaml": [
+    "numpy, pydantic, typer, yaml": [
         "-c",
-        "import numpy, networkx, pydantic, typer, yaml",
+        "import numpy, pydantic, typer, yaml",
     ],
 }
 SPECS = sorted((ROOT / "specs").glob("*.yaml"))
