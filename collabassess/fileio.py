@@ -213,6 +213,12 @@ def _removed_on_signal() -> Iterator[None]:
             signal.signal(number, handler)
 
 
+def _exists(path: Path, state: str = "exists", act: str = "overwrite it") -> OutputExists:
+    """The refusal of a target that is there: ``force=True`` (the CLI's ``--force``) is the way."""
+    said = "exists" if state == "exists" else f"exists and {state}"
+    return OutputExists(f"{path} {said}; pass force=True to {act}", parameter="force")
+
+
 def _publish(temp: Path, path: Path, force: bool) -> None:
     if force:
         os.replace(temp, path)
@@ -220,7 +226,7 @@ def _publish(temp: Path, path: Path, force: bool) -> None:
     try:
         os.link(temp, path)  # atomic: fails if the target exists, whoever made it
     except FileExistsError:
-        raise OutputExists(f"{path} exists; pass --force to overwrite it") from None
+        raise _exists(path) from None
     except OSError as exc:
         if exc.errno not in (errno.EPERM, errno.ENOTSUP, errno.EOPNOTSUPP, errno.EXDEV):
             raise
@@ -228,7 +234,7 @@ def _publish(temp: Path, path: Path, force: bool) -> None:
         try:
             os.close(os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
         except FileExistsError:
-            raise OutputExists(f"{path} exists; pass --force to overwrite it") from None
+            raise _exists(path) from None
         os.replace(temp, path)
         return
     os.unlink(temp)
@@ -241,10 +247,10 @@ def _check_target(path: Path, force: bool) -> os.stat_result | None:
     if info is not None and not stat.S_ISREG(info.st_mode):
         raise OutputRefused(
             f"cannot write {path}: it is {_kind(info.st_mode)}; only a "
-            "regular file is replaced, even with --force"
+            "regular file is replaced, even with force=True"
         )
     if info is not None and not force:
-        raise OutputExists(f"{path} exists; pass --force to overwrite it")
+        raise _exists(path)
     return info
 
 
@@ -362,7 +368,7 @@ def _link_unnamed(descriptor: int, parent: Path, path: Path, force: bool) -> Pat
         os.link(source, temp)
         return temp
     except FileExistsError:
-        raise OutputExists(f"{path} exists; pass --force to overwrite it") from None
+        raise _exists(path) from None
     except OSError as exc:
         if exc.errno not in (errno.EXDEV, errno.ENOENT, errno.EPERM, errno.EACCES, errno.ENOTSUP):
             raise
@@ -430,7 +436,7 @@ def check_folder(folder: Path | str, *, force: bool) -> Path:
     except OSError as exc:
         raise _refused(folder, exc) from None
     if busy and not force:
-        raise OutputExists(f"{folder} exists and is not empty; pass --force to write into it")
+        raise _exists(folder, "is not empty", "write into it")
     return folder
 
 

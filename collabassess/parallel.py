@@ -28,6 +28,7 @@ __all__ = [
     "DaskRunner",
     "LocalRunner",
     "Runner",
+    "check_jobs",
     "connect_runner",
 ]
 
@@ -50,12 +51,25 @@ class Runner(Protocol):
         ...
 
 
+def check_jobs(jobs: int) -> None:
+    """Refuse fewer than one local process (the CLI's ``--jobs``).
+
+    Examples
+    --------
+    >>> check_jobs(0)
+    Traceback (most recent call last):
+    ...
+    collabassess.exception.ParameterError: jobs=0 must be at least 1
+    """
+    if jobs < 1:
+        raise ParameterError(f"jobs={jobs} must be at least 1", parameter="jobs")
+
+
 class LocalRunner:
     """In this process (``jobs`` = 1) or in ``jobs`` spawned worker processes."""
 
     def __init__(self, jobs: int = 1) -> None:
-        if jobs < 1:
-            raise ParameterError(f"jobs={jobs} must be at least 1", parameter="jobs")
+        check_jobs(jobs)
         self.jobs = jobs
 
     def map(self, work: Callable[[T], R], tasks: Iterable[T]) -> Iterator[R]:
@@ -162,7 +176,9 @@ def _dask() -> Any:
         import distributed.security
     except ImportError:
         raise SchedulerError(
-            "--scheduler needs Dask's distributed package: pip install 'collabassess[dask]'"
+            "scheduler='ADDRESS' needs Dask's distributed package: "
+            "pip install 'collabassess[dask]'",
+            parameter="scheduler",
         ) from None
     return distributed
 
@@ -177,8 +193,9 @@ def _scheme(address: str) -> str:
         return "tcp"
     if scheme not in SCHEMES:
         raise SchedulerError(
-            f"--scheduler {address}: the {scheme}:// transport is not supported; "
-            "give a tcp://HOST:PORT address (or tls://HOST:PORT with Dask's TLS configuration)"
+            f"scheduler={address!r}: the {scheme}:// transport is not supported; "
+            "give a tcp://HOST:PORT address (or tls://HOST:PORT with Dask's TLS configuration)",
+            parameter="scheduler",
         )
     return scheme
 
@@ -190,9 +207,10 @@ def _connection_args(address: str) -> dict[str, Any]:
     args: dict[str, Any] = _dask().security.Security().get_connection_args("client")
     if args.get("ssl_context") is None:
         raise SchedulerError(
-            f"--scheduler {address}: a tls:// scheduler needs the client's certificates in "
+            f"scheduler={address!r}: a tls:// scheduler needs the client's certificates in "
             "Dask's configuration: set distributed.comm.tls.ca-file, .client.cert and "
-            ".client.key (e.g. DASK_DISTRIBUTED__COMM__TLS__CA_FILE=ca.pem)"
+            ".client.key (e.g. DASK_DISTRIBUTED__COMM__TLS__CA_FILE=ca.pem)",
+            parameter="scheduler",
         )
     return args
 

@@ -821,9 +821,9 @@ def test_whatif_concurrent_when_the_new_strategy_must_save_time() -> None:
     [
         (-1, {}, "SP0 does not exist; the plan has SP1..SP3"),
         (3, {}, "SP4 does not exist; the plan has SP1..SP3"),
-        (1, {"success_new": 1.5}, "must lie in \\[0, 1\\], got 1.5"),
+        (1, {"success_new": 1.5}, "success_new=1.5 must lie in \\[0, 1\\]"),
         (1, {"success_new": -0.5}, "must lie in"),
-        (1, {"success_new": 1.0, "max_delta": 0.0}, "max-delta must be > 0 s, got 0.0"),
+        (1, {"success_new": 1.0, "max_delta": 0.0}, "max_delta=0.0 must be > 0 s"),
         (2, {"success_new": 0.9}, "SP3 ends without a detection action"),
     ],
 )

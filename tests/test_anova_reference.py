@@ -428,9 +428,11 @@ def test_factor_kinds_can_be_asked_for_and_are_checked() -> None:
     assert round(_terms(result)["supp"].sum_sq, 2) == 205.35
     with pytest.raises(AnalysisError, match="not numbers"):
         anova_table(tooth, "len", ["supp", "dose"], continuous=["supp", "dose"])
-    with pytest.raises(AnalysisError, match="both --categorical and --continuous"):
+    with pytest.raises(AnalysisError, match="both as categorical='dose' and as continuous='dose'"):
         anova_table(tooth, "len", ["supp", "dose"], categorical=["dose"], continuous=["dose"])
-    with pytest.raises(AnalysisError, match="--categorical names 'x'"):
+    with pytest.raises(
+        AnalysisError, match="categorical='x' names a column that is not one of factors='supp,dose'"
+    ):
         anova_table(tooth, "len", ["supp", "dose"], categorical=["x"])
 
 

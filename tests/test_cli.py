@@ -184,8 +184,8 @@ def test_light_imports_for_help_and_validate() -> None:
 @pytest.mark.parametrize(
     ("args", "fragment"),
     [
-        (["simulate", "pih", "--replicates", "1"], "--replicates must be at least 2"),
-        (["simulate", "pih", "--jobs", "0"], "--jobs must be at least 1"),
+        (["simulate", "pih", "--replicates", "1"], "--replicates 1 must be at least 2"),
+        (["simulate", "pih", "--jobs", "0"], "--jobs 0 must be at least 1"),
         (["simulate", "masking", "--episodes", "0"], "--episodes must be >= 1"),
         (
             ["ttest", "no-such.csv", "--response", "t", "--group", "g", "--a", "x", "--b", "y"],

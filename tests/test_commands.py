@@ -86,9 +86,9 @@ def test_evaluate_refuses_a_bad_option_naming_its_flag(
 ) -> None:
     spec = SPECS / "pih.yaml"
     for request, flag in (
-        (EvaluateRequest(spec=spec, cv=0.0), "--cv must lie in"),
-        (EvaluateRequest(spec=spec, max_states=2), "--max-states must be at least 3, got 2"),
-        (EvaluateRequest(spec=spec, monte_carlo=1), "--monte-carlo takes 2 to"),
+        (EvaluateRequest(spec=spec, cv=0.0), "--cv 0.0: must lie in"),
+        (EvaluateRequest(spec=spec, max_states=2), "--max-states 2: must be at least 3"),
+        (EvaluateRequest(spec=spec, monte_carlo=1), "--monte-carlo 1: takes 2 to"),
         (EvaluateRequest(spec=spec, data=spec, draws=10), "--draws must be at least 100"),
         (EvaluateRequest(spec=spec, data=spec, ci_level=1.0), "--ci-level must lie in (0, 1)"),
     ):

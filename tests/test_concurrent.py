@@ -514,19 +514,19 @@ def test_json_contract_of_the_concurrent_semantics() -> None:
 @pytest.mark.parametrize(
     ("args", "fragment"),
     [
-        (["--cv", "0"], "--cv must lie in [0.001, 100]"),
-        (["--cv", "nan"], "--cv must lie in [0.001, 100]"),
-        (["--monte-carlo", "0"], "--monte-carlo takes 2 to 1,000,000,000 episodes"),
-        (["--monte-carlo", "1"], "--monte-carlo takes 2 to 1,000,000,000 episodes"),
+        (["--cv", "0"], "--cv 0.0: must lie in [0.001, 100]"),
+        (["--cv", "nan"], "--cv nan: must lie in [0.001, 100]"),
+        (["--monte-carlo", "0"], "--monte-carlo 0: takes 2 to 1,000,000,000 episodes"),
+        (["--monte-carlo", "1"], "--monte-carlo 1: takes 2 to 1,000,000,000 episodes"),
         (["--semantics", "quantum"], "quantum"),
-        (["--semantics", "concurrent", "--max-states", "2"], "--max-states must be at least 3"),
+        (["--semantics", "concurrent", "--max-states", "2"], "--max-states 2: must be at least 3"),
         (
             ["--semantics", "concurrent", "--method", "exact", "--distribution", "gamma"],
             "use --method monte-carlo",
         ),
         (["--method", "exact"], "--method is for --semantics concurrent"),
-        (["--semantics", "concurrent", "--precision", "0"], "--precision must lie in (0, 1)"),
-        (["--semantics", "concurrent", "--budget", "-1"], "--budget must be a finite"),
+        (["--semantics", "concurrent", "--precision", "0"], "--precision 0.0: must lie in (0, 1)"),
+        (["--semantics", "concurrent", "--budget", "-1"], "--budget -1.0: must be a finite"),
     ],
 )
 def test_bad_semantics_options_are_refused(tmp_path: Path, args: list[str], fragment: str) -> None:

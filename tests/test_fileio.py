@@ -57,9 +57,9 @@ def test_new_file_gets_the_umask_mode_and_force_keeps_an_existing_mode(tmp_path:
 def test_existing_file_needs_force(tmp_path: Path) -> None:
     target = tmp_path / "out.json"
     target.write_text("precious")
-    with pytest.raises(OutputExists, match="--force"):
+    with pytest.raises(OutputExists, match="force=True") as caught:
         write_atomic(target, "new", force=False)
-    assert target.read_text() == "precious"
+    assert caught.value.parameter == "force" and target.read_text() == "precious"
 
 
 def _fifo(tmp: Path) -> Path:

@@ -205,9 +205,9 @@ def blocked_csv(tmp_path: Path) -> Path:
 @pytest.mark.parametrize(
     ("flags", "said"),
     [
-        (["--block", "y"], "--response and --block both name the column 'y'"),
-        (["--block", "A"], "--factors and --block both name the column 'A'"),
-        (["--by", "blk", "--block", "blk"], "--by and --block both name the column 'blk'"),
+        (["--block", "y"], "--response y and --block y both name one column"),
+        (["--block", "A"], "--factors A and --block A both name one column"),
+        (["--by", "blk", "--block", "blk"], "--by blk and --block blk both name one column"),
         (["--block", "blk"], "every row is in block '1'"),
         (["--round", "30"], "--round 30: give 0 to 15 decimals"),
         (["--round", "-1"], "--round -1: give 0 to 15 decimals"),
@@ -273,7 +273,8 @@ def test_cv_option_outside_its_range_exits_2(tmp_path: Path, cv: str) -> None:
     spec = _skeleton_spec(tmp_path)
     for extra in ([], ["--monte-carlo", "100"]):
         result = run_cli("evaluate", str(spec), "--semantics", "concurrent", "--cv", cv, *extra)
-        assert result.returncode == 2 and "--cv must lie in [0.001, 100]" in result.stderr
+        assert result.returncode == 2, result.stderr
+        assert f"--cv {float(cv)!r}: must lie in [0.001, 100]" in result.stderr
 
 
 def test_the_cv_range_is_what_its_comment_says() -> None:
@@ -360,7 +361,8 @@ def test_monte_carlo_chunks_add_up_to_the_episodes_asked_for() -> None:
 @pytest.mark.parametrize("episodes", ["1000000000000000000", "1000000001", "1"])
 def test_monte_carlo_option_outside_its_range_exits_2(episodes: str) -> None:
     result = run_cli("evaluate", str(SPECS / "rrc-external.yaml"), "--monte-carlo", episodes)
-    assert result.returncode == 2 and "--monte-carlo takes 2 to 1,000,000,000" in result.stderr
+    assert result.returncode == 2, result.stderr
+    assert f"--monte-carlo {int(episodes):,}: takes 2 to 1,000,000,000" in result.stderr
 
 
 # -- numbers too large for the arithmetic: refused, located -----------------------------------

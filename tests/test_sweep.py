@@ -172,7 +172,7 @@ def test_limits_are_refused_before_any_work(pih, monkeypatch: pytest.MonkeyPatch
 
     monkeypatch.setattr(sweep_module, "PER_VARIANT_CHAIN_LIMIT", 10)
     concurrent = SweepRequest(pih, options=EvaluationOptions(semantics="concurrent"))
-    with pytest.raises(LimitError, match=r"24 variants.*--where.*--scheduler"):
+    with pytest.raises(LimitError, match=r"24 variants.*where=.*scheduler="):
         check_output_limits(concurrent, "text", None, distributed=False)
     assert check_output_limits(concurrent, "text", None, distributed=True) == 24
     monkeypatch.setattr(streamed, "EVERY_VARIANT_JSON_LIMIT", 20)

@@ -70,7 +70,7 @@ def compare_groups(
     (75.0, 2.0)
     """
     if not rows:
-        raise AnalysisError("no rows to compare (check --where)")
+        raise AnalysisError("no rows to compare (check where='COLUMN=VALUE')", parameter="where")
     order: list[str] = []
     grouped: dict[str, list[int]] = {}
     for i, row in enumerate(rows):
@@ -176,7 +176,7 @@ def with_probabilities(
     ({'RD': 0.75, 'RS': 0.25}, 0.75)
     """
     if not 0 < level < 1:
-        raise AnalysisError(f"--level must lie in (0, 1), got {level}")
+        raise AnalysisError(f"level={level} must lie in (0, 1)", parameter="level")
     names = [row.get(key, "") for row in rows]
     missing = [n for n in names if n not in draws]
     if missing:

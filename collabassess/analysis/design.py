@@ -271,9 +271,11 @@ def parse_levels_option(texts: Sequence[str]) -> dict[str, tuple[str, str]]:
         name, sep, pair = text.partition("=")
         low, colon, high = pair.partition(":")
         if not sep or not colon or not name.strip() or not low.strip() or not high.strip():
-            raise AnalysisError(f"--levels {text!r}: write FACTOR=LOW:HIGH, e.g. A=4:6")
+            raise AnalysisError(
+                f"levels={text!r}: write FACTOR=LOW:HIGH, e.g. A=4:6", parameter="levels"
+            )
         if low.strip() == high.strip():
-            raise AnalysisError(f"--levels {text!r}: the two levels must differ")
+            raise AnalysisError(f"levels={text!r}: the two levels must differ", parameter="levels")
         out[name.strip()] = (low.strip(), high.strip())
     return out
 
@@ -346,7 +348,7 @@ def _given(name: str, pair: tuple[str, str], values: list[str]) -> FactorCoding:
             name,
             "bad-level",
             f"{value!r} is neither level of {name} ({low}, {high}){where}",
-            f"fix the value, or the levels given with --levels {name}=LOW:HIGH",
+            f"fix the value, or the levels given with levels='{name}=LOW:HIGH'",
         )
     return coding
 
@@ -404,8 +406,9 @@ def _numbers_for_continuous(name: str, distinct: Sequence[str]) -> tuple[float, 
     if None in numbers:
         words = ", ".join(v for v, n in zip(distinct, numbers, strict=True) if n is None)
         raise AnalysisError(
-            f"--continuous {name}: {name} has values that are not numbers ({words}); "
-            f"a continuous factor needs numbers (or read it as categorical)"
+            f"continuous={name!r}: {name} has values that are not numbers ({words}); "
+            f"a continuous factor needs numbers (or read it as categorical)",
+            parameter="continuous",
         )
     return tuple(n for n in numbers if n is not None)
 
@@ -420,7 +423,7 @@ def _candidate(name: str, values: list[str], notes: list[str], kind: str | None)
             "one-level",
             f"factor {name!r} takes one value ({distinct[0]!r}) in the data: "
             "a factorial design needs at least two levels",
-            "leave it out of --factors, or check the rows kept by --where",
+            "leave it out of factors='A,B,...', or check the rows that where='COLUMN=VALUE' keeps",
         )
     if kind == CATEGORICAL:
         return FactorCoding(name, natural_order(distinct), None, "levels", kind=CATEGORICAL)
@@ -432,23 +435,36 @@ def _candidate(name: str, values: list[str], notes: list[str], kind: str | None)
     return middle or _many_levels(name, distinct, kind == CONTINUOUS)
 
 
+def _factors(factors: Sequence[str]) -> str:
+    """The factors as the keyword names them: ``factors='A,B'`` (the CLI's ``--factors A,B``)."""
+    return f"factors={','.join(factors)!r}"
+
+
 def _kinds(
     factors: Sequence[str], categorical: Sequence[str], continuous: Sequence[str], given: Any
 ) -> dict[str, str]:
     """The kinds the user asked for, checked against the factors and each other."""
     asked: dict[str, str] = {}
     for option, names, kind in (
-        ("--categorical", categorical, CATEGORICAL),
-        ("--continuous", continuous, CONTINUOUS),
+        ("categorical", categorical, CATEGORICAL),
+        ("continuous", continuous, CONTINUOUS),
     ):
         for name in names:
             if name not in factors:
-                raise AnalysisError(f"{option} names {name!r}, which is not one of --factors")
+                raise AnalysisError(
+                    f"{option}={name!r} names a column that is not one of {_factors(factors)}",
+                    parameter=option,
+                )
             if asked.get(name, kind) != kind:
-                raise AnalysisError(f"{name!r} is named both --categorical and --continuous")
+                raise AnalysisError(
+                    f"{name!r} is given both as categorical={name!r} and as continuous={name!r}",
+                    parameter=option,
+                )
             if kind == CATEGORICAL and name in given:
                 raise AnalysisError(
-                    f"--levels {name}=... gives two levels, but {name} is named --categorical"
+                    f"levels='{name}=...' gives two levels, but {name} is given as "
+                    f"categorical={name!r}",
+                    parameter="levels",
                 )
             asked[name] = kind
     return asked
@@ -508,7 +524,10 @@ def code_design(
     given = dict(given or {})
     unknown = [name for name in given if name not in factors]
     if unknown:
-        raise AnalysisError(f"--levels names {unknown[0]!r}, which is not one of --factors")
+        raise AnalysisError(
+            f"levels='{unknown[0]}=...' names a column that is not one of {_factors(factors)}",
+            parameter="levels",
+        )
     kinds = _kinds(factors, categorical, continuous, given)
     notes: list[str] = []
     values = {f: [str(v).strip() for v in columns[f]] for f in factors}
@@ -610,7 +629,7 @@ def _centre_runs(
                     "stray-midpoint",
                     f"{middle!r} is the midpoint of {coding.name} but {why}: a centre point "
                     "has every factor at its midpoint",
-                    f"fix the run, or drop --levels {coding.name}=... to analyse "
+                    f"fix the run, or drop levels='{coding.name}=...' to analyse "
                     f"{coding.name} as a three-level factor",
                 )
             distinct = list(dict.fromkeys(values[coding.name]))
@@ -680,7 +699,7 @@ def average_subsamples(
                     "unit-disagrees",
                     f"unit {unit!r} has several values of {name} ({', '.join(sorted(seen))}): "
                     "its rows are not subsamples of one run",
-                    "check the unit column given to --average-by",
+                    "check the unit column given as average_by='UNIT'",
                 )
     averaged = np.array([float(np.mean(y[rows])) for rows in order.values()])
     kept = {name: [column[r] for r in first] for name, column in columns.items()}

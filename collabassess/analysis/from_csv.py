@@ -102,7 +102,8 @@ def _samples(
                 "pooled-groups",
                 f"the rows of {group} = {label!r} differ in {column!r} ({shown}): "
                 "the test would pool them into one sample",
-                f"keep one with --where {column}={values[0]}, or pass --pool if pooling is meant",
+                f"keep one with where='{column}={values[0]}', or pass pool=True if pooling "
+                "is meant",
             )
         samples.append(sample)
     return samples[0], samples[1]
@@ -234,7 +235,9 @@ def ttest_table(
         )
     if welch:
         raise AnalysisError(
-            "--welch is for two independent samples; a paired test has one sample of differences"
+            "welch=True is for two independent samples; a paired test has one sample of "
+            "differences",
+            parameter="welch",
         )
     keyed = [
         _pairs(sample_a, file, value, paired_by, a),
@@ -261,11 +264,14 @@ def _refuse_missing_levels(sub: Any, file: CsvSource, factor: str, by: str | Non
         return
     shown = ", ".join(map(str, empty[:6])) + (", ..." if len(empty) > 6 else "")
     hint = (
-        "analyse each group apart with --by COLUMN (for example --by task_plan), or keep "
-        "the rows that have the factor with --where"
+        "analyse each group apart with by='COLUMN' (for example by='task_plan'), or keep "
+        "the rows that have the factor with where='COLUMN=VALUE'"
     )
     if by:
-        hint = "keep the rows that have the factor with --where, or leave it out of --factors"
+        hint = (
+            "keep the rows that have the factor with where='COLUMN=VALUE', or leave it out "
+            "of factors='A,B,...'"
+        )
     raise data_error(
         file,
         empty[0],
@@ -359,7 +365,7 @@ def anova_table(
     (2, 4.846, 0.0159)
     """
     if not factors:
-        raise AnalysisError("name the factors: --factors A,B,C")
+        raise AnalysisError("name the factors: factors='A,B,C'", parameter="factors")
     _check_anova_columns(response, factors, by, block, average_by)
     _check_round(round_digits)
     extra = [c for c in (by, block, average_by) if c]
@@ -368,7 +374,12 @@ def anova_table(
     frame = apply_where(table, where, file)
     if frame.empty:
         raise data_error(
-            file, 1, None, "no-rows", "no rows left to analyse", "check the file and --where"
+            file,
+            1,
+            None,
+            "no-rows",
+            "no rows left to analyse",
+            "check the file and the rows that where='COLUMN=VALUE' keeps",
         )
     request = _AnovaRequest(
         file,
@@ -406,8 +417,9 @@ MAX_ROUND_DIGITS = 15
 def _check_round(round_digits: int | None) -> None:
     if round_digits is not None and not 0 <= round_digits <= MAX_ROUND_DIGITS:
         raise AnalysisError(
-            f"--round {round_digits}: give 0 to {MAX_ROUND_DIGITS} decimals (a number in a "
-            f"CSV holds about {MAX_ROUND_DIGITS} significant digits)"
+            f"round_digits={round_digits}: give 0 to {MAX_ROUND_DIGITS} decimals (a number "
+            f"in a CSV holds about {MAX_ROUND_DIGITS} significant digits)",
+            parameter="round_digits",
         )
 
 
@@ -418,21 +430,24 @@ def _check_anova_columns(
     block: str | None,
     average_by: str | None,
 ) -> None:
-    """Refuse one column in two roles (a block that is the response, --by that is --block)."""
-    roles = [("--response", response)] + [("--factors", f) for f in factors]
-    roles += [(flag, c) for flag, c in (("--by", by), ("--block", block)) if c]
-    roles += [("--average-by", average_by)] if average_by else []
+    """Refuse one column in two roles (a block that is the response, a ``by`` that is the block)."""
+    roles = [("response", response)] + [("factors", f) for f in factors]
+    roles += [(keyword, c) for keyword, c in (("by", by), ("block", block)) if c]
+    roles += [("average_by", average_by)] if average_by else []
     seen: dict[str, str] = {}
-    for flag, column in roles:
-        other = seen.setdefault(column, flag)
-        if other != flag:
+    for keyword, column in roles:
+        other = seen.setdefault(column, keyword)
+        if other != keyword:
             raise AnalysisError(
-                f"{other} and {flag} both name the column {column!r}: a column plays one "
-                "role (a block is a column saying which block, a day or a batch, each run "
-                "is in; --by splits the rows into separate analyses)"
+                f"{other}={column!r} and {keyword}={column!r} both name one column: a column "
+                "plays one role (a block is a column saying which block, a day or a batch, each run "
+                "is in; by='COLUMN' splits the rows into separate analyses)",
+                parameter=keyword,
             )
-        if other == flag == "--factors" and list(factors).count(column) > 1:
-            raise AnalysisError(f"--factors names {column!r} twice")
+        if other == keyword == "factors" and list(factors).count(column) > 1:
+            raise AnalysisError(
+                f"factors={','.join(factors)!r} names {column!r} twice", parameter="factors"
+            )
 
 
 @dataclass(frozen=True)
@@ -468,7 +483,7 @@ class _AnovaRequest:
                     "round-range",
                     f"{float(value)!r} has too many digits to round to "
                     f"{self.round_digits} decimals",
-                    "give fewer decimals to --round, or leave it out",
+                    "give round_digits=N with fewer decimals, or leave it out",
                 ) from None
         return np.array(out)
 
@@ -487,9 +502,10 @@ class _AnovaRequest:
             columns[self.block] = [str(v).strip() for v in sub[self.block]]
             if len(set(columns[self.block])) < 2:
                 raise AnalysisError(
-                    f"--block {self.block}: every row is in block "
+                    f"block={self.block!r}: every row is in block "
                     f"{columns[self.block][0]!r}; a block term needs two blocks or more "
-                    "(leave out --block)"
+                    f"(leave out block={self.block!r})",
+                    parameter="block",
                 )
         notes = []
         if self.average_by:
@@ -539,7 +555,9 @@ def _controls(texts: Sequence[str]) -> dict[str, str]:
     for text in texts:
         name, sep, level = (part.strip() for part in text.partition("="))
         if not sep or not name or not level:
-            raise AnalysisError(f"--control {text!r}: write FACTOR=LEVEL, e.g. material=1")
+            raise AnalysisError(
+                f"controls={text!r}: write FACTOR=LEVEL, e.g. material=1", parameter="controls"
+            )
         out[name] = level
     return out
 

@@ -181,7 +181,11 @@ def _estimable(design: Design, requested: Sequence[Term] | None) -> tuple[list[T
             break
     raise AnalysisError(
         f"incomplete design: 0 runs at {shown}; the runs left cannot estimate "
-        + ("the --terms given" if requested is not None else "even the main effects")
+        + (
+            f"the terms given (terms={'+'.join(map(term_name, requested))!r})"
+            if requested is not None
+            else "even the main effects"
+        )
         + ": add the missing runs or fit fewer terms"
     )
 
@@ -290,7 +294,8 @@ def _model_terms(
                 chain = next(c for c in chains if term in c)
                 raise AnalysisError(
                     f"{term_name(clash[0])} and {term_name(term)} are aliased (the chain "
-                    f"{' = '.join(term_name(t) for t in chain)}): keep one of them in --terms"
+                    f"{' = '.join(term_name(t) for t in chain)}): keep one of them in terms='...'",
+                    parameter="terms",
                 )
             model.append(term)
     relation = [("-" if sign < 0 else "") + term_name(w) for w, sign in words]
@@ -604,7 +609,9 @@ def least_squares_anova(
     if not 0 < alpha < 1:
         raise AnalysisError(f"alpha must lie in (0, 1), got {alpha}")
     if posthoc not in (None, "tukey", "dunnett"):
-        raise AnalysisError(f"--posthoc {posthoc!r}: the post-hoc tests are tukey and dunnett")
+        raise AnalysisError(
+            f"posthoc={posthoc!r}: the post-hoc tests are tukey and dunnett", parameter="posthoc"
+        )
     y = np.asarray(y, dtype=float)
     model, confounded, relation, aliases, notes = _model_terms(design, terms, blocks)
     model, pooled = _pool_if_saturated(design, model, blocks, terms is None and not relation)

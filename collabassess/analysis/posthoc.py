@@ -276,11 +276,16 @@ def _compare(
 def _check_controls(design: Design, controls: dict[str, str]) -> None:
     for name, level in controls.items():
         if name not in design.factors:
-            raise AnalysisError(f"--control names {name!r}, which is not one of --factors")
+            raise AnalysisError(
+                f"controls='{name}={level}' names a column that is not one of "
+                f"factors={','.join(design.factors)!r}",
+                parameter="controls",
+            )
         levels = design.codings[design.factors.index(name)].levels
         if level not in levels:
             raise AnalysisError(
-                f"--control {name}={level}: {name}'s levels are {', '.join(levels)}"
+                f"controls='{name}={level}': {name}'s levels are {', '.join(levels)}",
+                parameter="controls",
             )
 
 

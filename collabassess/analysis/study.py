@@ -86,7 +86,9 @@ class TTestRequest:
         """Read ``SUBPLAN:EXPERIMENT_A:EXPERIMENT_B``."""
         parts = text.split(":")
         if len(parts) != 3 or not all(parts):
-            raise AnalysisError(f"--ttest takes SUBPLAN:EXPERIMENT_A:EXPERIMENT_B, got {text!r}")
+            raise AnalysisError(
+                f"ttests={text!r}: write SUBPLAN:EXPERIMENT_A:EXPERIMENT_B", parameter="ttests"
+            )
         return cls(parts[0], parts[1], parts[2])
 
 
@@ -118,11 +120,15 @@ class WhatIfRequest:
         """Read ``SOURCE:SPj[:SUCCESS]``."""
         parts = text.split(":")
         if len(parts) not in (2, 3) or not parts[1].upper().startswith("SP"):
-            raise AnalysisError(f"--whatif takes SOURCE:SPj[:SUCCESS], got {text!r}")
+            raise AnalysisError(
+                f"whatifs={text!r}: write SOURCE:SPj[:SUCCESS]", parameter="whatifs"
+            )
         try:
             success = float(parts[2]) if len(parts) == 3 else None
         except ValueError:
-            raise AnalysisError(f"--whatif success must be a number, got {parts[2]!r}") from None
+            raise AnalysisError(
+                f"whatifs={text!r}: the success {parts[2]!r} is not a number", parameter="whatifs"
+            ) from None
         return cls(parts[0], parts[1].upper(), success)
 
 
@@ -397,7 +403,10 @@ def _ttests(
                 f"{request.subplan}; a t-test needs 2 or more in each"
             )
             if request.required:
-                raise AnalysisError(f"--ttest {request.subplan}:{request.a}:{request.b}: {said}")
+                raise AnalysisError(
+                    f"ttests='{request.subplan}:{request.a}:{request.b}': {said}",
+                    parameter="ttests",
+                )
             study.notes.append(
                 f"the t-test of {request.subplan} between {a} and {b} was skipped: {said} "
                 "(simulate more episodes)"
@@ -465,8 +474,9 @@ def _whatif(study: StudyAssessment, request: WhatIfRequest) -> WhatIf:
     if chosen is None:
         if request.source not in study.spec.model.task_plans:
             raise AnalysisError(
-                f"--whatif names {request.source!r}: neither an experiment of "
-                "the data nor a task plan"
+                f"whatifs='{request.source}:{request.subplan}' names {request.source!r}: "
+                "neither an experiment of the data nor a task plan",
+                parameter="whatifs",
             )
         chosen = study.baselines[request.source]
     if study.options.semantics == "concurrent":

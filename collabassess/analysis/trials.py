@@ -55,7 +55,8 @@ def study_evidence(spec: Spec, study: MeasuredStudy) -> list[ExperimentEvidence]
     if concurrent:
         raise AnalysisError(
             "planning more trials uses the thesis semantics' closed form; "
-            "drop --semantics concurrent"
+            "drop semantics='concurrent'",
+            parameter="semantics",
         )
     evidence = []
     for result in study.experiments:

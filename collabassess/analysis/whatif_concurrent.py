@@ -173,14 +173,14 @@ def whatif_concurrent(
     model = _ConcurrentWhatIf(chosen, j, options)
     r_new = model.r_j if success_new is None else float(success_new)
     if not 0 <= r_new <= 1:
-        raise AnalysisError(f"--success must lie in [0, 1], got {r_new}")
+        raise AnalysisError(f"success_new={r_new} must lie in [0, 1]", parameter="success_new")
     dt_star = model.breakeven(r_new)
     if max_delta is None:  # as the thesis form: twice the break-even, at least the sub-plan time
         tau_j = float(chosen.tau[j])
         grown = math.isfinite(dt_star) and dt_star > 0
         max_delta = max(2 * dt_star, tau_j) if grown else tau_j
     if max_delta <= 0:
-        raise AnalysisError(f"--max-delta must be > 0 s, got {max_delta}")
+        raise AnalysisError(f"max_delta={max_delta} must be > 0 s", parameter="max_delta")
     curve = [
         {"delta_t": float(d), "apr": model.apr(float(d), r_new)}
         for d in np.linspace(0.0, max_delta, points)

@@ -8,6 +8,7 @@ package's, is one line ``warning: ...`` on stderr, without a source path.
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import sys
 import warnings
@@ -15,8 +16,10 @@ from collections.abc import Callable
 from typing import TextIO
 
 from collabassess.cli.terminal import diagnostic_line, paint
+from collabassess.diagnostics import Diagnostic
 from collabassess.exception import (
     CollabassessError,
+    DataError,
     ExactUnavailable,
     InputError,
     InternalError,
@@ -59,6 +62,7 @@ FLAGS = {
     "cv": "--cv",
     "episodes": "--monte-carlo",
     "jobs": "--jobs",
+    "replicates": "--replicates",
     "top": "--top",
     "time_budget": "--budget",
     "monte_carlo": "--monte-carlo",
@@ -74,18 +78,38 @@ FLAGS = {
     "input_draws": "--input-draws",
     "where": "--where",
     "scheduler": "--scheduler",
+    "level": "--level",
+    "levels": "--levels",
+    "factors": "--factors",
+    "categorical": "--categorical",
+    "continuous": "--continuous",
+    "average_by": "--average-by",
+    "response": "--response",
+    "by": "--by",
+    "block": "--block",
+    "pool": "--pool",
+    "welch": "--welch",
+    "round_digits": "--round",
+    "controls": "--control",
+    "terms": "--terms",
+    "posthoc": "--posthoc",
+    "ttests": "--ttest",
+    "whatifs": "--whatif",
+    "success_new": "--success",
+    "max_delta": "--max-delta",
 }
 
 
-def _keyword(parameter: str) -> re.Pattern[str]:
+def _keyword(parameter: str, bare: bool = True) -> re.Pattern[str]:
     """The keyword as a whole word followed by ``=`` or ``='...'``; alone only if it has a ``_``.
 
     A bare ``max_states`` is code wherever it appears, but a bare ``episodes``
     or ``seed`` is an ordinary word of the sentence ("1/sqrt(episodes)").
-    ``force=True`` is the flag alone.
+    ``force=True`` is the flag alone.  With ``bare`` False only assignments
+    are keywords (a CSV finding names columns such as ``task_plan``).
     """
     assignment = r"=(?:'([^']*)'|(True)\b|(?=\S))"
-    tail = f"(?:{assignment})?" if "_" in parameter else assignment
+    tail = f"(?:{assignment})?" if bare and "_" in parameter else assignment
     return re.compile(rf"(?<![\w-]){re.escape(parameter)}\b{tail}")
 
 
@@ -101,7 +125,7 @@ def _as_flag(flag: str) -> Callable[[re.Match[str]], str]:
     return replace
 
 
-def as_flags(message: str) -> str:
+def as_flags(message: str, bare: bool = True) -> str:
     """A library message with every keyword of :data:`FLAGS` written as the user's flag.
 
     ``max_states=2 must be at least 3`` reads ``--max-states 2 must be at least
@@ -114,9 +138,11 @@ def as_flags(message: str) -> str:
     'raise --max-states, or use --method monte-carlo'
     >>> as_flags("pass force=True to overwrite it; the seed is kept")
     'pass --force to overwrite it; the seed is kept'
+    >>> as_flags("keep the task_plan column: by='task_plan'", bare=False)
+    'keep the task_plan column: --by task_plan'
     """
     for parameter, flag in FLAGS.items():
-        message = _keyword(parameter).sub(_as_flag(flag), message)
+        message = _keyword(parameter, bare).sub(_as_flag(flag), message)
     return message
 
 
@@ -144,6 +170,21 @@ def _exact_message(exc: ExactUnavailable) -> str:
     return (
         f"no exact answer for {exc.where or 'this variant'}: {as_flags(exc.reason)}; {route}"
         "use --method monte-carlo (simulated to --precision) or --method auto"
+    )
+
+
+def _flagged_finding(exc: InputError, diagnostic: Diagnostic) -> Diagnostic:
+    """A CSV finding with its keyword assignments (``where='COLUMN=VALUE'``) as flags.
+
+    Only a CSV's findings are rewritten, and only assignments: a spec's
+    findings name its own keys, and a CSV's name columns (``task_plan``).
+    """
+    if not isinstance(exc, DataError):
+        return diagnostic
+    return dataclasses.replace(
+        diagnostic,
+        message=as_flags(diagnostic.message, bare=False),
+        hint=as_flags(diagnostic.hint, bare=False),
     )
 
 
@@ -195,7 +236,7 @@ def _mapped(body: Callable[[], int]) -> int:
         return body()
     except InputError as exc:
         for diagnostic in exc.diagnostics:
-            print(diagnostic_line(diagnostic, sys.stderr), file=sys.stderr)
+            print(diagnostic_line(_flagged_finding(exc, diagnostic), sys.stderr), file=sys.stderr)
         return EXIT_UNUSABLE
     except SelectionError as exc:
         _error(f"collabassess: error: {_selection_message(exc)}")

@@ -437,8 +437,7 @@ def _data_refusals(request: EvaluateRequest) -> None:
 
 def _input_draws_refusals(request: EvaluateRequest) -> None:
     assert request.input_draws is not None
-    if request.input_draws < 1:
-        raise UsageProblem(f"--input-draws must be at least 1, got {request.input_draws}")
+    # The count itself (>= 1) is the engine's to check: its error names input_draws.
     for flag, given in (
         ("--data", request.data),
         ("--all", request.every_variant),

@@ -311,19 +311,10 @@ def evaluation_options(
 ) -> EvaluationOptions:
     """The library's options from the flags; a bad value is refused naming its flag."""
     from collabassess.cli.errors import UsageProblem
-    from collabassess.engine.concurrent import EvaluationOptions, option_problem
+    from collabassess.engine.concurrent import EvaluationOptions
 
-    # The ranges are the engine's; checked here first so that the message names the flag.
-    for flag, parameter, value in (
-        ("--cv", "cv", cv),
-        ("--max-states", "max_states", max_states),
-        ("--monte-carlo", "monte_carlo", monte_carlo),
-        ("--precision", "precision", precision),
-        ("--budget", "time_budget", budget),
-    ):
-        problem = option_problem(parameter, value)
-        if problem is not None:
-            raise UsageProblem(f"{flag} {problem}")
+    # The ranges (--cv, --max-states, --monte-carlo, --precision, --budget) are checked
+    # once, by EvaluationOptions: its error names the option, which the CLI shows as the flag.
     if semantics is Semantics.thesis and method is not Method.auto:
         raise UsageProblem(
             "--method is for --semantics concurrent: the thesis semantics is always "

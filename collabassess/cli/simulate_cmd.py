@@ -96,22 +96,19 @@ def _pih_runs(request: PihRequest) -> str:
     from collabassess.cases.pih.run import simulate_runs
     from collabassess.cli.progress import progress_bar
     from collabassess.fileio import check_folder
-    from collabassess.parallel import connect_runner
 
-    replicates, jobs = request.replicates, request.jobs
-    if replicates < 2:
-        raise UsageProblem(f"--replicates must be at least 2, got {replicates}")
-    if jobs < 1:
-        raise UsageProblem(f"--jobs must be at least 1, got {jobs}")
-    if request.scheduler is not None and jobs > 1:
+    # The counts (--replicates >= 2, --jobs >= 1) are the library's to check, before it connects.
+    if request.scheduler is not None and request.jobs > 1:
         raise UsageProblem("give --jobs (this machine) or --scheduler (a cluster), not both")
     check_folder(request.out, force=request.force)
-    runner = connect_runner(request.scheduler, jobs)
-    try:
-        with progress_bar("simulating", quiet=request.quiet) as update:
-            return simulate_runs(request.seed, replicates, jobs, progress=update, runner=runner)
-    finally:
-        runner.close()
+    with progress_bar("simulating", quiet=request.quiet) as update:
+        return simulate_runs(
+            request.seed,
+            request.replicates,
+            request.jobs,
+            progress=update,
+            scheduler=request.scheduler,
+        )
 
 
 def _pih(request: PihRequest) -> int:

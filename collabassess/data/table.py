@@ -224,8 +224,8 @@ def apply_where(
                 0,
                 None,
                 "bad-where",
-                f"cannot read --where {condition!r}",
-                "write --where COLUMN=VALUE",
+                f"cannot read where={condition!r}",
+                "write where='COLUMN=VALUE'",
             )
         if column not in frame.columns:
             raise data_error(
@@ -233,7 +233,7 @@ def apply_where(
                 1,
                 column,
                 "missing-column",
-                f"--where names {column!r}, which is not a column",
+                f"where={condition!r} names {column!r}, which is not a column",
                 f"columns: {', '.join(c for c in frame.columns if c != LINE)}",
             )
         if frame.empty:

@@ -95,7 +95,9 @@ class EvaluationOptions:
             value = getattr(self, parameter)
             problem = option_problem(parameter, value)
             if problem is not None:
-                raise ChainError(f"{parameter}={value!r}: {problem}", parameter=parameter)
+                shown = _OPTION_RULES[parameter].shown
+                given = format(value, shown) if shown else repr(value)
+                raise ChainError(f"{parameter}={given}: {problem}", parameter=parameter)
 
 
 @dataclass(frozen=True)
@@ -136,9 +138,10 @@ _OPTION_RULES: dict[str, _Rule] = {
 def option_problem(parameter: str, value: object) -> str | None:
     """Why ``value`` is no valid ``parameter`` of :class:`EvaluationOptions`; None when it is.
 
-    The one place the options' ranges are stated: the constructor raises a
-    :class:`~collabassess.exception.ChainError` with this reason, and the
-    command line checks its flags with it before any work, naming the flag.
+    The one place the options' ranges are stated, and the one check: the
+    constructor raises a :class:`~collabassess.exception.ChainError` with
+    this reason and the option as its ``parameter``, which the command line
+    shows as its flag (``--max-states 2: must be at least 3``).
 
     Parameters
     ----------
@@ -151,19 +154,19 @@ def option_problem(parameter: str, value: object) -> str | None:
     Returns
     -------
     str or None
-        The reason and the value given, e.g. ``"must be at least 3, got 2"``.
+        The reason, e.g. ``"must be at least 3"``.
 
     Examples
     --------
     >>> option_problem("max_states", 2)
-    'must be at least 3, got 2'
+    'must be at least 3'
     >>> option_problem("cv", 0.5) is None
     True
     """
     rule = _OPTION_RULES[parameter]
     if rule.valid(value):
         return None
-    return f"{rule.reason}, got {value:{rule.shown}}"
+    return rule.reason
 
 
 def action_cv(model: SpecModel, action: str, cv_override: float | None = None) -> float:

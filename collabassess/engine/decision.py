@@ -154,8 +154,8 @@ def _concurrent_decision(
             raise StateSpaceTooLarge(
                 f"{variant_label(plan.plan_id, plan.variant_dict(row))}: {asked} under the "
                 "concurrent semantics come from the variant's exact chain, which has more "
-                f"than {plan.options.max_states:,} states; raise --max-states, give the actions "
-                "larger cvs (fewer phases), or use --semantics thesis for these figures"
+                f"than {plan.options.max_states:,} states; raise max_states, give the actions "
+                "larger cvs (fewer phases), or use semantics='thesis' for these figures"
                 + ("" if request.shares else " (from a cold start it is simulated)"),
                 parameter="max_states",
             ) from None

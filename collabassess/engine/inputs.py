@@ -134,14 +134,19 @@ def draw_inputs(
     >>> x.shape, bool((x >= 1).all() and (x <= 4).all())
     ((1000, 1), True)
     """
-    if draws < 1:
-        raise AnalysisError(f"--input-draws must be at least 1, got {draws}")
+    _check_draws(draws)
     columns = [_draw_one(i.range, draws, rng) for i in inputs]
     return np.column_stack(columns) if columns else np.zeros((draws, 0))
 
 
 #: Nested updates: a key holds either a new number or the updates below it.
 _Updates = dict[str | int, "float | _Updates"]
+
+
+def _check_draws(draws: int) -> None:
+    """Refuse fewer than one joint draw (the CLI's ``--input-draws``)."""
+    if draws < 1:
+        raise AnalysisError(f"input_draws={draws} must be at least 1", parameter="input_draws")
 
 
 def _replaced(node: Any, updates: _Updates) -> Any:
@@ -390,7 +395,7 @@ def input_uncertainty(
         without ranged inputs.
     """
     options = options or EvaluationOptions()
-    inputs = _checked_inputs(spec, options, level, rank_by)
+    inputs = _checked_inputs(spec, options, level, rank_by, draws)
     best_by = "npv" if rank_by == "npv" else "apr"
     evaluate = _evaluator(spec, task_plans, variant_filter, options, unnamed_off)
     nominal_plans = evaluate(spec)
@@ -452,23 +457,26 @@ def input_uncertainty(
 
 
 def _checked_inputs(
-    spec: Spec, options: EvaluationOptions, level: float, rank_by: str
+    spec: Spec, options: EvaluationOptions, level: float, rank_by: str, draws: int
 ) -> list[RangedInput]:
     """The spec's ranged inputs, after refusing what the draws cannot do (before the work)."""
+    _check_draws(draws)
     if options.semantics == "concurrent" or options.monte_carlo:
         raise AnalysisError(
-            "--input-draws evaluates under the thesis semantics only: drop "
-            "--semantics concurrent and --monte-carlo (each draw would need its own chain)"
+            "input_draws evaluates under the thesis semantics only: drop "
+            "semantics='concurrent' and monte_carlo (each draw would need its own chain)",
+            parameter="input_draws",
         )
     inputs = ranged_inputs(spec.model)
     if not inputs:
         raise AnalysisError(
-            "--input-draws needs inputs given as ranges, e.g. "
-            "success: {value: 0.95, low: 0.93, high: 0.97}; this spec gives none"
+            "input_draws needs inputs given as ranges, e.g. "
+            "success: {value: 0.95, low: 0.93, high: 0.97}; this spec gives none",
+            parameter="input_draws",
         )
     percentile_interval(np.zeros(1), level)  # refuses a level outside (0, 1)
     if rank_by == "npv" and spec.model.economics is None:
-        raise AnalysisError("--rank-by npv needs economics in the spec")
+        raise AnalysisError("rank_by='npv' needs economics in the spec", parameter="rank_by")
     return inputs
 
 

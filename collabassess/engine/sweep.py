@@ -243,14 +243,16 @@ def check_sweep_limits(
     if total > CLUSTER_VARIANT_LIMIT:
         raise LimitError(
             f"the sweep has {total:,} variants, more than {CLUSTER_VARIANT_LIMIT:,} on any "
-            "cluster; fix some factors with --where (each halves it)"
+            "cluster; fix some factors with where='FACTOR=on|off' (each halves it)",
+            parameter="where",
         )
     local_limit = PER_VARIANT_CHAIN_LIMIT if per_variant else LOCAL_VARIANT_LIMIT
     if not distributed and total > local_limit:
         raise LimitError(
             f"the sweep has {total:,} variants {what}; one machine takes at most "
-            f"{local_limit:,}: fix some factors with --where, or spread the chunks over a "
-            "Dask cluster with --scheduler ADDRESS"
+            f"{local_limit:,}: fix some factors with where='FACTOR=on|off', or spread the "
+            "chunks over a Dask cluster with scheduler='ADDRESS'",
+            parameter="where",
         )
     return total
 

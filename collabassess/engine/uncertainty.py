@@ -203,7 +203,7 @@ def percentile_interval(draws: NDArray[np.float64], level: float) -> tuple[float
     """The percentile interval of the draws at ``level`` (0 < level < 1)."""
     problem = interval_problem(level=level)
     if problem is not None:
-        raise AnalysisError(f"--ci-level {problem}")
+        raise AnalysisError(f"ci_level {problem}", parameter="ci_level")
     low, high = np.quantile(draws, [(1 - level) / 2, (1 + level) / 2])
     return float(low), float(high)
 

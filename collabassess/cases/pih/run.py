@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -24,15 +25,23 @@ from collabassess.cases.pih.study import (
 )
 from collabassess.data.table import CsvText
 from collabassess.engine.check import load_spec
+from collabassess.exception import ParameterError
 from collabassess.markov.montecarlo import ratio_interval
-from collabassess.parallel import LocalRunner, Runner
+from collabassess.parallel import Runner, check_jobs, connect_runner
 from collabassess.report.serialize import anova_dict, ttest_dict, whatif_dict
 from collabassess.resources import bundled_display_name, bundled_spec_path
 from collabassess.results import ExperimentResult
 from collabassess.simulate.episodes import EpisodeRow, rows_to_csv
 from collabassess.taskspec.spec import Spec
 
-__all__ = ["PihOutcome", "assess_pih", "pih_spec", "simulate_runs", "throughput_interval"]
+__all__ = [
+    "MIN_REPLICATES",
+    "PihOutcome",
+    "assess_pih",
+    "pih_spec",
+    "simulate_runs",
+    "throughput_interval",
+]
 
 
 @functools.cache
@@ -60,6 +69,10 @@ def _simulate_one(args: tuple[int, int, int, PhysicalParameters]) -> list[Episod
     )
 
 
+#: The fewest replicates per experiment: the study's t-tests need two episodes in each.
+MIN_REPLICATES = 2
+
+
 def simulate_runs(
     seed: int,
     replicates: int,
@@ -67,16 +80,32 @@ def simulate_runs(
     params: PhysicalParameters = DEFAULT_PARAMETERS,
     progress: Callable[[int, int, str], None] | None = None,
     runner: Runner | None = None,
+    scheduler: str | None = None,
 ) -> str:
     """The long runs CSV of all 24 experiments.
 
     Each experiment has its own spawned random stream, so the result does not
     depend on ``jobs`` or on the ``runner`` (local processes or a Dask cluster).
+    Without a ``runner``, one is made for ``scheduler`` (a Dask address) or
+    ``jobs`` local processes, once the counts are checked, and closed at the end.
+
+    Raises
+    ------
+    ParameterError
+        ``replicates`` below 2 (the study's t-tests need two episodes per
+        experiment) or ``jobs`` below 1, before any work or connection.
     """
+    if replicates < MIN_REPLICATES:
+        raise ParameterError(
+            f"replicates={replicates} must be at least {MIN_REPLICATES}", parameter="replicates"
+        )
+    check_jobs(jobs)
+    if runner is None:
+        with contextlib.closing(connect_runner(scheduler, jobs)) as own:
+            return simulate_runs(seed, replicates, jobs, params, progress, own)
     experiments = table_4_1()
     tasks = [(i, seed, replicates, params) for i in range(len(experiments))]
     results: list[list[EpisodeRow]] = []
-    runner = runner or LocalRunner(jobs)
     if progress:
         progress(0, len(tasks), experiments[0].name)
     for i, rows in enumerate(runner.map(_simulate_one, tasks)):
