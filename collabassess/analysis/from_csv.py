@@ -440,8 +440,8 @@ def _check_anova_columns(
         if other != keyword:
             raise AnalysisError(
                 f"{other}={column!r} and {keyword}={column!r} both name one column: a column "
-                "plays one role (a block is a column saying which block, a day or a batch, each run "
-                "is in; by='COLUMN' splits the rows into separate analyses)",
+                "plays one role (a block is a column saying which block, a day or a batch, "
+                "each run is in; by='COLUMN' splits the rows into separate analyses)",
                 parameter=keyword,
             )
         if other == keyword == "factors" and list(factors).count(column) > 1:
