@@ -110,7 +110,8 @@ def _keyword(parameter: str, bare: bool = True) -> re.Pattern[str]:
     """
     assignment = r"=(?:'([^']*)'|(True)\b|(?=\S))"
     tail = f"(?:{assignment})?" if bare and "_" in parameter else assignment
-    return re.compile(rf"(?<![\w-]){re.escape(parameter)}\b{tail}")
+    # After a "/" it is part of a path (/runs/max_states/out.json exists), not a keyword.
+    return re.compile(rf"(?<![\w/-]){re.escape(parameter)}\b{tail}")
 
 
 def _as_flag(flag: str) -> Callable[[re.Match[str]], str]:
