@@ -200,3 +200,33 @@ def test_a_keyword_inside_a_path_stays_part_of_the_path() -> None:
     assert (
         as_flags(message) == "/runs/max_states/task_plan.json exists; pass --force to overwrite it"
     )
+
+
+def test_the_simulation_counts_are_the_library_s_to_check_before_it_connects() -> None:
+    from collabassess.cases.pih.run import simulate_runs
+    from collabassess.exception import ParameterError
+
+    # An unsupported scheduler would be refused on connecting: the counts come first.
+    for replicates, jobs, said in ((1, 1, "replicates=1"), (2, 0, "jobs=0")):
+        with pytest.raises(ParameterError, match=said) as caught:
+            simulate_runs(7, replicates, jobs, scheduler="ucx://127.0.0.1:1")
+        assert caught.value.parameter == said.split("=")[0]
+
+
+def test_input_draws_are_refused_before_the_first_evaluation(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import numpy as np
+
+    from collabassess.engine import inputs
+    from collabassess.engine.check import load_spec
+    from collabassess.exception import AnalysisError
+
+    def no_work(*_: object, **__: object) -> None:
+        raise AssertionError("evaluated before the draws were checked")
+
+    monkeypatch.setattr(inputs, "_evaluator", no_work)
+    spec = load_spec(SPECS / "kitting-ranges.yaml")
+    with pytest.raises(AnalysisError, match="input_draws=0 must be at least 1") as caught:
+        inputs.input_uncertainty(spec, 0, rng=np.random.default_rng(1))
+    assert caught.value.parameter == "input_draws"
