@@ -194,7 +194,10 @@ def test_no_warning_is_issued_outside_the_family() -> None:
             category = node.args[1] if len(node.args) > 1 else None
             keyword = next((k.value for k in node.keywords if k.arg == "category"), None)
             named = category or keyword
-            assert isinstance(named, ast.Name) and named.id in family, (path, node.lineno)
+            assert isinstance(named, ast.Name), (path, node.lineno)
+            if path == "parallel.py" and named.id == "category":
+                continue  # a worker's warning raised again here, in the category it had
+            assert named.id in family, (path, node.lineno)
 
 
 def test_a_collabassess_warning_is_a_user_warning_that_filters_can_silence() -> None:
