@@ -17,7 +17,7 @@ import pytest
 
 from collabassess.cli.anova_cmd import AnovaFormat, AnovaRequest, run_anova
 from collabassess.cli.evaluate_cmd import EvaluateRequest, run_evaluate
-from collabassess.cli.options import TextOrJson
+from collabassess.cli.options import Semantics, TextOrJson
 from collabassess.cli.report_cmd import ReportRequest, run_report
 from collabassess.cli.trials_cmd import TrialsRequest, run_trials
 from collabassess.cli.ttest_cmd import TtestRequest, run_ttest
@@ -222,3 +222,20 @@ def test_report_called_directly_writes_the_folder_the_command_line_writes(tmp_pa
     # --ttest needs --data: refused before the folder is made.
     again = ReportRequest(spec=spec, output=tmp_path / "no", ttest=("SP1:1:2",))
     assert run_report(again) == 2 and not (tmp_path / "no").exists()
+
+
+def test_the_model_flags_are_declared_once_for_every_command_that_builds_a_chain() -> None:
+    """--semantics, --cv, --max-states (and --method, --precision) live in cli.options only."""
+    from collabassess.cli.evaluate_cmd import EvaluateRequest
+    from collabassess.cli.export_cmd import ExportRequest
+    from collabassess.cli.options import ChainFlags, ModelFlags
+    from collabassess.cli.report_cmd import ReportRequest
+    from collabassess.cli.whatif_cmd import WhatifRequest
+
+    shared = set(ModelFlags.__annotations__) | set(ChainFlags.__annotations__)
+    for request in (EvaluateRequest, WhatifRequest, ReportRequest, ExportRequest):
+        assert issubclass(request, ChainFlags)
+        assert not shared & set(request.__annotations__), request.__name__
+    assert issubclass(WhatifRequest, ModelFlags) and issubclass(ReportRequest, ModelFlags)
+    options = WhatifRequest(spec=SPECS / "pih.yaml", semantics=Semantics.concurrent).options()
+    assert (options.semantics, options.method, options.max_states) == ("concurrent", "auto", 10**6)

@@ -33,6 +33,7 @@ from collabassess.cli.options import (
     MaxStatesOption,
     Method,
     MethodOption,
+    ModelFlags,
     OutputFileOption,
     PrecisionOption,
     QuietOption,
@@ -257,7 +258,7 @@ def evaluate(
 
 
 @dataclass(frozen=True, kw_only=True)
-class EvaluateRequest:
+class EvaluateRequest(ModelFlags):
     """What ``evaluate`` was asked: one field per option, the command line's defaults.
 
     Built by keyword (by the command line, or by a test or script that calls
@@ -275,14 +276,9 @@ class EvaluateRequest:
     data: Path | None = None
     bag_map: Path | None = None
     subplan_times: Path | None = None
-    semantics: Semantics = Semantics.thesis
-    cv: float | None = None
-    max_states: int = MAX_STATES
     monte_carlo: int | None = None
     seed: int = 2026
     distribution: Distribution = Distribution.phase_type
-    method: Method = Method.auto
-    precision: float = 1e-3
     budget: float | None = None
     strict: bool = False
     ignore: tuple[str, ...] = ()

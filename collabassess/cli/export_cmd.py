@@ -12,6 +12,7 @@ import typer
 from collabassess.cli.errors import EXIT_OK, run_command
 from collabassess.cli.options import (
     MAX_STATES,
+    ChainFlags,
     CvOption,
     ForceOption,
     MaxStatesOption,
@@ -21,7 +22,6 @@ from collabassess.cli.options import (
     SemanticsOption,
     TaskPlanOption,
     VariantOption,
-    evaluation_options,
 )
 from collabassess.cli.output import check_output, emit
 
@@ -84,7 +84,7 @@ def export(
 
 
 @dataclass(frozen=True, kw_only=True)
-class ExportRequest:
+class ExportRequest(ChainFlags):
     """What ``export`` was asked: one field per option, the command line's defaults."""
 
     spec: Path
@@ -95,9 +95,6 @@ class ExportRequest:
     output: Path | None = None
     force: bool = False
     quiet: bool = False
-    semantics: Semantics = Semantics.thesis
-    cv: float | None = None
-    max_states: int = MAX_STATES
 
 
 def run_export(request: ExportRequest) -> int:
@@ -120,7 +117,7 @@ def _export(request: ExportRequest) -> int:
     check_output(request.output, force=request.force)  # a bad -o is refused before the work
     from collabassess.api import export_variant
 
-    options = evaluation_options(request.semantics, request.cv, request.max_states)
+    options = request.options()
     text = export_variant(
         request.spec,
         request.to.value,

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Sequence
+from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
@@ -38,6 +39,7 @@ __all__ = [
     "MAX_STATES",
     "AlphaOption",
     "BudgetOption",
+    "ChainFlags",
     "CvOption",
     "Distribution",
     "DistributionOption",
@@ -47,6 +49,7 @@ __all__ = [
     "MaxStatesOption",
     "Method",
     "MethodOption",
+    "ModelFlags",
     "OutputFileOption",
     "OutputFolderOption",
     "PrecisionOption",
@@ -331,6 +334,38 @@ def evaluation_options(
         precision,
         time_budget=budget,
     )
+
+
+@dataclass(frozen=True, kw_only=True)
+class ChainFlags:
+    """The flags that choose the chain: --semantics, --cv, --max-states (the command's defaults).
+
+    A command's request inherits them, so every command that builds a chain
+    takes them by the same names and turns them into the library's options in
+    one place (:meth:`options`).
+    """
+
+    semantics: Semantics = Semantics.thesis
+    cv: float | None = None
+    max_states: int = MAX_STATES
+
+    def options(self) -> EvaluationOptions:
+        """The library's evaluation options (a bad value is refused naming its flag)."""
+        return evaluation_options(self.semantics, self.cv, self.max_states)
+
+
+@dataclass(frozen=True, kw_only=True)
+class ModelFlags(ChainFlags):
+    """:class:`ChainFlags` and how a concurrent variant is answered: --method, --precision."""
+
+    method: Method = Method.auto
+    precision: float = 1e-3
+
+    def options(self) -> EvaluationOptions:
+        """The library's evaluation options (a bad value is refused naming its flag)."""
+        return evaluation_options(
+            self.semantics, self.cv, self.max_states, method=self.method, precision=self.precision
+        )
 
 
 def without_ignored(findings: Sequence[Diagnostic], ignore: Sequence[str]) -> list[Diagnostic]:

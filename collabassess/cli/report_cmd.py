@@ -18,6 +18,7 @@ from collabassess.cli.options import (
     MaxStatesOption,
     Method,
     MethodOption,
+    ModelFlags,
     OutputFolderOption,
     PrecisionOption,
     QuietOption,
@@ -25,7 +26,6 @@ from collabassess.cli.options import (
     RankByOption,
     Semantics,
     SemanticsOption,
-    evaluation_options,
     report_warnings,
     said,
     without_ignored,
@@ -134,7 +134,7 @@ def report(
 
 
 @dataclass(frozen=True, kw_only=True)
-class ReportRequest:
+class ReportRequest(ModelFlags):
     """What ``report`` was asked: one field per option, the command line's defaults."""
 
     spec: Path
@@ -150,11 +150,6 @@ class ReportRequest:
     pdf: bool = False
     force: bool = False
     quiet: bool = False
-    semantics: Semantics = Semantics.thesis
-    cv: float | None = None
-    max_states: int = MAX_STATES
-    method: Method = Method.auto
-    precision: float = 1e-3
     ignore: tuple[str, ...] = ()
     rank_by: str = "apr"
 
@@ -185,13 +180,7 @@ def _refusals(request: ReportRequest) -> EvaluationOptions:
         ):
             if given:
                 raise UsageProblem(f"{flag} needs --data: it analyses measured experiments")
-    return evaluation_options(
-        request.semantics,
-        request.cv,
-        request.max_states,
-        method=request.method,
-        precision=request.precision,
-    )
+    return request.options()
 
 
 def _report(request: ReportRequest) -> int:

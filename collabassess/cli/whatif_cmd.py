@@ -18,6 +18,7 @@ from collabassess.cli.options import (
     MaxStatesOption,
     Method,
     MethodOption,
+    ModelFlags,
     OutputFileOption,
     PrecisionOption,
     QuietOption,
@@ -27,7 +28,6 @@ from collabassess.cli.options import (
     TextOrJson,
     TextOrJsonOption,
     VariantOption,
-    evaluation_options,
     not_stdout,
     said,
 )
@@ -147,7 +147,7 @@ def whatif(
 
 
 @dataclass(frozen=True, kw_only=True)
-class WhatifRequest:
+class WhatifRequest(ModelFlags):
     """What ``whatif`` was asked: one field per option, the command line's defaults."""
 
     spec: Path
@@ -165,21 +165,6 @@ class WhatifRequest:
     output: Path | None = None
     force: bool = False
     quiet: bool = False
-    semantics: Semantics = Semantics.thesis
-    cv: float | None = None
-    max_states: int = MAX_STATES
-    method: Method = Method.auto
-    precision: float = 1e-3
-
-    def options(self) -> EvaluationOptions:
-        """The library's evaluation options (a bad value is refused naming its flag)."""
-        return evaluation_options(
-            self.semantics,
-            self.cv,
-            self.max_states,
-            method=self.method,
-            precision=self.precision,
-        )
 
     def emit(
         self,
