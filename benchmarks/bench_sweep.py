@@ -10,6 +10,8 @@
 4. Time per variant from 2^16 to 2^24: linear.
 
 Medians of repeated runs; the machine is shared, so read the ratios.  The
+commands run as an installed package does: with bytecode written once and
+read after (``PYTHONDONTWRITEBYTECODE`` is dropped, one untimed run first).  The
 side-by-side with Storm is in CPU seconds (the command's user + system time,
 Storm's process time), which a loaded machine disturbs least; wall seconds
 are printed beside.  ``python bench_sweep.py storm`` runs only part 1.
@@ -18,6 +20,7 @@ are printed beside.  ``python bench_sweep.py storm`` runs only part 1.
 from __future__ import annotations
 
 import io
+import os
 import subprocess
 import sys
 import tempfile
@@ -55,6 +58,11 @@ print(status, time.perf_counter() - start, usage.ru_maxrss, usage.ru_utime + usa
 """
 
 
+#: As an installed package runs: bytecode may be written (a first run writes it, the timed
+#: runs read it), rather than every module compiled from source in every run.
+_INSTALLED_ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
+
 def run_command_cpu(args: list[str]) -> tuple[float, float, float]:
     """Wall seconds, peak memory (MB, max RSS) and CPU seconds of ``collabassess evaluate ARGS``.
 
@@ -62,7 +70,11 @@ def run_command_cpu(args: list[str]) -> tuple[float, float, float]:
     process, the child would count its parent's pages in its own peak.
     """
     out = subprocess.run(
-        [sys.executable, "-c", _MEASURE, *args], capture_output=True, text=True, check=True
+        [sys.executable, "-c", _MEASURE, *args],
+        capture_output=True,
+        text=True,
+        check=True,
+        env=_INSTALLED_ENV,
     ).stdout.split()
     status, elapsed, peak_kb, cpu = int(out[0]), float(out[1]), int(out[2]), float(out[3])
     if status != 0:
@@ -113,6 +125,7 @@ def storm_part(folder: Path) -> Path:
     ours = median_cpu(lambda: in_process_csv(spec16), 5)
     target = folder / "s16.csv"
     args = [str(spec16), "-f", "csv", "-q", "-o", str(target), "--force"]
+    run_command_cpu(args)  # writes the bytecode, as installing the package does
     runs = [run_command_cpu(args) for _ in range(5)]
     command = float(np.median([r[2] for r in runs]))
     wall = float(np.median([r[0] for r in runs]))
