@@ -390,13 +390,13 @@ def _two_lanes(cv: float) -> ActionNetwork:
     )  # fmt: skip
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     st.lists(st.floats(0.2, 4.0), min_size=2, max_size=4),
     st.floats(0.05, 0.6),
 )
 def test_lane_steps_match_their_estimate(times: list[float], cv: float) -> None:
-    """The estimate L E[T] against the steps the lane chain really took before truncation."""
+    """The estimate L t* (t* T's 1 - EPS_STEPS quantile) against the steps really taken."""
     n = len(times)
     net = network_from_lists(
         [f"A{i}" for i in range(n)], [(), *[(i,) for i in range(n - 1)]], times, [1] * n,
@@ -404,7 +404,7 @@ def test_lane_steps_match_their_estimate(times: list[float], cv: float) -> None:
     )  # fmt: skip
     _, expected_steps, work = segmented._lane_work(net, range(n))
     taken = len(segmented._branch_lane(net, range(n)).run)
-    assert expected_steps <= taken <= 3 * expected_steps + 200
+    assert 0.2 * expected_steps <= taken <= 1.2 * expected_steps + 10
     assert work >= taken * sum(segmented._phase_type(net, i).phase_count for i in range(n))
 
 

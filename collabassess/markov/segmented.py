@@ -755,17 +755,23 @@ def _phases(net: ActionNetwork, branch: Sequence[int]) -> int:
 
 
 def _lane_work(net: ActionNetwork, branch: Sequence[int]) -> tuple[float, float, float]:
-    """A branch's lane chain, estimated: (its rate L (1/s), expected steps, work).
+    """A branch's lane chain, estimated: (its rate L (1/s), steps to truncation, work).
 
-    The chain is stepped about L E[T] times (E[T] the branch's mean time),
-    each step touching its P phases, unless one action whose phases all run
-    at L is walked in closed form (P elements).
+    The chain is stepped until the mass still running is about EPS_STEPS, so
+    about L t* times, t* the (1 - EPS_STEPS) quantile of the branch's time T,
+    taken as a gamma of T's mean m and variance v: with l = ln(1 / EPS_STEPS),
+    t* = m + l v / m + sqrt(2 l v) (Bernstein).  Each step touches the P
+    phases, unless one action whose phases all run at L is walked in closed
+    form (P elements).
     """
     types = [_phase_type(net, a) for a in branch if net.time[a] > 0]
     if not types:
         return 0.0, 0.0, 0.0
     rate = max(float(np.max(c.rates)) for c in types)
-    steps = rate * float(sum(net.time[a] for a in branch))
+    mean = float(sum(net.time[a] for a in branch))
+    variance = math.fsum(c.variance() for c in types)
+    ell = math.log(1.0 / EPS_STEPS)
+    steps = rate * (mean + ell * variance / mean + math.sqrt(2.0 * ell * variance))
     phases = sum(c.phase_count for c in types)
     if len(types) == 1 and bool(np.all(types[0].rates == rate)):
         return rate, steps, float(phases)
