@@ -51,6 +51,7 @@ __all__ = [
     "action_network",
     "concurrent_economics",
     "monte_carlo_variant",
+    "most_phases",
     "option_problem",
     "phase_network",
     "solve_variant",
@@ -288,6 +289,18 @@ def phase_network(net: TimedNetwork) -> tuple[ActionNetwork, list[str]]:
     return network, _phase_notes(net, network.phase_types)
 
 
+def most_phases(net: TimedNetwork, limit: int) -> tuple[str, float, int] | None:
+    """The first action that takes time whose cv needs more than ``limit`` phases.
+
+    Returned as (action, cv, phases), found without building any fit; None
+    when every action's fit stays within ``limit``.
+    """
+    for action, cv, t in zip(net.actions, net.cv, net.time, strict=True):
+        if t > 0 and cv > 0 and (k := phases_needed(float(cv))) > limit:
+            return action, float(cv), k
+    return None
+
+
 def solve_variant(net: TimedNetwork, max_states: int = DEFAULT_MAX_STATES) -> ConcurrentVariant:
     """Build and solve the concurrent chain of one variant.
 
@@ -297,14 +310,15 @@ def solve_variant(net: TimedNetwork, max_states: int = DEFAULT_MAX_STATES) -> Co
         An action with cv 0 (deterministic: not phase-type), or more states than
         ``max_states`` (:class:`~collabassess.markov.concurrent.StateSpaceTooLarge`).
     """
-    for action, cv, t in zip(net.actions, net.cv, net.time, strict=True):
-        if t > 0 and cv > 0 and phases_needed(float(cv)) + 2 > max_states:
-            raise StateSpaceTooLarge(
-                f"{action!r}: cv {cv:g} needs {phases_needed(float(cv)):,} phases, so the "
-                f"concurrent chain would have more than {max_states:,} states",
-                "raise max_states, give a larger cv, or estimate the APR by Monte Carlo, "
-                "which has no state limit",
-            )
+    found = most_phases(net, max_states - 2)
+    if found is not None:
+        action, cv, k = found
+        raise StateSpaceTooLarge(
+            f"{action!r}: cv {cv:g} needs {k:,} phases, so the "
+            f"concurrent chain would have more than {max_states:,} states",
+            "raise max_states, give a larger cv, or estimate the APR by Monte Carlo, "
+            "which has no state limit",
+        )
     network = action_network(net)
     chain = build_chain(network, max_states)
     return ConcurrentVariant(

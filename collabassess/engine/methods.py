@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from collabassess.engine.concurrent import EvaluationOptions, phase_network
+from collabassess.engine.concurrent import EvaluationOptions, most_phases, phase_network
 from collabassess.exception import ExactUnavailable, StateSpaceTooLarge
 from collabassess.markov.concurrent import build_chain, count_states, solve_chain
 from collabassess.markov.montecarlo import TimedNetwork
@@ -144,16 +144,15 @@ def _deterministic(net: TimedNetwork) -> ConcurrentAnswer:
 
 def _check_phases(net: TimedNetwork) -> None:
     """Refuse, before any fit is built, an action whose cv needs more than MAX_EXACT_PHASES."""
-    from collabassess.markov.phasetype import phases_needed
-
-    for action, cv, t in zip(net.actions, net.cv, net.time, strict=True):
-        if t > 0 and cv > 0 and (k := phases_needed(float(cv))) > MAX_EXACT_PHASES:
-            raise StateSpaceTooLarge(
-                f"{action!r}: cv {cv:g} needs {k:,} phases (ceil(1 / cv^2)), more than the "
-                f"{MAX_EXACT_PHASES:,} an exact answer allows",
-                "give the action a larger cv, or estimate the APR by Monte Carlo",
-                parameter="method",
-            )
+    found = most_phases(net, MAX_EXACT_PHASES)
+    if found is not None:
+        action, cv, k = found
+        raise StateSpaceTooLarge(
+            f"{action!r}: cv {cv:g} needs {k:,} phases (ceil(1 / cv^2)), more than the "
+            f"{MAX_EXACT_PHASES:,} an exact answer allows",
+            "give the action a larger cv, or estimate the APR by Monte Carlo",
+            parameter="method",
+        )
 
 
 def _phase_type(net: TimedNetwork, options: EvaluationOptions) -> ConcurrentAnswer:
