@@ -7,9 +7,12 @@ changed function.  A mutant the tests do not notice *survives*.  This script
 runs it and turns its results into a report: the score of each module and every
 survivor with its diff, and, where a survivor has been argued to be equivalent
 (it cannot change any result), the argument, read from
-``mutation/equivalent.toml``: either for one mutant (module, function, the
-changed lines) or, as ``[[pattern]]``, for one kind of change in the listed
-functions (regular expressions over the changed lines).
+``mutation/equivalent.toml`` (an entry with ``equivalent = false`` instead
+explains a survivor that does change a result, in its last bits or at one
+boundary value no test can reach; it still counts as a survivor): either for
+one mutant (module, function, the changed lines) or, as ``[[pattern]]``, for
+one kind of change in the listed functions (regular expressions over the
+changed lines).
 
     .venv/bin/python -m tests.mutation            # run mutmut (about 40 min on 2 cores), report
     .venv/bin/python -m tests.mutation --report   # only rewrite the report from mutants/
@@ -169,11 +172,24 @@ def _matches(entry: dict[str, Any], mutant: Mutant) -> bool:
     )
 
 
+def _entry_for(mutant: Mutant, arguments: list[dict[str, Any]]) -> dict[str, Any] | None:
+    return next((entry for entry in arguments if _matches(entry, mutant)), None)
+
+
 def _argument_for(mutant: Mutant, arguments: list[dict[str, Any]]) -> str | None:
-    for entry in arguments:
-        if _matches(entry, mutant):
-            return str(entry["why"])
-    return None
+    """Why the mutant is equivalent, if it is argued to be (``equivalent = false``
+    entries explain a survivor that does change a result, and count as survivors)."""
+    entry = _entry_for(mutant, arguments)
+    return str(entry["why"]) if entry is not None and entry.get("equivalent", True) else None
+
+
+def _verdict(mutant: Mutant, arguments: list[dict[str, Any]]) -> str:
+    entry = _entry_for(mutant, arguments)
+    if entry is None:
+        return f"{mutant.status}, not argued"
+    if entry.get("equivalent", True):
+        return f"equivalent: {entry['why']}"
+    return f"{mutant.status}, not equivalent: {entry['why']}"
 
 
 def _percent(part: int, whole: int) -> str:
@@ -241,8 +257,7 @@ def render(mutants: list[Mutant]) -> str:
             continue
         lines += [f"## Survivors in `{module}`", ""]
         for m in survivors:
-            why = _argument_for(m, arguments)
-            verdict = f"equivalent: {why}" if why else f"{m.status}, not argued"
+            verdict = _verdict(m, arguments)
             lines += [f"### `{m.function}` ({m.name.rsplit('__mutmut_', 1)[-1]}): {verdict}", ""]
             lines += ["```diff", m.diff.strip(), "```", ""]
     return "\n".join(lines)

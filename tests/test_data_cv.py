@@ -19,12 +19,12 @@ import pytest
 
 from collabassess.data.experiments import Uncertainty, measure_experiments
 from collabassess.engine.check import load_spec
-from collabassess.engine.concurrent import EvaluationOptions
+from collabassess.engine.concurrent import EvaluationOptions, action_cv
 from collabassess.engine.select import variant_model
 from collabassess.engine.uncertainty import EpisodeTally, apr_draws, experiment_generator
-from collabassess.exception import DataError
+from collabassess.exception import DataError, ExactUnavailable
 from collabassess.markov.concurrent import build_chain, network_from_lists, solve_chain
-from collabassess.results import ExperimentResult
+from collabassess.results import ActionCv, ExperimentResult
 from tests.conftest import SPECS, run_cli
 
 SPEC = SPECS / "rrc-internal.yaml"
@@ -181,12 +181,15 @@ def test_a_deterministic_column_is_refused_with_the_fix(tmp_path: Path) -> None:
         "a deterministic time, which the concurrent chain cannot hold"
     )
     assert finding.line == 6 and finding.path == ("time",)  # header, A0, then A1 A2 A3 A4
+    assert finding.file == str(path) and finding.column == 4
     assert "--cv" in finding.hint and "--semantics thesis" in finding.hint
     # The thesis semantics does not use cvs, and --cv fixes them all.
     (thesis,) = measure_experiments(spec, path, uncertainty=FEW).experiments
     assert thesis.action_cv == {}
     fixed = EvaluationOptions(semantics="concurrent", cv=1.0)
-    measure_experiments(spec, path, options=fixed, uncertainty=FEW)
+    (overridden,) = measure_experiments(spec, path, options=fixed, uncertainty=FEW).experiments
+    assert overridden.action_cv["A4"] == ActionCv(1.0, "override", 3)
+    assert overridden.action_cv["A0"] == ActionCv(1.0, "override", 1)
 
 
 def test_a_deterministic_setup_is_kept_as_measured(tmp_path: Path) -> None:
@@ -218,3 +221,23 @@ def test_json_and_csv_report_the_cv_of_each_action(tmp_path: Path) -> None:
     assert thesis["results"][0]["action_cv"] == {}
     plain = run_cli("evaluate", str(SPEC), "--data", str(path), "--draws", "100", "-f", "csv")
     assert "_cv" not in plain.stdout.splitlines()[0]
+
+
+def test_an_action_measured_at_zero_seconds_keeps_the_specs_cv(tmp_path: Path) -> None:
+    # A mean time of 0 has no cv (sd / mean is 0 / 0): the spec's cv stands in.
+    rows = [(rep, a, 0.0 if a == "A5" else t) for rep, a, t in _rows(SPREAD)]
+    spec = load_spec(SPEC)
+    path = _write(tmp_path / "r.csv", rows)
+    (result,) = measure_experiments(spec, path, options=CONCURRENT, uncertainty=FEW).experiments
+    assert result.action_cv["A5"] == ActionCv(action_cv(spec.model, "A5"), "spec", 3)
+    assert result.action_cv["A4"].source == "measured"
+
+
+def test_an_exact_answer_out_of_reach_names_the_experiment(tmp_path: Path) -> None:
+    spec = load_spec(SPEC)
+    path = _write(tmp_path / "r.csv", _rows(SPREAD))
+    options = EvaluationOptions(semantics="concurrent", method="exact", distribution="lognormal")
+    with pytest.raises(
+        ExactUnavailable, match=r"^no exact answer for experiment 'e1': its times are lognormal"
+    ):
+        measure_experiments(spec, path, options=options, uncertainty=FEW)

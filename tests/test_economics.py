@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from fractions import Fraction
 
@@ -295,3 +296,21 @@ def test_irr_up_to_its_ceiling() -> None:
 def test_irr_below_minus_one_plus_a_trillionth_is_none() -> None:
     """P = 1e-3 against I = 1e15 over two flows: the root is below -1 + 1e-12."""
     assert math.isnan(irr(1e-3, _interest_free(1e15, periods=1)))
+
+
+def test_an_irr_at_an_end_of_the_search_bracket_is_found_exactly() -> None:
+    """P = 1 per period for N periods against I = 2 - 2^-N returns at exactly 100 %:
+    NPV(1) = sum_{t <= N} 2^-t - I = 0 at the first upper end tried (a wider bracket
+    finds 1 -+ 1 ulp).  And with P = 1 and I set to A(-1 + 1e-12, 1), NPV is 0 at the
+    lower end of the search, -1 + 1e-12, itself."""
+    for periods in (1, 2, 3, 20):
+        inputs = EconomicInputs(1.0, 0.0, 2 - 2.0**-periods, 0.01, periods, 1.0)
+        assert irr(1.0, inputs) == 1.0
+    low = -1.0 + 1e-12
+    at_low = EconomicInputs(1.0, 0.0, annuity_factor(low, 1), 0.01, 1, 1.0)
+    assert irr(1.0, at_low) == low
+    # Just inside the bracket there is a rate; just outside there is none.
+    inside = dataclasses.replace(at_low, investment=at_low.investment / 2)
+    assert low < irr(1.0, inside) < -0.999
+    outside = dataclasses.replace(at_low, investment=at_low.investment * 2)
+    assert math.isnan(irr(1.0, outside))

@@ -234,6 +234,17 @@ def test_large_turns_re_anchor_before_the_logarithm_wraps() -> None:
     assert np.allclose(r, rot_z(np.radians(50)), atol=1e-12)  # same anchor: 0.5 * 100 deg
 
 
+def test_a_re_anchor_keeps_the_hand_position_too() -> None:
+    """k_p = 0.2.  The re-anchor after a 160 deg turn records where the hand is: a later
+    move of the hand moves the tool by 0.2 times it from where the tool then was."""
+    mapping = Retargeter(np.eye(3), np.zeros(3), FINE_MOTION)
+    mapping.anchor(np.eye(3), np.zeros(3))
+    _, p = mapping.update(rot_z(np.radians(160)), np.array([1.0, 2.0, 3.0]))
+    assert np.allclose(p, [0.2, 0.4, 0.6], atol=1e-15)
+    _, p = mapping.update(rot_z(np.radians(160)), np.array([2.0, 2.0, 8.0]))
+    assert np.allclose(p, [0.2 + 0.2, 0.4, 0.6 + 1.0], atol=1e-15)
+
+
 @pytest.mark.parametrize("button", ["B2", "trigger", "menu", "reset"])
 def test_buttons_that_do_nothing_while_idle_are_refused(button: str) -> None:
     flow = OperationFlow()

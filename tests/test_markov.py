@@ -293,3 +293,12 @@ def test_transient_states_get_exactly_zero() -> None:
     pi = stationary_explicit(q)
     assert pi[0] == 0.0 and pi[3] == 0.0
     assert pi[1:3] == pytest.approx([2 / 3, 1 / 3], rel=1e-15)
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.int64, np.longdouble])
+def test_attempt_time_is_float64_whatever_the_times_dtype(dtype: type) -> None:
+    # Times given as float32, integers or long doubles are read as float64: the same figure.
+    tau, r = np.array([4, 1, 3]), np.array([0.8, 0.5, 1.0])
+    expected = attempt_time(tau.astype(np.float64), r, 1.0, 10.0)
+    got = attempt_time(tau.astype(dtype), r, 1.0, 10.0)
+    assert got.dtype == np.float64 and got == expected

@@ -33,6 +33,19 @@ def test_scores_count_argued_equivalents_out(monkeypatch: pytest.MonkeyPatch) ->
     assert "### `f` " in text and "equivalent: w" in text and "survived, not argued" in text
 
 
+def test_an_explained_survivor_still_counts_as_a_survivor(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``equivalent = false``: the explanation is shown, the score is 1/2 = 50 %."""
+    explained = [
+        {"module": "m.py", "function": "f", "removed": "x = 1", "added": "x = 2",
+         "why": "moves the last bit", "equivalent": False},
+    ]  # fmt: skip
+    monkeypatch.setattr(mutation, "_arguments", lambda: explained)
+    mutants = [_mutant("m.py", "killed"), _mutant("m.py", "survived", "x = 1", "x = 2")]
+    text = render(mutants)
+    assert "| `m.py` | 2 | 1 | 1 | 0 | 0 | 50.0 % | 50.0 % (below 90 %) |" in text
+    assert "### `f` (" in text and "): survived, not equivalent: moves the last bit" in text
+
+
 def test_every_argued_equivalent_names_a_mutated_module_and_says_why() -> None:
     config = tomllib.loads((mutation.ROOT / "pyproject.toml").read_text())["tool"]["mutmut"]
     document = tomllib.loads(mutation.EQUIVALENT.read_text())
@@ -44,7 +57,8 @@ def test_every_argued_equivalent_names_a_mutated_module_and_says_why() -> None:
     assert entries
     keys = set()
     for entry in entries:
-        assert set(entry) == {"module", "function", "removed", "added", "why"}
+        assert set(entry) - {"equivalent"} == {"module", "function", "removed", "added", "why"}
+        assert isinstance(entry.get("equivalent", True), bool)
         assert entry["module"] in config["only_mutate"]
         assert entry["removed"] != entry["added"] and len(entry["why"]) > 20
         keys.add((entry["module"], entry["function"], entry["removed"], entry["added"]))

@@ -117,6 +117,52 @@ def _check_summary_sizes(*summary: float) -> None:
         raise AnalysisError(f"sample sizes must be at most {MAX_SUMMARY_SIZE:,}")
 
 
+#: Standard deviations above this are rescaled before the test (see :func:`_summary_test`).
+UNSCALED_SD_MAX = 2.0**64
+
+
+def _summary_test(
+    summary: tuple[float, float, int, float, float, int],
+    *,
+    welch: bool,
+    alternative: str,
+    alpha: float,
+) -> tuple[float, float, float, float, tuple[float, float], float]:
+    """t, df, p, se, the interval of the difference and Cohen's d of a checked summary.
+
+    ``summary`` is (mean, sd, n) of a, then of b.
+    Welch's df squares the variances, (s^2/n)^2, which overflows for an sd
+    above about 1e77 (in ours and in scipy's).  t, df, p and d do not depend
+    on the unit, so larger sds are first divided by a power of two, which is
+    exact, and the interval multiplied back: every figure is the one an
+    unscaled computation would give where that one does not overflow.
+    """
+    from scipy import stats
+
+    mean_a, sd_a, n_a, mean_b, sd_b, n_b = summary
+    largest = max(sd_a, sd_b)
+    unit = math.ldexp(1.0, math.frexp(largest)[1]) if largest > UNSCALED_SD_MAX else 1.0
+    mean_a, sd_a, mean_b, sd_b = mean_a / unit, sd_a / unit, mean_b / unit, sd_b / unit
+    result = stats.ttest_ind_from_stats(
+        mean_a, sd_a, n_a, mean_b, sd_b, n_b, equal_var=not welch, alternative=alternative
+    )
+    va, vb = sd_a**2 / n_a, sd_b**2 / n_b
+    pooled_df = n_a + n_b - 2
+    pooled_sd = math.sqrt(((n_a - 1) * sd_a**2 + (n_b - 1) * sd_b**2) / pooled_df)
+    if welch:
+        se = math.sqrt(va + vb)
+        df = (va + vb) ** 2 / (va**2 / (n_a - 1) + vb**2 / (n_b - 1)) if va + vb > 0 else math.nan
+    else:
+        se = pooled_sd * math.sqrt(1 / n_a + 1 / n_b)
+        df = pooled_df
+    diff = mean_a - mean_b
+    # se = 0: a placeholder p, replaced by the constant-sample verdict.
+    p = 1.0 if se == 0 else float(result.pvalue)
+    low, high = _interval(diff, se, df, alpha, alternative)
+    cohen_d = diff / pooled_sd if pooled_sd > 0 else math.nan
+    return float(result.statistic), float(df), p, se * unit, (low * unit, high * unit), cohen_d
+
+
 def from_stats(
     mean_a: float,
     sd_a: float,
@@ -179,8 +225,6 @@ def from_stats(
     >>> round(2 / (math.sqrt(2.5) * math.sqrt(2 / 3)), 6), round(2 / math.sqrt(2.5), 6)
     (1.549193, 1.264911)
     """
-    from scipy import stats
-
     _check_alpha(alpha)
     if n_a < 2 or n_b < 2:
         raise AnalysisError(f"each sample needs n >= 2, got n = {n_a} and {n_b}")
@@ -192,22 +236,10 @@ def from_stats(
     if sd_a < 0 or sd_b < 0:
         raise AnalysisError("standard deviations must be >= 0")
     _check_summary_sizes(mean_a, sd_a, n_a, mean_b, sd_b, n_b)
-    result = stats.ttest_ind_from_stats(
-        mean_a, sd_a, n_a, mean_b, sd_b, n_b, equal_var=not welch, alternative=alternative
+    t, df, p, se, (low, high), cohen_d = _summary_test(
+        (mean_a, sd_a, n_a, mean_b, sd_b, n_b), welch=welch, alternative=alternative, alpha=alpha
     )
-    va, vb = sd_a**2 / n_a, sd_b**2 / n_b
-    pooled_df = n_a + n_b - 2
-    pooled_sd = math.sqrt(((n_a - 1) * sd_a**2 + (n_b - 1) * sd_b**2) / pooled_df)
-    if welch:
-        se = math.sqrt(va + vb)
-        df = (va + vb) ** 2 / (va**2 / (n_a - 1) + vb**2 / (n_b - 1)) if va + vb > 0 else math.nan
-    else:
-        se = pooled_sd * math.sqrt(1 / n_a + 1 / n_b)
-        df = pooled_df
     diff = mean_a - mean_b
-    p = float(result.pvalue)
-    if se == 0:
-        p = 1.0  # placeholder: replaced by the constant-sample verdict below
     out = TTestResult(
         test="welch" if welch else "student",
         alternative=alternative,
@@ -218,11 +250,11 @@ def from_stats(
         mean_b=mean_b,
         sd_a=sd_a,
         sd_b=sd_b,
-        t=float(result.statistic),
-        df=float(df),
+        t=t,
+        df=df,
         p=p,
-        ci=_interval(diff, se, df, alpha, alternative),
-        cohen_d=diff / pooled_sd if pooled_sd > 0 else math.nan,
+        ci=(low, high),
+        cohen_d=cohen_d,
         verdict=_verdict(p, alpha),
         significant=p <= alpha,
         label_a=label_a,

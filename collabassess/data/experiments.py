@@ -535,9 +535,9 @@ def _action_cvs(
         if options.cv is not None:
             out[a] = ActionCv(float(options.cv), "override", len(seen))
         elif len(times) >= 2 and times.mean() > 0:
-            cv = float(times.std(ddof=1) / times.mean())
-            if cv == 0 and a in network:
+            if a in network and bool(np.all(times == times[0])):
                 raise _zero_cv(exp, a, float(times[0]), len(times), seen[0][1])
+            cv = float(times.std(ddof=1) / times.mean())
             out[a] = ActionCv(cv, "measured", len(seen))
         else:
             out[a] = ActionCv(action_cv(spec.model, a), "spec", len(seen))

@@ -1,0 +1,137 @@
+"""The t-test's limits on summaries, and what its refusals name.
+
+Each limit is checked on both sides of its boundary (the value at the limit is
+accepted, the next one refused), for every one of the six summary figures, and
+each refusal is read for the sample it names and the fix it gives.  The
+accepted cases are checked against scipy's ``ttest_ind_from_stats``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy import stats
+
+from collabassess.analysis.ttest import (
+    MAX_SUMMARY_SIZE,
+    MAX_SUMMARY_VALUE,
+    from_stats,
+    paired,
+    two_sample,
+)
+from collabassess.exception import AnalysisError
+
+ALTERNATIVES = ["two-sided", "less", "greater"]
+BASE = {"mean_a": 10.0, "sd_a": 2.0, "n_a": 5, "mean_b": 8.0, "sd_b": 1.0, "n_b": 6}
+
+
+def _run(**changed: float) -> object:
+    values = {**BASE, **changed}
+    return from_stats(*values.values())
+
+
+@pytest.mark.parametrize("figure", ["mean_a", "sd_a", "mean_b", "sd_b"])
+def test_a_mean_or_sd_at_the_limit_is_accepted_and_matches_scipy(figure: str) -> None:
+    result = _run(**{figure: MAX_SUMMARY_VALUE})
+    values = {**BASE, figure: MAX_SUMMARY_VALUE}
+    expected = stats.ttest_ind_from_stats(*values.values())
+    assert result.t == pytest.approx(float(expected.statistic), rel=1e-12)
+
+
+@pytest.mark.parametrize("figure", ["mean_a", "sd_a", "mean_b", "sd_b"])
+def test_a_mean_or_sd_beyond_the_limit_is_refused(figure: str) -> None:
+    with pytest.raises(AnalysisError, match="express them in a larger unit"):
+        _run(**{figure: 1.0000000001 * MAX_SUMMARY_VALUE})
+
+
+@pytest.mark.parametrize("figure", ["n_a", "n_b"])
+def test_a_size_at_the_limit_is_accepted_and_matches_scipy(figure: str) -> None:
+    result = _run(**{figure: MAX_SUMMARY_SIZE})
+    values = {**BASE, figure: MAX_SUMMARY_SIZE}
+    expected = stats.ttest_ind_from_stats(*values.values())
+    assert result.t == pytest.approx(float(expected.statistic), rel=1e-12)
+
+
+@pytest.mark.parametrize("figure", ["n_a", "n_b"])
+@pytest.mark.parametrize("size", [MAX_SUMMARY_SIZE + 1, 10**101])
+def test_a_size_beyond_the_limit_is_refused_as_a_size(figure: str, size: int) -> None:
+    # 10**101 is also above the limit on means: it must still be read as a size.
+    with pytest.raises(AnalysisError, match=f"sample sizes must be at most {MAX_SUMMARY_SIZE:,}"):
+        _run(**{figure: size})
+
+
+def test_missing_values_name_their_sample() -> None:
+    with pytest.raises(AnalysisError, match=r"sample 'before' has 1 missing .* value 2\b"):
+        two_sample(np.array([1.0, math.nan, 3.0]), np.array([1.0, 2.0]), label_a="before")
+    with pytest.raises(AnalysisError, match=r"sample 'after' has 2 missing .* value 1\b"):
+        two_sample(np.array([1.0, 2.0]), np.array([math.inf, 1.0, math.nan]), label_b="after")
+
+
+def test_missing_pairs_are_refused_as_pairs() -> None:
+    with pytest.raises(AnalysisError, match=r"first is pair 2\b.*drop that pair"):
+        paired(np.array([1.0, math.nan, 3.0]), np.array([1.0, 2.0, 4.0]))
+    with pytest.raises(AnalysisError, match=r"first is value 2\b.*: drop it or fill it in$"):
+        two_sample(np.array([1.0, math.nan, 3.0]), np.array([1.0, 2.0]))
+
+
+def test_an_undefined_statistic_says_so() -> None:
+    # Sizes of 10**15 with an sd of 1e-160: scipy's variance terms underflow to 0 / 0.
+    with pytest.raises(AnalysisError, match="the test statistic is undefined for these samples"):
+        from_stats(0.0, 1e-160, 10**15, 0.0, 1e-160, 10**15)
+
+
+SUMMARY = st.tuples(
+    st.floats(-1e3, 1e3),
+    st.floats(1e-3, 1e3),
+    st.integers(2, 10**6),
+    st.floats(-1e3, 1e3),
+    st.floats(1e-3, 1e3),
+    st.integers(2, 10**6),
+)
+
+
+@settings(max_examples=200, deadline=None)
+@given(SUMMARY, st.integers(-60, 300), st.booleans(), st.sampled_from(ALTERNATIVES))
+def test_the_test_does_not_depend_on_the_unit(
+    summary: tuple[float, float, int, float, float, int],
+    exponent: int,
+    welch: bool,
+    alternative: str,
+) -> None:
+    """The same samples in a unit 2**exponent times smaller: the same t, df, p and d, bit
+    for bit, and the interval scaled exactly; up to sds of 1e93, where Welch's df
+    squares variances near 1e186 squared (beyond float64) unless they are rescaled."""
+    m_a, s_a, n_a, m_b, s_b, n_b = summary
+    unit = math.ldexp(1.0, exponent)
+    base = from_stats(*summary, welch=welch, alternative=alternative)
+    scaled = from_stats(
+        m_a * unit,
+        s_a * unit,
+        n_a,
+        m_b * unit,
+        s_b * unit,
+        n_b,
+        welch=welch,
+        alternative=alternative,
+    )
+    assert (scaled.t, scaled.df, scaled.p, scaled.cohen_d, scaled.verdict) == (
+        base.t,
+        base.df,
+        base.p,
+        base.cohen_d,
+        base.verdict,
+    )
+    assert scaled.ci == (base.ci[0] * unit, base.ci[1] * unit)
+
+
+def test_a_welch_test_on_large_sds_matches_the_same_test_in_small_units() -> None:
+    # Before the rescaling, (s^2/n)^2 overflowed and the command ended in an internal error.
+    large = from_stats(1e100, 1e100, 2, -1e100, 1e100, 2, welch=True)
+    small = from_stats(1.0, 1.0, 2, -1.0, 1.0, 2, welch=True)
+    assert (large.t, large.df) == pytest.approx((small.t, small.df), rel=1e-15)
+    assert large.p == pytest.approx(small.p, rel=1e-12)
+    assert large.ci == pytest.approx((small.ci[0] * 1e100, small.ci[1] * 1e100), rel=1e-12)
