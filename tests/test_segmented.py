@@ -392,15 +392,19 @@ def _two_lanes(cv: float) -> ActionNetwork:
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
-    st.lists(st.floats(0.2, 4.0), min_size=2, max_size=4),
-    st.floats(0.05, 0.6),
+    st.lists(st.tuples(st.floats(0.2, 4.0), st.floats(0.05, 0.6)), min_size=2, max_size=4),
+    st.booleans(),
 )
-def test_lane_steps_match_their_estimate(times: list[float], cv: float) -> None:
-    """The estimate L t* (t* T's 1 - EPS_STEPS quantile) against the steps really taken."""
-    n = len(times)
+def test_lane_steps_match_their_estimate(actions: list[tuple[float, float]], same: bool) -> None:
+    """The estimate n* (the 1 - EPS_STEPS quantile of the step count) against the steps
+    really taken, for actions of one cv (Erlang lanes of equal rates take exactly their
+    phase count) and of mixed cvs (the slowest phase's geometric tail)."""
+    n = len(actions)
+    times = [t for t, _ in actions]
+    cvs = [actions[0][1]] * n if same else [c for _, c in actions]
     net = network_from_lists(
         [f"A{i}" for i in range(n)], [(), *[(i,) for i in range(n - 1)]], times, [1] * n,
-        [False] * n, [cv] * n, 1.0, 1.0,
+        [False] * n, cvs, 1.0, 1.0,
     )  # fmt: skip
     _, expected_steps, work = segmented._lane_work(net, range(n))
     taken = len(segmented._branch_lane(net, range(n)).run)

@@ -758,20 +758,26 @@ def _lane_work(net: ActionNetwork, branch: Sequence[int]) -> tuple[float, float,
     """A branch's lane chain, estimated: (its rate L (1/s), steps to truncation, work).
 
     The chain is stepped until the mass still running is about EPS_STEPS, so
-    about L t* times, t* the (1 - EPS_STEPS) quantile of the branch's time T,
-    taken as a gamma of T's mean m and variance v: with l = ln(1 / EPS_STEPS),
-    t* = m + l v / m + sqrt(2 l v) (Bernstein).  Each step touches the P
-    phases, unless one action whose phases all run at L is walked in closed
-    form (P elements).
+    about n* times, n* the (1 - EPS_STEPS) quantile of the number N of
+    uniformised steps.  The branch's time T (mean m, variance v) is a sum of
+    N exponentials of rate L, so E[N] = L m and Var N = L^2 v - L m.  With
+    l = ln(1 / EPS_STEPS), n* = E[N] + sqrt(2 l Var N) + l max(Var N / E[N],
+    1 / -ln(1 - q)): a gamma's tail (Bernstein), or the geometric tail of the
+    slowest phase, which leaves with chance q = mu_min / L per step, when that
+    is longer (none when every phase runs at L: then N is the phase count).
+    Each step touches the P phases, unless one action whose phases all run at
+    L is walked in closed form (P elements).
     """
     types = [_phase_type(net, a) for a in branch if net.time[a] > 0]
     if not types:
         return 0.0, 0.0, 0.0
     rate = max(float(np.max(c.rates)) for c in types)
-    mean = float(sum(net.time[a] for a in branch))
-    variance = math.fsum(c.variance() for c in types)
+    slowest = min(float(np.min(c.rates)) for c in types) / rate
+    mean = rate * float(sum(net.time[a] for a in branch))
+    variance = max(rate * rate * math.fsum(c.variance() for c in types) - mean, 0.0)
     ell = math.log(1.0 / EPS_STEPS)
-    steps = rate * (mean + ell * variance / mean + math.sqrt(2.0 * ell * variance))
+    geometric = 1.0 / -math.log1p(-slowest) if slowest < 1.0 else 0.0
+    steps = mean + math.sqrt(2.0 * ell * variance) + ell * max(variance / mean, geometric)
     phases = sum(c.phase_count for c in types)
     if len(types) == 1 and bool(np.all(types[0].rates == rate)):
         return rate, steps, float(phases)
