@@ -131,6 +131,7 @@ def _summary_test(
     """t, df, p, se, the interval of the difference and Cohen's d of a checked summary.
 
     ``summary`` is (mean, sd, n) of a, then of b.
+
     Welch's df squares the variances, (s^2/n)^2, which overflows for an sd
     above about 1e77 (in ours and in scipy's).  t, df, p and d do not depend
     on the unit, so larger sds are first divided by a power of two, which is
