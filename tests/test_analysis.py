@@ -682,22 +682,23 @@ def test_whatif_by_hand_with_exact_fractions() -> None:
 
 
 @pytest.mark.parametrize(
-    ("j", "success", "max_delta", "message"),
+    ("j", "success", "max_delta", "message", "parameter"),
     [
-        (-1, None, None, "SP0 does not exist"),
-        (3, None, None, "SP4 does not exist"),
-        (1, 1.5, None, "must lie in"),
-        (1, -0.1, None, "must lie in"),
-        (1, 1.0, 0.0, "max-delta"),
-        (1, 1.0, -1.0, "max-delta"),
+        (-1, None, None, "SP0 does not exist", None),
+        (3, None, None, "SP4 does not exist", None),
+        (1, 1.5, None, r"^success_new=1.5 must lie in \[0, 1\]$", "success_new"),
+        (1, -0.1, None, r"^success_new=-0.1 must lie in \[0, 1\]$", "success_new"),
+        (1, 1.0, 0.0, r"^max_delta=0.0 must be > 0 s$", "max_delta"),
+        (1, 1.0, -1.0, r"^max_delta=-1.0 must be > 0 s$", "max_delta"),
     ],
 )
 def test_whatif_refuses_what_it_cannot_compute(
-    j: int, success: float | None, max_delta: float | None, message: str
+    j: int, success: float | None, max_delta: float | None, message: str, parameter: str | None
 ) -> None:
     tau, r = np.array([1.0, 2.0, 1.0]), np.array([0.5, 0.5, 1.0])
-    with pytest.raises(AnalysisError, match=message):
+    with pytest.raises(AnalysisError, match=message) as refused:
         whatif(tau, r, 1.0, 3.0, j, success_new=success, max_delta=max_delta)
+    assert refused.value.parameter == parameter
 
 
 def test_whatif_accepts_the_ends_of_its_ranges() -> None:
@@ -1000,8 +1001,12 @@ def test_terms_text_and_rounding() -> None:
 
     factors = ["SA", "SB", "SC"]
     assert parse_terms("SB:SA, SC*SA,SA:SB, ,SC", factors) == [("SA", "SB"), ("SA", "SC"), ("SC",)]
-    with pytest.raises(AnalysisError, match="names 'SD', which is not one of the factors"):
+    with pytest.raises(
+        AnalysisError,
+        match=r"^terms='SA,SD' names 'SD', which is not one of the factors SA, SB, SC$",
+    ) as refused:
         parse_terms("SA,SD", factors)
+    assert refused.value.parameter == "terms"
     with pytest.raises(AnalysisError, match="repeats a factor"):
         parse_terms("SA:SA", factors)
     with pytest.raises(AnalysisError, match="names no term"):

@@ -182,7 +182,10 @@ def test_a_deterministic_column_is_refused_with_the_fix(tmp_path: Path) -> None:
     )
     assert finding.line == 6 and finding.path == ("time",)  # header, A0, then A1 A2 A3 A4
     assert finding.file == str(path) and finding.column == 4
-    assert "--cv" in finding.hint and "--semantics thesis" in finding.hint
+    assert finding.hint == (
+        "fix every cv with cv=..., record the times at their real resolution, "
+        "or evaluate with semantics='thesis'"
+    )
     # The thesis semantics does not use cvs, and --cv fixes them all.
     (thesis,) = measure_experiments(spec, path, uncertainty=FEW).experiments
     assert thesis.action_cv == {}

@@ -26,18 +26,12 @@ PACKAGE = Path(collabassess.__file__).parent
 COMMAND_LINE_LAYERS = ("cli/", "report/")
 FLAG = re.compile(r"(?<![\w-])(--[a-z][a-z0-9-]*)")
 
-_MUTATED = "a mutated module: its mutation report is made from this code as it is"
 _SPEC_HINT = (
     "a spec finding's hint, advice to the user of another command (validate tells how "
     "to run evaluate): it is no error of the call that raised it"
 )
 #: (module, flag) -> why that string keeps the flag.
 ALLOWED = {
-    ("analysis/whatif.py", "--success"): _MUTATED,
-    ("analysis/whatif.py", "--max-delta"): _MUTATED,
-    ("analysis/anova.py", "--terms"): _MUTATED,
-    ("data/experiments.py", "--cv"): _MUTATED,
-    ("data/experiments.py", "--semantics"): _MUTATED,
     ("engine/check.py", "--semantics"): _SPEC_HINT,
     ("plan/warnings.py", "--semantics"): _SPEC_HINT,
     ("engine/refusals.py", "--semantics"): _SPEC_HINT,

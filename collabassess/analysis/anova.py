@@ -150,8 +150,9 @@ def parse_terms(text: str, factors: Sequence[str]) -> list[tuple[str, ...]]:
         unknown = [n for n in names if n not in factors]
         if unknown:
             raise AnalysisError(
-                f"--terms names {unknown[0]!r}, which is not one of the factors "
-                f"{', '.join(factors)}"
+                f"terms={text!r} names {unknown[0]!r}, which is not one of the factors "
+                f"{', '.join(factors)}",
+                parameter="terms",
             )
         if len(set(names)) != len(names):
             raise AnalysisError(f"the term {part!r} repeats a factor")
@@ -159,7 +160,7 @@ def parse_terms(text: str, factors: Sequence[str]) -> list[tuple[str, ...]]:
         if ordered not in out:
             out.append(ordered)
     if not out:
-        raise AnalysisError("--terms names no term")
+        raise AnalysisError(f"terms={text!r} names no term", parameter="terms")
     return out
 
 
@@ -323,8 +324,9 @@ def _model(
     if n == 1 and len(model) >= len(every):
         raise AnalysisError(
             "an unreplicated design has no degrees of freedom left for error "
-            "with every term in the model: leave at least one term out of "
-            "--terms (it is pooled as error)"
+            "with every term in the model: leave at least one term out of terms='...' "
+            "(it is pooled as error)",
+            parameter="terms",
         )
     return model
 

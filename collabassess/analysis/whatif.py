@@ -94,7 +94,7 @@ def whatif(
         raise AnalysisError(f"sub-plan SP{j + 1} does not exist; the plan has SP1..SP{m}")
     r_new = float(r[j] if success_new is None else success_new)
     if not 0 <= r_new <= 1:
-        raise AnalysisError(f"--success must lie in [0, 1], got {r_new}")
+        raise AnalysisError(f"success_new={r_new} must lie in [0, 1]", parameter="success_new")
     base = float(apr_closed_form(tau, r, setup_time, troubleshooting_time))
     reach = float(np.prod(r[:j]))
 
@@ -111,7 +111,7 @@ def whatif(
     if max_delta is None:
         max_delta = max(2 * dt_star, tau[j]) if np.isfinite(dt_star) and dt_star > 0 else tau[j]
     if max_delta <= 0:
-        raise AnalysisError(f"--max-delta must be > 0 s, got {max_delta}")
+        raise AnalysisError(f"max_delta={max_delta} must be > 0 s", parameter="max_delta")
     deltas = np.linspace(0.0, max_delta, points)
     taus = np.tile(tau, (points, 1))
     taus[:, j] += deltas

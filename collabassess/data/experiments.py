@@ -553,8 +553,8 @@ def _zero_cv(exp: _Experiment, action: str, time: float, n: int, line: int) -> D
         f"action {action!r} took {time:g} s in each of its {n} runs in experiment "
         f"{exp.name!r}: its measured cv is 0, a deterministic time, which the concurrent "
         "chain cannot hold",
-        "fix every cv with --cv, record the times at their real resolution, or evaluate "
-        "with --semantics thesis",
+        "fix every cv with cv=..., record the times at their real resolution, or evaluate "
+        "with semantics='thesis'",
     )
 
 
