@@ -417,8 +417,12 @@ def test_measured_information_through_the_concurrent_chain(
 
     path = tmp_path / "runs.csv"
     path.write_text(_csv(THREE_EPISODES))
+    from collabassess.data.experiments import Uncertainty
+
     options = EvaluationOptions(semantics="concurrent")
-    (result,) = measure_experiments(series_spec, path, options=options).experiments
+    # 100 interval draws, not the default 2000: each solves the chain; only the point is checked.
+    few = Uncertainty(draws=100)
+    (result,) = measure_experiments(series_spec, path, options=options, uncertainty=few).experiments
     assert result.semantics == "concurrent"
     _exact(result.apr, F(4, 119))
     assert result.states == result.state_meanings and len(result.states) == len(result.stationary)

@@ -5,9 +5,12 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
+
 from tests.golden import GOLDEN, digests, run_all
 
 
+@pytest.mark.slow  # every command on every bundled spec: 1.2 min
 def test_outputs_match_the_golden_hashes(tmp_path: Path) -> None:
     expected = json.loads(GOLDEN.read_text())
     actual = digests(run_all(tmp_path))

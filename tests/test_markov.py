@@ -245,8 +245,16 @@ def test_explicit_solve_refuses_what_is_not_a_unichain_generator() -> None:
     assert n == 2000
     with pytest.raises(ChainError, match="limited to 2000 states \\(got 2001\\)"):
         stationary_explicit(np.zeros((n + 1, n + 1)))
-    ring = np.roll(np.eye(n), 1, axis=1) - np.eye(n)  # n states in a cycle, equal rates
-    assert stationary_explicit(ring) == pytest.approx(np.full(n, 1 / n), rel=1e-12)
+    # Exactly at the limit: 2000 states, of which 1998 drain into a two-state recurrent class
+    # (GTH on the whole 2000-state class costs n^3/3 updates: 18 s, for no more coverage).
+    drain = np.zeros((n, n))
+    drain[2:, 0] = 1.0
+    drain[0, 1], drain[1, 0] = 2.0, 3.0
+    expected = np.zeros(n)
+    expected[:2] = [0.6, 0.4]
+    assert stationary_explicit(drain) == pytest.approx(expected, rel=1e-15, abs=0)
+    ring = np.roll(np.eye(300), 1, axis=1) - np.eye(300)  # 300 states in a cycle, equal rates
+    assert stationary_explicit(ring) == pytest.approx(np.full(300, 1 / 300), rel=1e-12)
 
 
 def test_state_meanings() -> None:

@@ -82,6 +82,7 @@ def _forward_labellings(n: int):
             yield tuple([0] * a + [1] * (b - a) + [2] * (n - b))
 
 
+@pytest.mark.slow  # two full masking simulations: 1.5 min
 def test_cli_outputs_and_same_seed_identical(tmp_path: Path) -> None:
     outs = []
     for name in ("a", "b"):

@@ -242,7 +242,7 @@ def test_the_text_output_says_which_number_is_the_answer() -> None:
 @pytest.mark.parametrize("cv", [0.3, 0.81, 1.0, 2.0])
 def test_the_phase_type_sampler_draws_the_fit_the_exact_methods_solve(cv: float) -> None:
     from scipy.linalg import expm
-    from scipy.stats import kstest
+    from scipy.stats import kstest, poisson
 
     from collabassess.markov.montecarlo import draw_times
     from collabassess.markov.phasetype import fit_two_moments
@@ -251,10 +251,26 @@ def test_the_phase_type_sampler_draws_the_fit_the_exact_methods_solve(cv: float)
     generator = fit.subgenerator()
     start = np.zeros(fit.phase_count)
     start[0] = 1.0
+    sample = draw_times(np.random.default_rng(11), 2.0, cv, 4000, "phase-type")
+    # The fit's CDF by uniformization: P(T > t) = sum_k Poisson(k; rate t) start P^k 1, with
+    # P = I + G / rate, truncated where the Poisson tail is below 1e-20 (4000 matrix
+    # exponentials, one a point, took a minute).
+    rate = float(np.max(-np.diag(generator)))
+    jump = np.eye(fit.phase_count) + generator / rate
+    reach = rate * float(sample.max())
+    steps = int(np.ceil(reach + 10 * np.sqrt(reach) + 20))
+    survival = np.empty(steps)
+    state = start.copy()
+    for i in range(steps):
+        survival[i] = state.sum()
+        state = state @ jump
 
     def cdf(t: np.ndarray) -> np.ndarray:
-        return np.array([1.0 - start @ expm(generator * x) @ np.ones(fit.phase_count)
-                         for x in np.atleast_1d(t)])  # fmt: skip
+        weights = poisson.pmf(np.arange(steps)[None, :], rate * np.atleast_1d(t)[:, None])
+        return np.asarray(1.0 - weights @ survival)
 
-    sample = draw_times(np.random.default_rng(11), 2.0, cv, 4000, "phase-type")
+    # The same CDF by the matrix exponential, at a few points.
+    for x in np.quantile(sample, [0.01, 0.25, 0.5, 0.9, 0.999]):
+        exact = 1.0 - start @ expm(generator * x) @ np.ones(fit.phase_count)
+        assert cdf(np.array([x]))[0] == pytest.approx(exact, rel=1e-10, abs=1e-14)
     assert kstest(sample, cdf).pvalue > 0.001

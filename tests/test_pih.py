@@ -214,6 +214,7 @@ def test_throughput_interval_against_a_bootstrap() -> None:
     assert np.std(boot) == pytest.approx((high - low) / (2 * 1.96), rel=0.15)
 
 
+@pytest.mark.slow  # three simulations, one in two processes
 def test_jobs_and_seed_reproducibility() -> None:
     one = simulate_runs(7, 3, jobs=1)
     assert one == simulate_runs(7, 3, jobs=2)
@@ -260,6 +261,7 @@ def test_default_run_end_to_end(tmp_path: Path) -> None:
     assert again.returncode == 2 and "--force" in again.stderr
 
 
+@pytest.mark.slow  # two full peg-in-hole simulations: 1.5 min
 def test_same_seed_gives_byte_identical_files(tmp_path: Path) -> None:
     folders = []
     for name in ("a", "b"):
