@@ -20,6 +20,8 @@ import pytest
 
 import collabassess
 from tests.conftest import SPECS, run_cli
+from tests.test_data_cv import SPEC as CV_SPEC
+from tests.test_data_cv import SPREAD, _rows, _write
 
 PACKAGE = Path(collabassess.__file__).parent
 #: The layers that talk to a command-line user, where flags belong.
@@ -131,6 +133,7 @@ def _factorial_csv(tmp_path: Path) -> Path:
 
 
 ANOVA = "anova {csv} --factors A,B --response y"
+WHATIF = "whatif {specs}/pih.yaml -t RD-T1 --subplan SP1"
 #: (id, command line, what stderr says, the keyword it must not show); {csv}, {tmp}, {specs}.
 FLAGGED = [
     ("input-draws", "evaluate {specs}/kitting-ranges.yaml --input-draws 0",
@@ -147,6 +150,12 @@ FLAGGED = [
     ("replicates", "simulate pih --replicates 1 -o {tmp}/pih", "--replicates 1 must be at least 2",
      "replicates="),
     ("jobs", "simulate pih --jobs 0 -o {tmp}/pih", "--jobs 0 must be at least 1", "jobs="),
+    ("success", f"{WHATIF} --success 1.5", "error: --success 1.5 must lie in [0, 1]\n",
+     "success_new"),
+    ("max-delta", f"{WHATIF} --success 1 --max-delta -1", "error: --max-delta -1.0 must be > 0 s\n",
+     "max_delta"),
+    ("terms", f"{ANOVA} --terms A,X",
+     "error: --terms A,X names 'X', which is not one of the factors A, B\n", "terms="),
 ]  # fmt: skip
 
 
@@ -161,6 +170,34 @@ def test_the_command_line_still_prints_the_flag(
     assert result.returncode == 2, result.stderr
     assert said in result.stderr and keyword not in result.stderr, result.stderr
     assert "Traceback" not in result.stderr
+
+
+def test_an_unreplicated_model_of_every_term_is_refused_by_keyword() -> None:
+    import numpy as np
+
+    from collabassess.analysis.anova import factorial_anova
+    from collabassess.exception import AnalysisError
+
+    levels = np.array([[0, 0], [1, 0], [0, 1], [1, 1]], dtype=bool)
+    with pytest.raises(AnalysisError) as refused:
+        factorial_anova(
+            np.array([1.0, 2.0, 3.0, 5.0]), levels, ["A", "B"], terms=[("A",), ("B",), ("A", "B")]
+        )
+    assert refused.value.parameter == "terms"
+    assert str(refused.value).endswith(
+        "leave at least one term out of terms='...' (it is pooled as error)"
+    )
+
+
+def test_the_deterministic_column_hint_shows_the_flags(tmp_path: Path) -> None:
+    data = _write(tmp_path / "r.csv", _rows(SPREAD | {"A4": 0.0}))
+    result = run_cli("evaluate", str(CV_SPEC), "--data", str(data), "--semantics", "concurrent")
+    assert result.returncode == 2, result.stderr
+    assert (
+        "hint: fix every cv with --cv ..., record the times at their real resolution, "
+        "or evaluate with --semantics thesis\n"
+    ) in result.stderr
+    assert "semantics=" not in result.stderr and "cv=" not in result.stderr
 
 
 def test_an_existing_output_asks_for_force(tmp_path: Path) -> None:
