@@ -7,6 +7,8 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
+
 
 def median_seconds(fn: Callable[[], object], repeats: int = 5) -> float:
     samples = []
@@ -25,6 +27,20 @@ def median_cpu(fn: Callable[[], object], repeats: int = 5) -> float:
         fn()
         samples.append(time.process_time() - start)
     return statistics.median(samples)
+
+
+def sequential_gth(rates: np.ndarray) -> np.ndarray:
+    """pi by the textbook GTH: one rank-1 update of the whole leading block per state."""
+    a = rates.copy()
+    n = a.shape[0]
+    for k in range(n - 1, 0, -1):
+        a[:k, k] /= a[k, :k].sum()
+        a[:k, :k] += np.outer(a[:k, k], a[k, :k])
+    pi = np.zeros(n)
+    pi[0] = 1.0
+    for k in range(1, n):
+        pi[k] = pi[:k] @ a[:k, k]
+    return pi / pi.sum()
 
 
 def write_chain_spec(path: Path, actions: int, detection_every: int, factors: int = 0) -> Path:

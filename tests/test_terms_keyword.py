@@ -20,3 +20,10 @@ def test_an_unknown_factor_or_no_term_names_the_keyword(text: str, message: str)
     with pytest.raises(AnalysisError, match=message) as refused:
         parse_terms(text, ["A", "B"])
     assert refused.value.parameter == "terms"
+
+
+def test_a_factor_repeated_in_a_term_names_the_keyword() -> None:
+    said = r"^terms='A,B:B' repeats a factor in the term 'B:B'; "
+    with pytest.raises(AnalysisError, match=said) as refused:
+        parse_terms("A,B:B", ["A", "B"])
+    assert refused.value.parameter == "terms"

@@ -137,7 +137,8 @@ def parse_terms(text: str, factors: Sequence[str]) -> list[tuple[str, ...]]:
     Raises
     ------
     AnalysisError
-        An unknown factor or a term named twice.
+        An unknown factor, a factor named twice in one term, or no term at
+        all; ``parameter`` is ``"terms"``.
 
     Examples
     --------
@@ -155,7 +156,11 @@ def parse_terms(text: str, factors: Sequence[str]) -> list[tuple[str, ...]]:
                 parameter="terms",
             )
         if len(set(names)) != len(names):
-            raise AnalysisError(f"the term {part!r} repeats a factor")
+            raise AnalysisError(
+                f"terms={text!r} repeats a factor in the term {part!r}; name each factor "
+                "of a term once",
+                parameter="terms",
+            )
         ordered = tuple(f for f in factors if f in names)
         if ordered not in out:
             out.append(ordered)

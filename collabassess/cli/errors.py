@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+import shlex
 import sys
 import warnings
 from collections.abc import Callable
@@ -118,7 +119,8 @@ def _as_flag(flag: str) -> Callable[[re.Match[str]], str]:
     def replace(match: re.Match[str]) -> str:
         quoted = match.group(1)
         if quoted is not None:
-            return f"{flag} {quoted}"
+            # Quoted as a shell would need it, so the hint can be pasted back.
+            return f"{flag} {shlex.quote(quoted)}"
         if match.group(2) is not None:  # force=True
             return flag
         return f"{flag} " if match.group(0).endswith("=") else flag
@@ -141,6 +143,11 @@ def as_flags(message: str, bare: bool = True) -> str:
     'pass --force to overwrite it; the seed is kept'
     >>> as_flags("keep the task_plan column: by='task_plan'", bare=False)
     'keep the task_plan column: --by task_plan'
+
+    A quoted value is quoted again where a shell needs it:
+
+    >>> as_flags("terms=' , ' names no term; terms='B*A' would work")
+    "--terms ' , ' names no term; --terms 'B*A' would work"
     """
     for parameter, flag in FLAGS.items():
         message = _keyword(parameter, bare).sub(_as_flag(flag), message)

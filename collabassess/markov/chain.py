@@ -50,6 +50,8 @@ __all__ = [
 
 #: Above this many states the explicit solve is skipped and the closed form used.
 EXPLICIT_SOLVE_MAX_STATES = 2_000
+#: States eliminated per block of the GTH reduction; 32-128 ran alike at 2,000 states.
+_GTH_BLOCK = 64
 
 
 @dataclass(frozen=True)
@@ -451,12 +453,28 @@ def _recurrent_class(rates: NDArray[np.float64]) -> NDArray[np.intp]:
 
 
 def _gth(rates: NDArray[np.float64]) -> NDArray[np.float64]:
-    a = rates.astype(float).copy()
+    r"""GTH state reduction in blocks of :data:`_GTH_BLOCK` states, then back-substitution.
+
+    Eliminating state k divides column k by its outflow
+    :math:`s_k = \sum_{j<k} a_{kj}` and adds :math:`a_{ik} a_{kj}` to every
+    :math:`a_{ij}`, i, j < k.  Inside a block the rows and columns that the
+    block still needs are updated at once; the leading part outside it only
+    needs the sum of the block's rank-1 terms, which is one matrix product
+    :math:`A_{SS} \mathrel{+}= A_{SB} A_{BS}` (BLAS) instead of one
+    :math:`k \times k` pass per state.  Every term stays a sum of products
+    of non-negative numbers, so no subtraction enters.
+    """
+    a = np.array(rates, dtype=np.float64)
     n = a.shape[0]
-    for k in range(n - 1, 0, -1):
-        out = a[k, :k].sum()
-        a[:k, k] /= out
-        a[:k, :k] += np.outer(a[:k, k], a[k, :k])
+    end = n
+    while end > 1:
+        start = max(1, end - _GTH_BLOCK)
+        for k in range(end - 1, start - 1, -1):
+            a[:k, k] /= a[k, :k].sum()
+            a[start:k, :k] += np.outer(a[start:k, k], a[k, :k])
+            a[:start, start:k] += np.outer(a[:start, k], a[k, start:k])
+        a[:start, :start] += a[:start, start:end] @ a[start:end, :start]
+        end = start
     pi = np.zeros(n)
     pi[0] = 1.0
     for k in range(1, n):

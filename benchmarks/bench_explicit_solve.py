@@ -1,0 +1,38 @@
+"""The explicit stationary solve (blocked GTH) against one-state-at-a-time GTH.
+
+Both reduce the same random unichain generators (a ring plus 1 % random
+rates); the sequential reduction is the textbook one, one rank-1 update of
+the whole leading block per eliminated state.  Printed: median wall seconds,
+their ratio, and the largest relative difference of pi between the two.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from _common import median_seconds, sequential_gth
+
+from collabassess.markov.chain import EXPLICIT_SOLVE_MAX_STATES, stationary_explicit
+
+
+def _generator(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    rates = np.roll(np.eye(n), 1, axis=1) + (rng.random((n, n)) < 0.01) * rng.random((n, n))
+    np.fill_diagonal(rates, 0.0)
+    return rates, rates - np.diag(rates.sum(axis=1))
+
+
+def main() -> None:
+    rng = np.random.default_rng(2026)
+    for n, repeats in ((500, 5), (1000, 3), (EXPLICIT_SOLVE_MAX_STATES, 3)):
+        rates, q = _generator(n, rng)
+        blocked = median_seconds(lambda q=q: stationary_explicit(q), repeats)
+        sequential = median_seconds(lambda r=rates: sequential_gth(r), 1 if n > 1000 else repeats)
+        pi, reference = stationary_explicit(q), sequential_gth(rates)
+        difference = float(np.max(np.abs(pi - reference) / reference))
+        print(
+            f"{n:>5} states: blocked {blocked:.3f} s, sequential {sequential:.3f} s: "
+            f"{sequential / blocked:.1f}x; max relative difference {difference:.1e}"
+        )
+
+
+if __name__ == "__main__":
+    main()

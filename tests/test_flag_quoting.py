@@ -1,0 +1,28 @@
+"""A value the library quotes comes back quoted as a shell needs it, so the hint pastes back."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import run_cli
+from tests.test_library_messages import _factorial_csv
+
+
+@pytest.mark.parametrize(
+    ("terms", "said"),
+    [
+        (" , ", "error: --terms ' , ' names no term\n"),
+        ("A,B:B", "error: --terms A,B:B repeats a factor in the term 'B:B'; "),
+        ("A*A", "error: --terms 'A*A' repeats a factor in the term 'A*A'; "),
+    ],
+)
+def test_the_terms_flag_is_shown_as_it_would_be_typed(
+    tmp_path: Path, terms: str, said: str
+) -> None:
+    csv = _factorial_csv(tmp_path)
+    result = run_cli("anova", str(csv), "--factors", "A,B", "--response", "y", "--terms", terms)
+    assert result.returncode == 2, result.stderr
+    assert said in result.stderr, result.stderr
+    assert "terms=" not in result.stderr and "Traceback" not in result.stderr
