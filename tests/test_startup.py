@@ -66,3 +66,33 @@ def test_an_evaluation_loads_no_networkx() -> None:
     )
     assert "Verdict" in done.stdout
     assert done.stderr.splitlines()[-1] == "loaded:"
+
+
+def test_a_csv_sweep_loads_no_json_layer_uncertainty_engine_or_arrow_compute(
+    tmp_path: Path,
+) -> None:
+    """A sweep to CSV needs the evaluation and Arrow's CSV writer, nothing of the rest.
+
+    ``pyarrow.compute`` alone costs 0.12 s CPU to import (it wraps several hundred
+    functions); the writer calls the same kernels through ``pyarrow._compute``.
+    """
+    pytest.importorskip("pyarrow")
+    target = tmp_path / "sweep.csv"
+    probe = (
+        "import sys\n"
+        "from collabassess.cli.app import main\n"
+        "sys.argv = ['collabassess', 'evaluate', 'specs/pih.yaml', '-f', 'csv', '-q',"
+        f" '-o', {str(target)!r}]\n"
+        "try:\n"
+        "    main()\n"
+        "except SystemExit:\n"
+        "    pass\n"
+        "print(*sys.modules, file=sys.stderr)\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, check=True
+    )
+    loaded = set(done.stderr.split())
+    assert target.read_text().startswith("task_plan,") and "pyarrow.csv" in loaded
+    unwanted = ("pyarrow.compute", "collabassess.report.documents", "collabassess.engine.inputs")
+    assert _under(loaded, unwanted) == []

@@ -95,15 +95,15 @@ class DecisionFlags:
         UsageProblem
             A bad or lonely flag, --data or Parquet (either semantics is computed).
         """
-        from collabassess.engine.decision import DecisionRequest
-        from collabassess.units import parse_duration
-
         if self.horizon is None:
             for flag, given in (("--from", self.start), ("--target", self.target)):
                 if given is not None:
                     raise UsageProblem(f"{flag} needs --horizon (e.g. --horizon 8h)")
             if not self.shares:
                 return None
+        from collabassess.engine.decision import DecisionRequest
+        from collabassess.units import parse_duration
+
         which = "--horizon" if self.horizon is not None else "--shares"
         if data is not None:
             raise UsageProblem(f"{which} is for the spec's variants; it has no effect with --data")

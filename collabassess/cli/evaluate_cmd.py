@@ -582,7 +582,7 @@ def _stream(request: EvaluateRequest, sweep: SweepRequest, runner: Runner, to_st
 
 
 def _suggest_input_draws(spec: Spec, *, quiet: bool) -> None:
-    from collabassess.engine.inputs import ranged_inputs
+    from collabassess.taskspec.ranges import ranged_inputs
 
     count = len(ranged_inputs(spec.model))
     if count:

@@ -52,12 +52,12 @@ from collabassess.diagnostics import Diagnostic
 from collabassess.draws import probability_best
 from collabassess.economics.cashflow import discounted_payback
 from collabassess.engine.evaluate import Evaluation, PlanEvaluation
-from collabassess.engine.inputs import ranged_inputs
 from collabassess.engine.materialise import ranking
 from collabassess.engine.sensitivity import Lever, levers
 from collabassess.exception import AnalysisError, SelectionError
 from collabassess.levels import strategies_on, variant_label
 from collabassess.results import ExperimentResult, InputChances, MeasuredStudy
+from collabassess.taskspec.ranges import ranged_inputs
 from collabassess.taskspec.spec import Spec
 
 __all__ = [

@@ -22,7 +22,6 @@ from typing import Any, BinaryIO
 
 from collabassess.engine.concurrent import EvaluationOptions
 from collabassess.engine.evaluate import Evaluation, PlanEvaluation
-from collabassess.engine.materialise import variant_results
 from collabassess.engine.sweep import (
     CHUNK_VARIANTS,
     DEFAULT_TOP,
@@ -34,9 +33,6 @@ from collabassess.engine.sweep import (
 )
 from collabassess.exception import LimitError
 from collabassess.parallel import LocalRunner, Runner
-from collabassess.report.documents import evaluation_document
-from collabassess.report.jsonout import json_document, json_ready
-from collabassess.report.serialize import detail_flags, variant_dict
 from collabassess.report.tabular import (
     CsvLayout,
     csv_bytes,
@@ -182,6 +178,12 @@ class _JsonChunk:
     with_generator: bool
 
     def __call__(self, plan: PlanEvaluation) -> bytes:
+        # The JSON layer (documents, verdict, levers) is loaded only for JSON: a CSV or
+        # Parquet sweep starts faster without it.
+        from collabassess.engine.materialise import variant_results
+        from collabassess.report.jsonout import json_ready
+        from collabassess.report.serialize import variant_dict
+
         items = []
         for result in variant_results(plan, explicit=self.explicit):
             text = json.dumps(
@@ -202,6 +204,9 @@ class _BytesSink:
 
 
 def _json_parts(evaluation: Evaluation, listed: int) -> tuple[str, str]:
+    from collabassess.report.documents import evaluation_document
+    from collabassess.report.jsonout import json_document
+
     text = json_document(
         "evaluate",
         evaluation_document(evaluation, with_generator=True, results=[_PLACEHOLDER], listed=listed),
@@ -218,6 +223,8 @@ def _json_writer(
         Evaluation(request.spec, [], request.options, rank_by=request.rank_by), total
     )
     handle.write(head.encode("utf-8"))
+    from collabassess.report.serialize import detail_flags
+
     with_generator, explicit = detail_flags(total, True, True)
     first = [True]
 

@@ -244,28 +244,53 @@ def _constant_strings(word: str, count: int) -> Any:
     )
 
 
+def _compute(name: str, *arguments: Any, options: Any = None) -> Any:
+    """Arrow's compute function ``name`` on ``arguments``, called through its registry.
+
+    Importing ``pyarrow.compute`` writes a documented Python wrapper for each
+    of its several hundred functions (0.12 s CPU, a tenth of a whole 2^16
+    sweep); its ``call_function`` is the registry's own, from the small
+    ``pyarrow._compute`` extension, which is taken directly when it is there.
+    """
+    try:
+        from pyarrow._compute import call_function
+    except ImportError:  # a pyarrow that moved it: the public name is the same function
+        from pyarrow.compute import call_function
+    return call_function(name, list(arguments), options)
+
+
+def _to_text(values: NDArray[np.float64]) -> Any:
+    """Arrow's own text of a float64 column (shortest round-trip digits)."""
+    import pyarrow as pa
+
+    try:
+        from pyarrow._compute import CastOptions
+    except ImportError:
+        from pyarrow.compute import CastOptions
+    return _compute("cast", _numbers(values), options=CastOptions.safe(pa.string()))
+
+
 def _arrow_floats(values: NDArray[np.float64]) -> Any:
     """The text of a float column as Arrow strings, byte for byte ``repr`` (null: empty)."""
     import pyarrow as pa
-    import pyarrow.compute as pc
 
     n = len(values)
-    text = pc.cast(_numbers(values), pa.string())
+    text = _to_text(values)
     finite = np.isfinite(values)
     magnitude = np.abs(values)
     integral = finite & (values == np.floor(values)) & (magnitude < _ARROW_LIKE_REPR[1])
     if integral.any():
-        suffixed = pc.binary_join_element_wise(
-            text, _constant_strings(".0", n), _constant_strings("", n)
+        suffixed = _compute(
+            "binary_join_element_wise", text, _constant_strings(".0", n), _constant_strings("", n)
         )
-        text = pc.if_else(_booleans(integral), suffixed, text)
+        text = _compute("if_else", _booleans(integral), suffixed, text)
     low, high = _ARROW_LIKE_REPR
     elsewhere = finite & (values != 0) & ((magnitude < low) | (magnitude >= high))
     if elsewhere.any():
         patched = _strings([repr(v) for v in values[elsewhere].tolist()])
-        text = pc.replace_with_mask(text, _booleans(elsewhere), patched)
+        text = _compute("replace_with_mask", text, _booleans(elsewhere), patched)
     if not finite.all():
-        text = pc.if_else(_booleans(~finite), pa.nulls(n, pa.string()), text)
+        text = _compute("if_else", _booleans(~finite), pa.nulls(n, pa.string()), text)
     return text
 
 
