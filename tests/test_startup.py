@@ -49,23 +49,31 @@ def test_validate_loads_only_what_the_check_needs(spec: str, lanes: bool) -> Non
     assert bool(_under(loaded, LANES)) is lanes
 
 
-def test_an_evaluation_loads_no_networkx() -> None:
-    """The plan's graph is its own (plan/dag.py); networkx stays a test dependency."""
+def _run_in_process(argv: list[str]) -> tuple[str, set[str]]:
+    """The command's stdout and the modules it left loaded (run by ``main`` in a fresh process)."""
     probe = (
         "import sys\n"
         "from collabassess.cli.app import main\n"
-        "sys.argv = ['collabassess', 'evaluate', 'specs/pih.yaml', '--semantics', 'concurrent']\n"
+        f"sys.argv = ['collabassess', *{argv!r}]\n"
         "try:\n"
         "    main()\n"
         "except SystemExit:\n"
         "    pass\n"
-        "print('loaded:', *(m for m in sys.modules if m.startswith('networkx')), file=sys.stderr)\n"
+        "print('loaded:', *sys.modules, file=sys.stderr)\n"
     )
     done = subprocess.run(
         [sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, check=True
     )
-    assert "Verdict" in done.stdout
-    assert done.stderr.splitlines()[-1] == "loaded:"
+    last = done.stderr.splitlines()[-1]
+    assert last.startswith("loaded:"), done.stderr
+    return done.stdout, set(last.split()[1:])
+
+
+def test_an_evaluation_loads_no_networkx() -> None:
+    """The plan's graph is its own (plan/dag.py); networkx stays a test dependency."""
+    out, loaded = _run_in_process(["evaluate", "specs/pih.yaml", "--semantics", "concurrent"])
+    assert "Verdict" in out
+    assert "collabassess.engine.evaluate" in loaded and _under(loaded, ("networkx",)) == []
 
 
 def test_a_csv_sweep_loads_no_json_layer_uncertainty_engine_or_arrow_compute(
@@ -78,21 +86,8 @@ def test_a_csv_sweep_loads_no_json_layer_uncertainty_engine_or_arrow_compute(
     """
     pytest.importorskip("pyarrow")
     target = tmp_path / "sweep.csv"
-    probe = (
-        "import sys\n"
-        "from collabassess.cli.app import main\n"
-        "sys.argv = ['collabassess', 'evaluate', 'specs/pih.yaml', '-f', 'csv', '-q',"
-        f" '-o', {str(target)!r}]\n"
-        "try:\n"
-        "    main()\n"
-        "except SystemExit:\n"
-        "    pass\n"
-        "print(*sys.modules, file=sys.stderr)\n"
-    )
-    done = subprocess.run(
-        [sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, check=True
-    )
-    loaded = set(done.stderr.split())
+    argv = ["evaluate", "specs/pih.yaml", "-f", "csv", "-q", "-o", str(target)]
+    _, loaded = _run_in_process(argv)
     assert target.read_text().startswith("task_plan,") and "pyarrow.csv" in loaded
     unwanted = ("pyarrow.compute", "collabassess.report.documents", "collabassess.engine.inputs")
     assert _under(loaded, unwanted) == []
