@@ -2,7 +2,8 @@
 
 Both reduce the same random unichain generators (a ring plus 1 % random
 rates); the sequential reduction is the textbook one, one rank-1 update of
-the whole leading block per eliminated state.  Printed: median wall seconds,
+the whole leading block per eliminated state.  Printed: median wall seconds
+(the sequential reduction at 2,000 states is timed once: it takes seconds),
 their ratio, and the largest relative difference of pi between the two.
 """
 

@@ -26,3 +26,12 @@ def test_the_terms_flag_is_shown_as_it_would_be_typed(
     assert result.returncode == 2, result.stderr
     assert said in result.stderr, result.stderr
     assert "terms=" not in result.stderr and "Traceback" not in result.stderr
+
+
+def test_a_backslash_comes_back_as_typed(tmp_path: Path) -> None:
+    """The library's message holds the value's repr; the hint holds the value itself."""
+    csv = _factorial_csv(tmp_path)
+    where = "C:\\runs\tnow"  # a backslash and a tab
+    result = run_cli("anova", str(csv), "--factors", "A,B", "--response", "y", "--where", where)
+    assert result.returncode == 2, result.stderr
+    assert "cannot read --where 'C:\\runs\tnow'\n" in result.stderr, result.stderr

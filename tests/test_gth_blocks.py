@@ -12,12 +12,13 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from collabassess.markov.chain import stationary_explicit
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+sys.path.append(str(Path(__file__).resolve().parent.parent / "benchmarks"))
 from _common import sequential_gth  # the benchmark's reference reduction
 
 
@@ -55,3 +56,15 @@ def test_a_block_boundary_in_a_birth_death_chain_is_exact() -> None:
     q = rates - np.diag(rates.sum(axis=1))
     expected = 0.5 ** np.arange(n)
     np.testing.assert_allclose(stationary_explicit(q), expected / expected.sum(), rtol=1e-13)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 63, 64, 65, 66, 127, 128, 129, 130, 192, 193])
+def test_every_block_edge(n: int) -> None:
+    """One block (n <= 65) is the sequential reduction to the bit; seams agree to 1e-13."""
+    rates = _irreducible_rates(n, seed=n, density=0.3)
+    q = rates - np.diag(rates.sum(axis=1))
+    pi, reference = stationary_explicit(q), sequential_gth(rates)
+    if n <= 65:  # the only deferred entry is a[0, 0], which GTH never reads
+        np.testing.assert_array_equal(pi, reference)
+    else:
+        np.testing.assert_allclose(pi, reference, rtol=1e-13, atol=0.0)

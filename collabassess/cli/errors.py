@@ -8,6 +8,7 @@ package's, is one line ``warning: ...`` on stderr, without a source path.
 
 from __future__ import annotations
 
+import ast
 import dataclasses
 import re
 import shlex
@@ -115,12 +116,22 @@ def _keyword(parameter: str, bare: bool = True) -> re.Pattern[str]:
     return re.compile(rf"(?<![\w/-]){re.escape(parameter)}\b{tail}")
 
 
+def _unescaped(inner: str) -> str:
+    """The string whose single-quoted ``repr`` has ``inner`` between the quotes."""
+    try:
+        value = ast.literal_eval(f"'{inner}'")
+    except (SyntaxError, ValueError):  # not a repr after all: keep the text as written
+        return inner
+    return value if isinstance(value, str) else inner
+
+
 def _as_flag(flag: str) -> Callable[[re.Match[str]], str]:
     def replace(match: re.Match[str]) -> str:
         quoted = match.group(1)
         if quoted is not None:
-            # Quoted as a shell would need it, so the hint can be pasted back.
-            return f"{flag} {shlex.quote(quoted)}"
+            # The value (its repr's escapes undone), quoted as a shell needs it: pasted back,
+            # the hint gives the library the same text.
+            return f"{flag} {shlex.quote(_unescaped(quoted))}"
         if match.group(2) is not None:  # force=True
             return flag
         return f"{flag} " if match.group(0).endswith("=") else flag
@@ -129,7 +140,7 @@ def _as_flag(flag: str) -> Callable[[re.Match[str]], str]:
 
 
 def as_flags(message: str, bare: bool = True) -> str:
-    """A library message with every keyword of :data:`FLAGS` written as the user's flag.
+    r"""A library message with every keyword of :data:`FLAGS` written as the user's flag.
 
     ``max_states=2 must be at least 3`` reads ``--max-states 2 must be at least
     3``; ``method='monte-carlo'`` reads ``--method monte-carlo``; ``force=True``
@@ -148,6 +159,9 @@ def as_flags(message: str, bare: bool = True) -> str:
 
     >>> as_flags("terms=' , ' names no term; terms='B*A' would work")
     "--terms ' , ' names no term; --terms 'B*A' would work"
+    >>> value = "C:" + chr(92) + "runs"  # one backslash
+    >>> print(as_flags(f"cannot read where={value!r}"))
+    cannot read --where 'C:\runs'
     """
     for parameter, flag in FLAGS.items():
         message = _keyword(parameter, bare).sub(_as_flag(flag), message)
