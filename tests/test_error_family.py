@@ -37,6 +37,7 @@ BUILTIN_ERRORS = {
 #: Built-in raises that stay, each with its reason: (path, line's exception) -> reason.
 RAISE_ALLOWED = {
     ("__init__.py", "AttributeError"): "a module __getattr__ must raise AttributeError",
+    ("results/__init__.py", "AttributeError"): "a module __getattr__ must raise AttributeError",
     ("markov/concurrent.py", "IndexError"): "Sequence.__getitem__: iteration stops on IndexError",
     ("fileio.py", "KeyboardInterrupt"): "a signal handler ends the write as Ctrl-C does",
     # Pydantic catches a validator's ValueError and makes it a located finding of the
