@@ -219,12 +219,12 @@ def _json_parts(evaluation: Evaluation, listed: int) -> tuple[str, str]:
 def _json_writer(
     handle: BinaryIO, request: SweepRequest, total: int
 ) -> tuple[ChunkRenderer, Callable[[Any], None]]:
+    from collabassess.report.serialize import detail_flags
+
     head, _ = _json_parts(
         Evaluation(request.spec, [], request.options, rank_by=request.rank_by), total
     )
     handle.write(head.encode("utf-8"))
-    from collabassess.report.serialize import detail_flags
-
     with_generator, explicit = detail_flags(total, True, True)
     first = [True]
 

@@ -244,30 +244,32 @@ def _constant_strings(word: str, count: int) -> Any:
     )
 
 
-def _compute(name: str, *arguments: Any, options: Any = None) -> Any:
-    """Arrow's compute function ``name`` on ``arguments``, called through its registry.
+def _kernels() -> Any:
+    """Arrow's compute registry: ``call_function`` and the option classes.
 
     Importing ``pyarrow.compute`` writes a documented Python wrapper for each
     of its several hundred functions (0.12 s CPU, a tenth of a whole 2^16
-    sweep); its ``call_function`` is the registry's own, from the small
-    ``pyarrow._compute`` extension, which is taken directly when it is there.
+    sweep); the registry those wrappers call is the small ``pyarrow._compute``
+    extension, which is taken directly when it is there.
     """
     try:
-        from pyarrow._compute import call_function
-    except ImportError:  # a pyarrow that moved it: the public name is the same function
-        from pyarrow.compute import call_function
-    return call_function(name, list(arguments), options)
+        import pyarrow._compute as kernels
+    except ImportError:  # a pyarrow that moved it: the public module holds the same names
+        import pyarrow.compute as kernels
+    return kernels
+
+
+def _compute(name: str, *arguments: Any, options: Any = None) -> Any:
+    """Arrow's compute function ``name`` on ``arguments``, called through its registry."""
+    return _kernels().call_function(name, list(arguments), options)
 
 
 def _to_text(values: NDArray[np.float64]) -> Any:
     """Arrow's own text of a float64 column (shortest round-trip digits)."""
     import pyarrow as pa
 
-    try:
-        from pyarrow._compute import CastOptions
-    except ImportError:
-        from pyarrow.compute import CastOptions
-    return _compute("cast", _numbers(values), options=CastOptions.safe(pa.string()))
+    cast = _kernels().CastOptions.safe(pa.string())
+    return _compute("cast", _numbers(values), options=cast)
 
 
 def _arrow_floats(values: NDArray[np.float64]) -> Any:
