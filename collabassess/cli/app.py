@@ -1,24 +1,116 @@
-"""The ``collabassess`` command line: one thin module per command."""
+"""The ``collabassess`` command line: one thin module per command.
+
+Each command's module is imported, and its options built, only when that
+command is asked for: a run of ``collabassess evaluate`` does not pay for the
+other eleven (their imports and Typer's conversion of their options, about a
+tenth of a second of every start).  ``--help``, shell completion and the
+generated reference ask for every command and so load them all.
+"""
 
 from __future__ import annotations
 
-from typing import Annotated
+import importlib
+from collections.abc import Callable, Iterator, MutableMapping
+from typing import Annotated, Any
 
 import typer
+from typer.core import TyperGroup
 
 from collabassess._version import __version__
 
 __all__ = ["cli_reference_markdown", "command_help", "command_names", "main"]
 
+#: Every command, in --help order, and the module under ``collabassess.cli`` that defines it
+#: (its ``register(app)`` adds it).  A test checks the table against the modules.
+COMMAND_MODULES: dict[str, str] = {
+    "validate": "validate_cmd",
+    "evaluate": "evaluate_cmd",
+    "whatif": "whatif_cmd",
+    "anova": "anova_cmd",
+    "ttest": "ttest_cmd",
+    "compare": "compare_cmd",
+    "trials": "trials_cmd",
+    "ingest": "ingest_cmd",
+    "report": "report_cmd",
+    "export": "export_cmd",
+    "schema": "schema_cmd",
+    "simulate": "simulate_cmd",
+}
+
+#: How every Typer app of the tool renders: plain help text, Python's own tracebacks
+#: (the CLI maps errors to exit codes itself), no rich markup.
+_RENDERING: dict[str, Any] = {"pretty_exceptions_enable": False, "rich_markup_mode": None}
+
+
+class _CommandsOnDemand(MutableMapping[str, Any]):
+    """The group's commands by name; a command is built the first time it is looked up.
+
+    The names are known up front (``collabassess evalute`` is still answered
+    "Did you mean 'evaluate'?" without building anything); iterating over the
+    values, as --help does, builds every command.
+    """
+
+    def __init__(self, build: Callable[[str], Any], names: list[str]) -> None:
+        self._build = build
+        self._names = names
+        self._built: dict[str, Any] = {}
+
+    def __getitem__(self, name: str) -> Any:
+        if name not in self._built:
+            if name not in self._names:
+                raise KeyError(name)
+            self._built[name] = self._build(name)
+        return self._built[name]
+
+    def __setitem__(self, name: str, command: Any) -> None:
+        if name not in self._names:
+            self._names.append(name)
+        self._built[name] = command
+
+    def __delitem__(self, name: str) -> None:
+        self._names.remove(name)
+        self._built.pop(name, None)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(list(self._names))
+
+    def __len__(self) -> int:
+        return len(self._names)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._names
+
+
+def built_command(name: str) -> Any:
+    """The Click command (or group) ``name``, built from its module alone."""
+    module = importlib.import_module(f"collabassess.cli.{COMMAND_MODULES[name]}")
+    holder = typer.Typer(add_completion=False, **_RENDERING)
+    holder.callback()(_no_options)  # a callback keeps the holder a group of one
+    module.register(holder)
+    return typer.main.get_command(holder).commands[name]  # type: ignore[attr-defined]
+
+
+def _no_options() -> None:
+    """A group of one command."""
+
+
+class _LazyGroup(TyperGroup):
+    """The ``collabassess`` group, its commands built on demand."""
+
+    def __init__(self, **attrs: Any) -> None:
+        super().__init__(**attrs)
+        self.commands = _CommandsOnDemand(built_command, list(COMMAND_MODULES))
+
+
 app = typer.Typer(
     name="collabassess",
+    cls=_LazyGroup,
     help="Task-level performance assessment of collaborative robot systems: "
     "task plans -> CTMC -> Average Product Rate, economics and cross-analysis.",
     no_args_is_help=True,
     add_completion=True,
     context_settings={"help_option_names": ["-h", "--help"]},
-    pretty_exceptions_enable=False,
-    rich_markup_mode=None,
+    **_RENDERING,
 )
 
 
@@ -40,42 +132,6 @@ def _root(
     """collabassess: decide between robot configurations with numbers."""
 
 
-def _register() -> None:
-    from collabassess.cli import (
-        anova_cmd,
-        compare_cmd,
-        evaluate_cmd,
-        export_cmd,
-        ingest_cmd,
-        report_cmd,
-        schema_cmd,
-        simulate_cmd,
-        trials_cmd,
-        ttest_cmd,
-        validate_cmd,
-        whatif_cmd,
-    )
-
-    for module in (
-        validate_cmd,
-        evaluate_cmd,
-        whatif_cmd,
-        anova_cmd,
-        ttest_cmd,
-        compare_cmd,
-        trials_cmd,
-        ingest_cmd,
-        report_cmd,
-        simulate_cmd,
-        export_cmd,
-        schema_cmd,
-    ):
-        module.register(app)
-
-
-_register()
-
-
 def main() -> None:
     """The ``collabassess`` entry point (``python -m collabassess`` too).
 
@@ -90,13 +146,11 @@ def command_names() -> list[str]:
 
     ``simulate`` is followed by ``simulate pih`` and ``simulate masking``.
     """
-    names = [c.name or (c.callback.__name__ if c.callback else "") for c in app.registered_commands]
-    for group in app.registered_groups:
-        sub = group.typer_instance
-        if group.name is None or sub is None:
-            continue
-        names.append(group.name)
-        names += [f"{group.name} {c.name}" for c in sub.registered_commands if c.name]
+    names = []
+    for name in COMMAND_MODULES:
+        names.append(name)
+        subcommands = getattr(built_command(name), "commands", {})
+        names += [f"{name} {sub}" for sub in subcommands]
     return names
 
 
