@@ -25,10 +25,10 @@ from collabassess.engine.check import (
     spec_files,
     validate_files,
 )
-from collabassess.engine.concurrent import EvaluationOptions
 from collabassess.engine.evaluate import Evaluation, evaluate_spec
 from collabassess.engine.inputs import InputUncertainty, input_uncertainty
 from collabassess.engine.materialise import evaluation_results
+from collabassess.engine.options import EvaluationOptions
 from collabassess.engine.select import SelectedVariant, select_variant
 from collabassess.engine.sensitivity import VariantSensitivity, evaluation_sensitivities
 from collabassess.engine.trials import TrialGoal, TrialPlan, plan_trials

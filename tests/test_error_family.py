@@ -38,6 +38,7 @@ BUILTIN_ERRORS = {
 RAISE_ALLOWED = {
     ("__init__.py", "AttributeError"): "a module __getattr__ must raise AttributeError",
     ("results/__init__.py", "AttributeError"): "a module __getattr__ must raise AttributeError",
+    ("cli/app.py", "KeyError"): "a Mapping's __getitem__ must raise KeyError for a missing key",
     ("markov/concurrent.py", "IndexError"): "Sequence.__getitem__: iteration stops on IndexError",
     ("fileio.py", "KeyboardInterrupt"): "a signal handler ends the write as Ctrl-C does",
     # Pydantic catches a validator's ValueError and makes it a located finding of the

@@ -212,7 +212,7 @@ def test_streams_depend_on_the_process_not_on_its_name() -> None:
 
 
 def test_a_sweep_answers_each_variant_once(monkeypatch: pytest.MonkeyPatch) -> None:
-    import collabassess.engine.evaluate as engine
+    import collabassess.engine.methods as engine  # the evaluation looks it up there per run
 
     calls: list[int] = []
     real = engine.answer_variant

@@ -83,11 +83,18 @@ def test_a_csv_sweep_loads_no_json_layer_uncertainty_engine_or_arrow_compute(
 
     ``pyarrow.compute`` alone costs 0.12 s CPU to import (it wraps several hundred
     functions); the writer calls the same kernels through ``pyarrow._compute``.
+    Under the thesis semantics, on a plan without parallel lanes (whose check
+    solves the concurrent chain), the concurrent engine and the simulator stay
+    unloaded, and so do the other commands' modules.
     """
     pytest.importorskip("pyarrow")
     target = tmp_path / "sweep.csv"
-    argv = ["evaluate", "specs/pih.yaml", "-f", "csv", "-q", "-o", str(target)]
+    argv = ["evaluate", "specs/non-collaboration.yaml", "-f", "csv", "-q", "-o", str(target)]
     _, loaded = _run_in_process(argv)
     assert target.read_text().startswith("task_plan,") and "pyarrow.csv" in loaded
     unwanted = ("pyarrow.compute", "collabassess.report.documents", "collabassess.engine.inputs")
     assert _under(loaded, unwanted) == []
+    assert _under(loaded, (*LANES, "collabassess.markov.concurrent")) == []
+    assert _under(loaded, ("collabassess.cli.",)) and not [
+        m for m in loaded if m.endswith("_cmd") and m != "collabassess.cli.evaluate_cmd"
+    ]

@@ -34,8 +34,8 @@ from collabassess.economics.decision import (
     npv_slope_per_running_cost,
     strategy_running_cost,
 )
-from collabassess.engine.concurrent import EvaluationOptions
 from collabassess.engine.evaluate import PlanEvaluation, evaluate_plan, selected_plans
+from collabassess.engine.options import EvaluationOptions
 from collabassess.exception import AnalysisError, SelectionError
 from collabassess.results import ActionChange, MoneyFigures, StrategyWhatIf, VariantWhatIf
 from collabassess.taskspec.models import Action

@@ -19,10 +19,10 @@ from collabassess.analysis.whatif import whatif
 from collabassess.analysis.whatif_concurrent import whatif_concurrent
 from collabassess.data.experiments import measure_experiments
 from collabassess.data.table import CsvText
-from collabassess.engine.concurrent import EvaluationOptions
 from collabassess.engine.decision import DecisionRequest, variant_decision
 from collabassess.engine.evaluate import Evaluation, evaluate_spec
 from collabassess.engine.materialise import dominance, ranking
+from collabassess.engine.options import EvaluationOptions
 from collabassess.engine.ranking import check_rank_by
 from collabassess.engine.select import SelectedVariant, select_variant, variant_model
 from collabassess.engine.sensitivity import VariantSensitivity, best_sensitivities

@@ -15,8 +15,8 @@ import math
 
 import numpy as np
 
-from collabassess.engine.concurrent import EvaluationOptions
 from collabassess.engine.methods import answer_variant, network_seed
+from collabassess.engine.options import EvaluationOptions
 from collabassess.engine.select import SelectedVariant
 from collabassess.exception import AnalysisError
 from collabassess.results import WhatIf
@@ -157,7 +157,7 @@ def whatif_concurrent(
     :func:`collabassess.analysis.whatif.whatif` finds it:
 
     >>> from collabassess.api import select
-    >>> from collabassess.engine.concurrent import EvaluationOptions
+    >>> from collabassess.engine.options import EvaluationOptions
     >>> chosen = select("specs/non-collaboration.yaml", "P1")
     >>> concurrent = EvaluationOptions(semantics="concurrent")
     >>> w = whatif_concurrent(chosen, 0, 1.0, options=concurrent, points=3)

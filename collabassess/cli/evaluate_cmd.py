@@ -58,8 +58,8 @@ from collabassess.cli.sensitivity_options import (
 )
 
 if TYPE_CHECKING:
-    from collabassess.engine.concurrent import EvaluationOptions
     from collabassess.engine.decision import DecisionRequest
+    from collabassess.engine.options import EvaluationOptions
     from collabassess.parallel import Runner
     from collabassess.report.streamed import SweepRequest
     from collabassess.results import MeasuredStudy

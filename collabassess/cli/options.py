@@ -33,7 +33,7 @@ from collabassess.diagnostics import Diagnostic, Severity
 from collabassess.markov.limits import DEFAULT_MAX_STATES
 
 if TYPE_CHECKING:
-    from collabassess.engine.concurrent import EvaluationOptions
+    from collabassess.engine.options import EvaluationOptions
 
 __all__ = [
     "MAX_STATES",
@@ -314,7 +314,7 @@ def evaluation_options(
 ) -> EvaluationOptions:
     """The library's options from the flags; a bad value is refused naming its flag."""
     from collabassess.cli.errors import UsageProblem
-    from collabassess.engine.concurrent import EvaluationOptions
+    from collabassess.engine.options import EvaluationOptions
 
     # The ranges (--cv, --max-states, --monte-carlo, --precision, --budget) are checked
     # once, by EvaluationOptions: its error names the option, which the CLI shows as the flag.

@@ -32,7 +32,7 @@ from collabassess.cli.options import (
 )
 
 if TYPE_CHECKING:
-    from collabassess.engine.concurrent import EvaluationOptions
+    from collabassess.engine.options import EvaluationOptions
 
 __all__ = ["ReportRequest", "register", "report", "run_report"]
 

@@ -35,7 +35,7 @@ from collabassess.cli.output import check_output, emit_result
 
 if TYPE_CHECKING:
     from collabassess.diagnostics import Diagnostic
-    from collabassess.engine.concurrent import EvaluationOptions
+    from collabassess.engine.options import EvaluationOptions
     from collabassess.taskspec.spec import Spec
 
 R = TypeVar("R")

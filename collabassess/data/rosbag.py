@@ -50,7 +50,7 @@ if TYPE_CHECKING:
     from rosbags.interfaces import Connection
     from rosbags.typesys.store import Typestore
 
-    from collabassess.engine.concurrent import EvaluationOptions
+    from collabassess.engine.options import EvaluationOptions
     from collabassess.parallel import Runner
     from collabassess.results import MeasuredStudy
     from collabassess.taskspec.spec import Spec

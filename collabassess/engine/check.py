@@ -45,7 +45,7 @@ from collabassess.taskspec.spec import Spec
 from collabassess.taskspec.yamlsource import read_yaml_file
 
 if TYPE_CHECKING:  # the concurrent engine loads only where a structure has parallel lanes
-    from collabassess.engine.concurrent import EvaluationOptions
+    from collabassess.engine.options import EvaluationOptions
     from collabassess.markov.montecarlo import TimedNetwork
 
 __all__ = [

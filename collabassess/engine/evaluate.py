@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -24,17 +25,10 @@ from collabassess.economics.cashflow import (
     present_value,
 )
 from collabassess.economics.decision import cost_per_part, strategy_money
-from collabassess.engine.concurrent import (
-    EvaluationOptions,
-    concurrent_economics,
-    monte_carlo_variant,
-    timed_network,
-)
-from collabassess.engine.methods import ConcurrentAnswer, answer_variant
+from collabassess.engine.options import EvaluationOptions
 from collabassess.exception import SelectionError, SpecInvalid, StructureError
 from collabassess.levels import variant_words
 from collabassess.markov.chain import apr_closed_form, stationary_closed_form_batch
-from collabassess.markov.montecarlo import MonteCarloResult, TimedNetwork
 from collabassess.plan.checks import checked_structure
 from collabassess.plan.information import variant_information
 from collabassess.plan.pattern import derive_pattern, system_types
@@ -46,9 +40,15 @@ from collabassess.plan.variants import (
     select_variants,
     structural_strategies,
 )
-from collabassess.results import InputChances, PlanSummary
+from collabassess.results import PlanSummary
 from collabassess.taskspec.models import SpecModel
 from collabassess.taskspec.spec import Spec
+
+if TYPE_CHECKING:
+    # The concurrent engine and the simulator load only when a plan needs them.
+    from collabassess.engine.methods import ConcurrentAnswer
+    from collabassess.markov.montecarlo import MonteCarloResult, TimedNetwork
+    from collabassess.results import InputChances
 
 __all__ = [
     "AnswerCache",
@@ -274,6 +274,8 @@ def variant_network(
     plan: PlanEvaluation, group: StructureGroup, k: int, model: SpecModel
 ) -> TimedNetwork:
     """The timed action network of variant ``k`` of a structure group (concurrent semantics)."""
+    from collabassess.engine.concurrent import timed_network
+
     times = {a: float(v[k]) for a, v in group.action_times.items()}
     successes = {a: float(v[k]) for a, v in group.action_success.items()}
     return timed_network(
@@ -288,11 +290,14 @@ def variant_network(
 
 
 #: Answers already found, by (task plan, variant row): a sweep answers each variant once.
-AnswerCache = dict[tuple[str, int], ConcurrentAnswer]
+AnswerCache = dict[tuple[str, int], "ConcurrentAnswer"]
 
 
 def _per_variant(spec: Spec, plan: PlanEvaluation, answers: AnswerCache | None) -> None:
     """Answer each variant under the concurrent semantics and/or simulate it beside."""
+    from collabassess.engine.concurrent import monte_carlo_variant
+    from collabassess.engine.methods import answer_variant
+
     rows = len(plan.variants)
     concurrent: list[ConcurrentAnswer | None] = [None] * rows
     simulated: list[MonteCarloResult | None] = [None] * rows
@@ -417,6 +422,8 @@ def _flows(
     # With no income and no system cost, F is minus the rework cost per second.
     no_income = dataclasses.replace(inputs, profit_per_product=0.0, system_cost_per_second=0.0)
     if evaluation.concurrent is not None:
+        from collabassess.engine.concurrent import concurrent_economics
+
         flow = np.array(
             [concurrent_economics(spec.model, answer, inputs) for answer in evaluation.concurrent]
         )

@@ -29,7 +29,6 @@ from numpy.typing import NDArray
 from pydantic import BaseModel
 
 from collabassess.draws import probability_best
-from collabassess.engine.concurrent import EvaluationOptions
 from collabassess.engine.evaluate import (
     Evaluation,
     PlanEvaluation,
@@ -38,6 +37,7 @@ from collabassess.engine.evaluate import (
     plan_levels,
     selected_plans,
 )
+from collabassess.engine.options import EvaluationOptions
 from collabassess.engine.uncertainty import DEFAULT_CI_LEVEL, percentile_interval
 from collabassess.exception import AnalysisError
 from collabassess.levels import variant_words

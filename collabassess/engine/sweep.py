@@ -24,7 +24,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from collabassess.engine.concurrent import EvaluationOptions
 from collabassess.engine.evaluate import (
     AnswerCache,
     Evaluation,
@@ -34,6 +33,7 @@ from collabassess.engine.evaluate import (
     plan_levels,
     selected_plans,
 )
+from collabassess.engine.options import EvaluationOptions
 from collabassess.engine.ranking import check_rank_by, rank_scores
 from collabassess.exception import LimitError, ParameterError
 from collabassess.markov.limits import LOCAL_VARIANT_LIMIT, PER_VARIANT_CHAIN_LIMIT

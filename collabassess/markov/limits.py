@@ -1,6 +1,7 @@
 """Size limits of the chains, importable without numpy (the command line's defaults)."""
 
 __all__ = [
+    "DEFAULT_MAX_EPISODES",
     "DEFAULT_MAX_STATES",
     "LOCAL_VARIANT_LIMIT",
     "MAX_SIMULATED_EPISODES",
@@ -15,6 +16,9 @@ DEFAULT_MAX_STATES = 1_000_000
 #: as the chunks run one after another while the 95 % interval narrows only as
 #: 1/sqrt(attempts).
 MAX_SIMULATED_EPISODES = 1_000_000_000
+
+#: The most attempts a Monte Carlo run to a precision simulates unless told otherwise.
+DEFAULT_MAX_EPISODES = 100_000_000
 
 #: Variants one machine sweeps (about 2 us each under the thesis semantics, so
 #: 2^30 is half an hour); beyond this a cluster is asked for.

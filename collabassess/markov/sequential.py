@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from collabassess.exception import ChainError
+from collabassess.markov.limits import DEFAULT_MAX_EPISODES
 from collabassess.markov.montecarlo import (
     ChunkWork,
     MonteCarloResult,
@@ -58,7 +59,6 @@ __all__ = [
 #: Attempts per chunk of a run to a precision (smaller than a fixed run's, to stop closer).
 PRECISION_CHUNK_EPISODES = 16_384
 DEFAULT_MIN_EPISODES = 16_384
-DEFAULT_MAX_EPISODES = 100_000_000
 STOPS = ("precision", "max_episodes", "time_budget", "episodes")
 #: The next round aims this much past the estimated need, so most runs stop after it
 #: with a margin (a stop that only just crosses the boundary selects a small variance).

@@ -20,8 +20,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, BinaryIO
 
-from collabassess.engine.concurrent import EvaluationOptions
 from collabassess.engine.evaluate import Evaluation, PlanEvaluation
+from collabassess.engine.options import EvaluationOptions
 from collabassess.engine.sweep import (
     CHUNK_VARIANTS,
     DEFAULT_TOP,

@@ -27,8 +27,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from collabassess.engine.concurrent import METHODS
 from collabassess.engine.evaluate import Evaluation, PlanEvaluation
+from collabassess.engine.options import METHODS
 from collabassess.units import SECONDS_PER_HOUR
 
 __all__ = [
