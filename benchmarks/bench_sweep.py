@@ -3,7 +3,8 @@
 1. 2^16 variants (16 factors, 40 actions, 8 sub-plans), ``evaluate -f csv``
    end to end -- in one process (load, checks, sweep, CSV) and as the real
    command (a fresh interpreter each time) -- against Storm on the same 65,536
-   chains (stormpy's sparse builder and R{"products"}=? [LRA], in one process).
+   chains (stormpy's sparse builder and R{"products"}=? [LRA], in one process; the
+   median of three Storm runs, as its time moves by half between runs here).
 2. The CSV writer alone on one 2^16 chunk: Arrow against Python ``repr``.
 3. 2^20 and 2^24 variants (20 and 24 factors, 80 actions): wall time and peak
    memory (max RSS of the command) for text, JSON, CSV and Parquet.
@@ -37,6 +38,8 @@ from collabassess.report.streamed import SweepRequest, stream_sweep
 from collabassess.report.tabular import csv_rows, layout_of
 
 COMMAND = [sys.executable, "-m", "collabassess", "evaluate"]
+#: Storm's runs on the same chains (one takes 13-21 s here and moves by half between runs).
+STORM_RUNS = 3
 
 
 def in_process_csv(path: Path) -> bytes:
@@ -89,28 +92,38 @@ def run_command(args: list[str]) -> tuple[float, float]:
 
 
 def storm_side_by_side(path: Path, ours_in_process: float, ours_command: float) -> None:
-    """Storm on the same chains, once (it takes seconds), in CPU seconds."""
+    """Storm on the same chains, three times (its time moves by half between runs), CPU seconds."""
     if not storm_available():
         print("  stormpy not installed (pip install -e '.[bench]'): no Storm side-by-side")
         return
     plan = evaluate_spec(load_spec(path)).plans[0]
     (group,) = plan.groups
     solver = StormChainSolver()
-    start = time.process_time()
-    storm = np.array(
-        [
-            solver.apr(
-                group.tau[i].tolist(),
-                group.r[i].tolist(),
-                float(group.setup_time[i]),
-                float(group.troubleshooting_time[i]),
-            )
-            for i in range(len(group.rows))
-        ]
-    )
-    storm_time = time.process_time() - start
+
+    def storm_aprs() -> np.ndarray:
+        return np.array(
+            [
+                solver.apr(
+                    group.tau[i].tolist(),
+                    group.r[i].tolist(),
+                    float(group.setup_time[i]),
+                    float(group.troubleshooting_time[i]),
+                )
+                for i in range(len(group.rows))
+            ]
+        )
+
+    times = []
+    for _ in range(STORM_RUNS):
+        start = time.process_time()
+        storm = storm_aprs()
+        times.append(time.process_time() - start)
+    storm_time = float(np.median(times))
     error = np.max(np.abs(storm - group.apr) / group.apr)
-    print(f"  Storm (sparse builder + LRA), same 65,536 chains: {storm_time:.2f} s CPU")
+    print(
+        f"  Storm (sparse builder + LRA), same 65,536 chains: {storm_time:.2f} s CPU "
+        f"(median of {STORM_RUNS}: {', '.join(f'{t:.2f}' for t in times)})"
+    )
     print(
         f"  Storm / collabassess: {storm_time / ours_in_process:.1f}x in process, "
         f"{storm_time / ours_command:.1f}x as a command (target >= 10x)"
