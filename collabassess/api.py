@@ -190,7 +190,7 @@ def evaluate(
         Keep only the variants that match it (e.g. ``{"SA": True}``).
     options : EvaluationOptions or None
         Semantics, cv override, state limit and Monte Carlo
-        (:class:`~collabassess.engine.concurrent.EvaluationOptions`).
+        (:class:`~collabassess.engine.options.EvaluationOptions`).
 
     Returns
     -------

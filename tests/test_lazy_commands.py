@@ -76,6 +76,31 @@ def test_usage_errors_and_answers_are_the_eager_ones(argv: list[str]) -> None:
     assert _outcome(cli_app.app, argv) == _outcome(EAGER, argv)
 
 
+@pytest.mark.parametrize(
+    "line",
+    [
+        "collabassess ",
+        "collabassess ev",
+        "collabassess --",
+        "collabassess simulate ",
+        "collabassess simulate p",
+        "collabassess evaluate --ta",
+        "collabassess simulate pih --",
+    ],
+)
+def test_completion_offers_what_the_eager_app_offers(line: str) -> None:
+    env = ENV | {
+        "_COLLABASSESS_COMPLETE": "complete_bash",
+        "COMP_WORDS": line,
+        "COMP_CWORD": str(len(line.split(" ")) - 1),
+    }
+    lazy, eager = (
+        CliRunner().invoke(application, [], prog_name="collabassess", env=env)
+        for application in (cli_app.app, EAGER)
+    )
+    assert lazy.stdout.split() and (lazy.exit_code, lazy.stdout) == (eager.exit_code, eager.stdout)
+
+
 def test_a_command_builds_only_its_own_module() -> None:
     probe = (
         "import sys\n"
@@ -104,3 +129,30 @@ def test_a_command_is_built_once_and_its_replacement_kept() -> None:
     assert list(commands)[-1] == "extra" and commands["extra"] is first
     del commands["extra"]
     assert "extra" not in commands and len(commands) == len(cli_app.COMMAND_MODULES)
+
+
+def test_a_broken_command_module_fails_loudly_not_as_no_such_command(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import collabassess.cli.ttest_cmd as ttest_cmd
+
+    def broken(app: typer.Typer) -> None:
+        raise KeyError("a bug while registering")
+
+    monkeypatch.setattr(ttest_cmd, "register", broken)
+    result = CliRunner().invoke(cli_app.app, ["ttest", "--help"], prog_name="collabassess")
+    assert isinstance(result.exception, KeyError) and "No such command" not in result.output
+
+
+def test_commands_registered_on_the_group_itself_are_kept() -> None:
+    extended = typer.Typer(cls=cli_app._LazyGroup)
+    extended.callback()(cli_app._root)
+    extended.command("extra")(lambda: typer.echo("extra ran"))
+    assert _outcome(extended, ["extra"]) == (0, "extra ran\n", "")
+    assert _outcome(extended, ["schema", "--help"])[0] == 0
+
+
+def test_removing_an_unknown_command_is_a_key_error() -> None:
+    commands = typer.main.get_command(cli_app.app).commands  # type: ignore[attr-defined]
+    with pytest.raises(KeyError):
+        del commands["no-such-command"]

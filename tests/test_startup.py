@@ -76,25 +76,28 @@ def test_an_evaluation_loads_no_networkx() -> None:
     assert "collabassess.engine.evaluate" in loaded and _under(loaded, ("networkx",)) == []
 
 
+@pytest.mark.parametrize(
+    ("spec", "lanes"),
+    [("specs/pih.yaml", True), ("specs/non-collaboration.yaml", False)],
+)
 def test_a_csv_sweep_loads_no_json_layer_uncertainty_engine_or_arrow_compute(
-    tmp_path: Path,
+    tmp_path: Path, spec: str, lanes: bool
 ) -> None:
     """A sweep to CSV needs the evaluation and Arrow's CSV writer, nothing of the rest.
 
     ``pyarrow.compute`` alone costs 0.12 s CPU to import (it wraps several hundred
     functions); the writer calls the same kernels through ``pyarrow._compute``.
-    Under the thesis semantics, on a plan without parallel lanes (whose check
-    solves the concurrent chain), the concurrent engine and the simulator stay
-    unloaded, and so do the other commands' modules.
+    Under the thesis semantics the concurrent engine and the simulator load
+    only for a plan with parallel lanes (whose check solves the concurrent
+    chain), and no other command's module loads.
     """
     pytest.importorskip("pyarrow")
     target = tmp_path / "sweep.csv"
-    argv = ["evaluate", "specs/non-collaboration.yaml", "-f", "csv", "-q", "-o", str(target)]
+    argv = ["evaluate", spec, "-f", "csv", "-q", "-o", str(target)]
     _, loaded = _run_in_process(argv)
     assert target.read_text().startswith("task_plan,") and "pyarrow.csv" in loaded
     unwanted = ("pyarrow.compute", "collabassess.report.documents", "collabassess.engine.inputs")
     assert _under(loaded, unwanted) == []
-    assert _under(loaded, (*LANES, "collabassess.markov.concurrent")) == []
-    assert _under(loaded, ("collabassess.cli.",)) and not [
-        m for m in loaded if m.endswith("_cmd") and m != "collabassess.cli.evaluate_cmd"
-    ]
+    assert bool(_under(loaded, (*LANES, "collabassess.markov.concurrent"))) is lanes
+    commands = [m for m in loaded if m.startswith("collabassess.cli.") and m.endswith("_cmd")]
+    assert commands == ["collabassess.cli.evaluate_cmd"]

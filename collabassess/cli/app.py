@@ -3,8 +3,10 @@
 Each command's module is imported, and its options built, only when that
 command is asked for: a run of ``collabassess evaluate`` does not pay for the
 other eleven (their imports and Typer's conversion of their options, about a
-tenth of a second of every start).  ``--help``, shell completion and the
-generated reference ask for every command and so load them all.
+tenth of a second of every start).  The tool's ``--help``, the completion of a
+command's name and the generated reference list every command and so build
+them all; ``collabassess evaluate --help`` or completing one of its options
+builds only ``evaluate``.
 """
 
 from __future__ import annotations
@@ -56,11 +58,20 @@ class _CommandsOnDemand(MutableMapping[str, Any]):
         self._built: dict[str, Any] = {}
 
     def __getitem__(self, name: str) -> Any:
+        if name not in self._names:
+            raise KeyError(name)
         if name not in self._built:
-            if name not in self._names:
-                raise KeyError(name)
             self._built[name] = self._build(name)
         return self._built[name]
+
+    def get(self, name: str, default: Any = None) -> Any:
+        """The command ``name``, or ``default`` when there is none by that name.
+
+        Mapping's own ``get`` would also answer ``default`` for a ``KeyError``
+        raised while the command is being built, turning a broken command
+        module into "No such command"; this one lets that error through.
+        """
+        return self[name] if name in self._names else default
 
     def __setitem__(self, name: str, command: Any) -> None:
         if name not in self._names:
@@ -68,6 +79,8 @@ class _CommandsOnDemand(MutableMapping[str, Any]):
         self._built[name] = command
 
     def __delitem__(self, name: str) -> None:
+        if name not in self._names:
+            raise KeyError(name)
         self._names.remove(name)
         self._built.pop(name, None)
 
@@ -99,7 +112,10 @@ class _LazyGroup(TyperGroup):
 
     def __init__(self, **attrs: Any) -> None:
         super().__init__(**attrs)
-        self.commands = _CommandsOnDemand(built_command, list(COMMAND_MODULES))
+        on_demand = _CommandsOnDemand(built_command, list(COMMAND_MODULES))
+        for name, command in self.commands.items():  # any registered on ``app`` itself
+            on_demand[name] = command
+        self.commands = on_demand
 
 
 app = typer.Typer(
