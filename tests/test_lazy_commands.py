@@ -8,8 +8,6 @@ every module's ``register`` called up front, the way the app was built before.
 from __future__ import annotations
 
 import importlib
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -17,6 +15,7 @@ import typer
 from typer.testing import CliRunner
 
 from collabassess.cli import app as cli_app
+from tests.test_startup import _run_in_process
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = {"COLUMNS": "100", "NO_COLOR": "1", "TERM": "dumb"}
@@ -102,21 +101,9 @@ def test_completion_offers_what_the_eager_app_offers(line: str) -> None:
 
 
 def test_a_command_builds_only_its_own_module() -> None:
-    probe = (
-        "import sys\n"
-        "from collabassess.cli.app import main\n"
-        "sys.argv = ['collabassess', 'ttest', '--help']\n"
-        "try:\n"
-        "    main()\n"
-        "except SystemExit:\n"
-        "    pass\n"
-        "print('built:', *(m for m in sys.modules if m.endswith('_cmd')), file=sys.stderr)\n"
-    )
-    done = subprocess.run(
-        [sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, check=True
-    )
-    assert "Usage: collabassess ttest" in done.stdout
-    assert done.stderr.splitlines()[-1] == "built: collabassess.cli.ttest_cmd"
+    out, loaded = _run_in_process(["ttest", "--help"])
+    assert "Usage: collabassess ttest" in out
+    assert sorted(m for m in loaded if m.endswith("_cmd")) == ["collabassess.cli.ttest_cmd"]
 
 
 def test_a_command_is_built_once_and_its_replacement_kept() -> None:
