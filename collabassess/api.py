@@ -36,7 +36,7 @@ from collabassess.engine.uncertainty import DEFAULT_CI_LEVEL
 from collabassess.export.variant import export_selected
 from collabassess.report.documents import evaluation_document
 from collabassess.results import StrategyWhatIf, VariantResult, VariantWhatIf, WhatIf
-from collabassess.taskspec.models import SpecModel
+from collabassess.taskspec.models import SpecModel, spec_mapping
 from collabassess.taskspec.spec import Spec
 
 __all__ = [
@@ -160,7 +160,7 @@ def from_model(model: SpecModel, name: str = "<python>") -> Spec:
     >>> variant_results(evaluate(from_model(model)))[0].apr
     0.5
     """
-    return from_dict(model.model_dump(by_alias=True, exclude_none=True), name)
+    return from_dict(spec_mapping(model), name)
 
 
 def _spec(spec: Spec | str | Path) -> Spec:

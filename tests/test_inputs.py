@@ -12,7 +12,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import stats
 
-from collabassess.api import evaluate, from_dict, input_draws, load
+from collabassess.analysis.money import action_whatif
+from collabassess.api import evaluate, from_dict, from_model, input_draws, load
 from collabassess.engine.inputs import (
     RangedInput,
     draw_inputs,
@@ -20,7 +21,7 @@ from collabassess.engine.inputs import (
     ranged_inputs,
 )
 from collabassess.exception import AnalysisError, SpecInvalid
-from collabassess.taskspec.models import InputRange
+from collabassess.taskspec.models import InputRange, SpecModel, spec_mapping
 from tests.conftest import SPECS, run_cli
 
 
@@ -201,6 +202,106 @@ def test_a_ranged_strategy_effect_is_drawn_into_the_variant_with_it_on() -> None
     np.testing.assert_allclose(u.samples["P [S=on]"], on, rtol=1e-15)
     assert (u.samples["P [S=off]"] == _apr(_spec_data(), "P")).all()
     assert u.variants[0].probability_best == 1.0  # fewer failures: S on is always better
+
+
+@pytest.mark.parametrize(
+    ("where", "twin", "given"),
+    [
+        (("actions", "a"), "time_range", {"value": 9.0, "low": 8.0, "high": 10.0}),
+        (("actions", "a"), "success_range", {"value": 0.8, "low": 0.7, "high": 0.9}),
+        (("agents", "R"), "investment_range", {"value": 10.0, "low": 5.0, "high": 20.0}),
+    ],
+)
+def test_a_range_twin_written_by_hand_is_an_unknown_key(
+    where: tuple[str, str], twin: str, given: dict[str, float]
+) -> None:
+    """``time: 3, time_range: {...}`` would be evaluated at 3 but drawn from 8-10: refused."""
+    data = _spec_data()
+    data[where[0]][where[1]][twin] = given
+    with pytest.raises(SpecInvalid) as caught:
+        from_dict(data)
+    [finding] = caught.value.diagnostics
+    assert (finding.code, ".".join(finding.path)) == ("unknown-key", ".".join((*where, twin)))
+    field = twin.removesuffix("_range")
+    assert f"give the range as the value of {field!r}" in finding.hint
+
+
+def test_allowed_keys_name_no_range_twin() -> None:
+    data = _spec_data()
+    data["actions"]["a"]["tme"] = 1.0
+    with pytest.raises(SpecInvalid) as caught:
+        from_dict(data)
+    [finding] = caught.value.diagnostics
+    assert finding.code == "unknown-key" and "did you mean 'time'?" in finding.hint
+    assert "_range" not in finding.hint and "success" in finding.hint
+
+
+def test_a_range_twin_in_a_file_is_located_and_the_commands_refuse_it(tmp_path: Any) -> None:
+    text = (SPECS / "kitting.yaml").read_text()
+    bad = text.replace(
+        "Inspect:    {time: 4.0,",
+        "Inspect:    {time: 4.0, time_range: {value: 9, low: 8, high: 10},",
+    )
+    assert bad != text
+    path = tmp_path / "twin.yaml"
+    path.write_text(bad)
+    line = next(i for i, t in enumerate(bad.splitlines(), 1) if "time_range" in t)
+    column = bad.splitlines()[line - 1].index("time_range") + 1
+    checked = run_cli("validate", str(path))
+    drawn = run_cli("evaluate", str(path), "--input-draws", "10")
+    assert (checked.returncode, drawn.returncode) == (1, 2)
+    for said in (checked.stdout, drawn.stderr):  # validate reports its findings on stdout
+        assert f"twin.yaml:{line}:{column}: actions.Inspect.time_range" in said
+        assert "unknown key 'time_range'" in said and "time: {value:" in said
+        assert "Traceback" not in said
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    low=st.floats(0.5, 2.0),
+    width=st.floats(0.0, 3.0),
+    success=st.floats(0.5, 0.99),
+    scale=st.floats(0.1, 0.9),
+)
+def test_spec_mapping_validates_back_to_the_same_model(
+    low: float, width: float, success: float, scale: float
+) -> None:
+    """Ranges fold back into their fields, so the mapping validates to the same model and
+    evaluates to the same APR; every bundled spec does the same."""
+    data = _spec_data(
+        success={"value": success, "low": success * 0.9, "high": min(1.0, success * 1.05)},
+        time={"value": low + width / 2, "low": low, "high": low + width},
+    )
+    data["task_plans"]["P"]["factors"] = ["S"]
+    data["strategies"] = {
+        "S": {
+            "effects": [{"change": "a", "failure_scale": {"value": scale, "low": 0.0, "high": 1.0}}]
+        }
+    }
+    model = from_dict(data).model
+    again = SpecModel.model_validate(spec_mapping(model))
+    assert again == model
+    for a, b in zip(
+        evaluate(from_model(model)).plans, evaluate(from_dict(data)).plans, strict=True
+    ):
+        np.testing.assert_array_equal(a.apr, b.apr)
+    assert len(ranged_inputs(again)) == 3
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in SPECS.glob("*.yaml")))
+def test_every_bundled_spec_survives_spec_mapping(name: str) -> None:
+    model = load(SPECS / name).model
+    assert SpecModel.model_validate(spec_mapping(model)) == model
+
+
+def test_an_action_what_if_on_a_ranged_spec_equals_the_plain_specs() -> None:
+    """kitting-ranges is kitting with ranges: re-validating its changed action keeps working."""
+    ranged, plain = (load(SPECS / n) for n in ("kitting-ranges.yaml", "kitting.yaml"))
+    for spec_a, spec_b in ((ranged, plain),):
+        a = action_whatif(spec_a, "kitting", "Inspect", time=3.0)
+        b = action_whatif(spec_b, "kitting", "Inspect", time=3.0)
+        assert (a.before.apr, a.after.apr, a.after.npv) == (b.before.apr, b.after.apr, b.after.npv)
+        assert a.after.apr != a.before.apr
 
 
 def test_sampled_distributions_have_their_shape() -> None:

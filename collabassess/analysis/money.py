@@ -38,7 +38,7 @@ from collabassess.engine.evaluate import PlanEvaluation, evaluate_plan, selected
 from collabassess.engine.options import EvaluationOptions
 from collabassess.exception import AnalysisError, SelectionError
 from collabassess.results import ActionChange, MoneyFigures, StrategyWhatIf, VariantWhatIf
-from collabassess.taskspec.models import Action
+from collabassess.taskspec.models import Action, spec_mapping
 from collabassess.taskspec.spec import Spec
 
 __all__ = ["action_whatif", "changed_action_spec", "strategy_whatif", "variant_figures"]
@@ -187,7 +187,7 @@ def changed_action_spec(
             "actions may fail)"
         )
     try:
-        new = Action.model_validate({**old.model_dump(), key: float(value)})
+        new = Action.model_validate({**spec_mapping(old), key: float(value)})
     except ValidationError as exc:
         reason = "; ".join(e["msg"] for e in exc.errors())
         raise AnalysisError(f"{action}: {key} {value:g} cannot be used: {reason}") from None

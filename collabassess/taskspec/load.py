@@ -13,7 +13,15 @@ from pydantic import BaseModel, ValidationError
 from collabassess.diagnostics import Diagnostic, KeyPath
 from collabassess.exception import SpecInvalid, SpecUnusable
 from collabassess.taskspec.checks import spec_findings
-from collabassess.taskspec.models import EFFECT_KINDS, MAX_CV, MIN_CV, RANGE_SUFFIX, SpecModel
+from collabassess.taskspec.models import (
+    EFFECT_KINDS,
+    MAX_CV,
+    MIN_CV,
+    RANGE_SUFFIX,
+    SpecModel,
+    field_of_twin,
+    ranged_fields,
+)
 from collabassess.taskspec.spec import Spec
 from collabassess.taskspec.yamlsource import YamlDocument, parse_yaml_text, read_yaml_file
 
@@ -64,23 +72,18 @@ def _path_in_data(loc: tuple[Any, ...], data: Any) -> KeyPath:
         elif isinstance(node, dict) and part == "with_" and "with" in node:
             path.append("with")
             node = node["with"]
-        elif isinstance(node, dict) and _ranged_key(part) in node:
+        elif (
+            isinstance(node, dict) and (field := field_of_twin(part)) is not None and field in node
+        ):
             # A range given as ``time: {value, low, high}`` is validated as ``time_range``.
-            path.append(_ranged_key(part))
-            node = node[_ranged_key(part)]
+            path.append(field)
+            node = node[field]
         elif not isinstance(node, (dict, list)) or part in EFFECT_KINDS:
             continue
         else:
             path.append(part)
             node = None
     return tuple(path)
-
-
-def _ranged_key(part: Any) -> Any:
-    """The spec key of a range's hidden twin field (``time_range`` -> ``time``)."""
-    if isinstance(part, str) and part.endswith(RANGE_SUFFIX):
-        return part[: -len(RANGE_SUFFIX)]
-    return None
 
 
 def _model_at(loc: tuple[Any, ...], data: Any) -> type[BaseModel] | None:
@@ -131,7 +134,9 @@ def _step(current: Any, part: Any, node: Any) -> Any:
 
 
 def _field_names(model: type[BaseModel]) -> list[str]:
-    return [f.alias or name for name, f in model.model_fields.items()]
+    """The keys a spec may give in ``model``'s mapping (a range's twin is not one)."""
+    hidden = {field + RANGE_SUFFIX for field in ranged_fields(model)}
+    return [f.alias or name for name, f in model.model_fields.items() if name not in hidden]
 
 
 def _type_hint(kind: str, given: Any) -> str:
@@ -173,6 +178,19 @@ def _unknown_key(error: Any, doc: YamlDocument, loc: tuple[Any, ...], path: KeyP
         f"allowed keys: {', '.join(allowed)}" if allowed else "remove it"
     )
     return doc.diagnostic(path, "unknown-key", f"unknown key {key!r}", hint)
+
+
+def _hidden_range_key(
+    error: Any, doc: YamlDocument, loc: tuple[Any, ...], path: KeyPath
+) -> Diagnostic:
+    key, field = error["ctx"]["key"], error["ctx"]["field"]
+    return doc.diagnostic(
+        (*path, key),
+        "unknown-key",
+        f"unknown key {key!r}",
+        f"give the range as the value of {field!r}, e.g. {field}: {{value: 2.0, low: 1.8, "
+        f"high: 2.5}}, in place of a plain number",
+    )
 
 
 def _missing_key(error: Any, doc: YamlDocument, loc: tuple[Any, ...], path: KeyPath) -> Diagnostic:
@@ -277,6 +295,7 @@ def _invalid(error: Any, doc: YamlDocument, loc: tuple[Any, ...], path: KeyPath)
 #: The converter of each pydantic error type (types not named here: :func:`_invalid`).
 _CONVERTERS: dict[str, _Converter] = {
     "extra_forbidden": _unknown_key,
+    "hidden_range_key": _hidden_range_key,
     "missing": _missing_key,
     "finite_number": _not_finite,
     "literal_error": _bad_value,

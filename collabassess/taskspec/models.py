@@ -59,7 +59,9 @@ __all__ = [
     "TaskPlan",
     "Time",
     "TimeRange",
+    "field_of_twin",
     "ranged_fields",
+    "spec_mapping",
 ]
 
 #: Bounds that keep every sum, product and present value finite in float64: times up
@@ -195,6 +197,16 @@ class _Ranged(_Strict):
     def _split_ranges(cls, data: Any) -> Any:
         if not isinstance(data, dict):
             return data
+        # The twin is filled from the mapping form only: written by hand beside a plain
+        # value it would be drawn from while every other command used the plain value.
+        for key in data:
+            field = field_of_twin(key)
+            if field in ranged_fields(cls):
+                raise PydanticCustomError(
+                    "hidden_range_key",
+                    "unknown key '{key}': a range is given as the value of '{field}'",
+                    {"key": key, "field": field},
+                )
         ranged = [k for k in ranged_fields(cls) if isinstance(data.get(k), dict)]
         if not ranged:
             return data
@@ -208,6 +220,55 @@ class _Ranged(_Strict):
             if nominal is not None:
                 data[key] = nominal
         return data
+
+
+def field_of_twin(key: Any) -> str | None:
+    """``time_range`` -> ``time``; None for a key that is not a range's twin."""
+    if isinstance(key, str) and key.endswith(RANGE_SUFFIX):
+        return key[: -len(RANGE_SUFFIX)]
+    return None
+
+
+def spec_mapping(model: BaseModel) -> dict[str, Any]:
+    """``model`` as the mapping a spec gives, so that validating it again gives ``model``.
+
+    Keys under their aliases (``with``), None left out, and every range folded
+    back into its field (``time: {value, low, high}``), the only form a spec may
+    give it in.
+
+    Examples
+    --------
+    >>> action = Action.model_validate({"time": {"value": 2.0, "low": 1.5, "high": 3.0}})
+    >>> action.time, action.time_range.high
+    (2.0, 3.0)
+    >>> spec_mapping(action)["time"]
+    {'value': 2.0, 'low': 1.5, 'high': 3.0, 'distribution': 'triangular'}
+    >>> Action.model_validate(spec_mapping(action)) == action
+    True
+    """
+    data = model.model_dump(by_alias=True, exclude_none=True)
+    _fold_ranges(model, data)
+    return data
+
+
+def _fold_ranges(value: Any, data: Any) -> None:
+    if isinstance(value, _Ranged):
+        for field in ranged_fields(type(value)):
+            given = data.pop(field + RANGE_SUFFIX, None)
+            if given is not None:
+                data[field] = given
+    if isinstance(value, BaseModel):
+        for name, info in type(value).model_fields.items():
+            key = info.alias or name
+            if key in data:
+                _fold_ranges(getattr(value, name), data[key])
+    elif isinstance(value, dict):
+        for key, item in value.items():
+            if key in data:
+                _fold_ranges(item, data[key])
+    elif isinstance(value, list):
+        for item, dumped in zip(value, data, strict=True):
+            _fold_ranges(item, dumped)
 
 
 @functools.cache  # asked once per action mapping validated; a class's fields never change
