@@ -9,12 +9,15 @@ cash flow) run on moved action information.
 from __future__ import annotations
 
 import dataclasses
+import math
+from typing import Any
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from collabassess.api import from_dict
 from collabassess.economics.cashflow import (
     cash_flow_per_second,
     failure_flow_cost,
@@ -473,3 +476,92 @@ def test_report_has_a_levers_section_file_and_plot(tmp_path) -> None:
     assert rows[0].startswith("task_plan,variant,rank,action,parameter")
     assert rows[1].startswith("kitting,kitting[CAM2],1,Inspect,time,")
     assert (out / "plots" / "levers_kitting.png").exists()
+
+
+# --- kinks: deterministic lanes that tie -----------------------------------------------------
+
+
+def _tied_lanes(l_pick: float = 3.0) -> dict[str, Any]:
+    """Two arms, deterministic times, checks at a coordination point; at l_pick = 3 the left
+    arm reaches it (3 + 2 + 0.5 s) together with the right (2.2 + 1.5 + 1.1 + 0.7 s)."""
+    plain = {"L_Move": 2.0, "L_Insert": 2.5, "R_Pick": 2.2, "R_Move": 1.5, "R_Hold": 1.1,
+             "R_Screw": 3.0}  # fmt: skip
+    actions: dict[str, Any] = {name: {"time": t, "time_sd": 0} for name, t in plain.items()}
+    actions |= {
+        "setup": {"kind": "setup", "time": 1.5, "time_sd": 0},
+        "recover": {"kind": "troubleshooting", "time": 8.0, "time_sd": 0},
+        "L_Pick": {"time": l_pick, "time_sd": 0},
+        "L_Check": {"time": 0.5, "time_sd": 0, "success": 0.95, "detection": True},
+        "R_Check": {"time": 0.7, "time_sd": 0, "success": 0.9, "detection": True},
+    }
+    return {
+        "version": 1,
+        "task": {"name": "tie"},
+        "agents": {"Y": {"type": "robot", "manipulators": ["left", "right"]}},
+        "actions": actions,
+        "task_plans": {
+            "DA": {
+                "agent": "Y",
+                "lanes": {
+                    "left": ["L_Pick", "L_Move", "L_Check", "L_Insert"],
+                    "right": ["R_Pick", "R_Move", "R_Hold", "R_Check", "R_Screw"],
+                },
+                "coordination": [["L_Check", "R_Check"], ["L_Insert", "R_Screw"]],
+            }
+        },
+    }
+
+
+CONCURRENT = EvaluationOptions(semantics="concurrent")
+
+
+def _concurrent_apr(l_pick: float) -> float:
+    """The APR by the whole pipeline from a spec written with that time (the oracle)."""
+    evaluation = evaluate_spec(from_dict(_tied_lanes(l_pick)), options=CONCURRENT)
+    answer = evaluation.plans[0].concurrent
+    assert answer is not None and answer[0].method == "exact"
+    return float(answer[0].apr)
+
+
+def _lever_of(l_pick: float, action: str = "L_Pick") -> tuple[Any, str]:
+    evaluation = evaluate_spec(from_dict(_tied_lanes(l_pick)), options=CONCURRENT)
+    found = variant_sensitivity(evaluation, evaluation.plans[0], 0)
+    assert found.method == "finite-differences"
+    return next(
+        x for x in found.levers if (x.action, x.parameter) == (action, "time")
+    ), found.detail
+
+
+def test_a_time_at_a_tie_of_deterministic_lanes_gets_the_slope_for_shortening() -> None:
+    """At the tie, lengthening L_Pick delays the coordination point and shortening it
+    hardly does: the lever is the slope below (an independent re-evaluation), not the
+    average of the two sides, and its gain is what 1 % less time really gives."""
+    x, h = 3.0, 3e-6
+    base = _concurrent_apr(x)
+    below = (base - _concurrent_apr(x - h)) / h
+    above = (_concurrent_apr(x + h) - base) / h
+    assert abs(above - below) > 0.5 * abs(above)  # a real kink
+    lever, detail = _lever_of(x)
+    assert lever.d_apr == pytest.approx(below, rel=1e-3)
+    one_percent = 100 * (_concurrent_apr(0.99 * x) / base - 1)
+    assert lever.gain == pytest.approx(one_percent, rel=1e-2)
+    assert "one-sided, for shortening" in detail
+
+
+@settings(max_examples=6, deadline=None)
+@given(l_pick=st.sampled_from([3.0, 2.6, 3.4]) | st.floats(2.5, 3.5))
+def test_time_levers_of_deterministic_lanes_are_the_slope_for_shortening(l_pick: float) -> None:
+    """Off the tie the answer is smooth there and either side gives the slope; at it, the
+    side below: in both cases the backward difference of an independent re-evaluation."""
+    h = 1e-6 * l_pick
+    below = (_concurrent_apr(l_pick) - _concurrent_apr(l_pick - h)) / h
+    lever, _ = _lever_of(l_pick)
+    scale = abs(_concurrent_apr(l_pick)) / l_pick
+    assert abs(lever.d_apr - below) <= 2e-3 * max(abs(below), scale)
+
+
+def test_a_lever_with_nothing_to_gain_reads_zero_not_minus_zero() -> None:
+    evaluation = evaluate_spec(from_dict(_tied_lanes(2.6)), options=CONCURRENT)
+    found = variant_sensitivity(evaluation, evaluation.plans[0], 0)
+    idle = [x for x in found.levers if x.d_apr == 0]
+    assert idle and all(math.copysign(1.0, x.gain) == 1.0 for x in idle)

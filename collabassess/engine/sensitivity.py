@@ -25,7 +25,11 @@ first.  How the derivatives are found:
   of the chain (:func:`collabassess.markov.sensitivity.concurrent_derivatives`),
   the cv of every action held fixed;
 * concurrent, answered exactly otherwise (by parts, deterministic times):
-  central finite differences of that exact answer (relative step 1e-4);
+  central finite differences of that exact answer (relative step 1e-4); where
+  the two one-sided slopes of a time disagree (a kink: parallel lanes of
+  deterministic times that tie, so shortening one of them moves the answer
+  less than lengthening it), the one-sided slope for shortening, as the
+  closed form decides ties;
 * concurrent, answered by Monte Carlo: none (the reason is given).
 
 NPV: F = APR M - (C_r + sum (1 - r) C) - sum phi c, so
@@ -311,6 +315,7 @@ def _finite_differences(
 
     base = solve(net)
     d_apr, d_flow = np.zeros(len(keys)), np.zeros(len(keys))
+    kinks = 0
     for p, key in enumerate(keys):
         x = _value_of(net, key, setup, trouble)
         step = FD_STEP * (x if key[1] == "time" else 1.0)
@@ -325,12 +330,35 @@ def _finite_differences(
         values = [
             base if z == x else solve(_moved_network(net, key, z, setup, trouble)) for z in points
         ]
+        if key[1] == "time" and _kinked(base[0], values[0][0], values[1][0]):
+            # Deterministic lanes that tie: the APR's slope differs on the two sides of the
+            # time, and the lever is about shortening it, so take the side below.
+            points, weights = (x, x - step), (1.0, -1.0)
+            values = [base, values[1]]
+            kinks += 1
         d_apr[p] = sum(w * v[0] for w, v in zip(weights, values, strict=True)) / step
         d_flow[p] = sum(w * v[1] for w, v in zip(weights, values, strict=True)) / step
     detail = f"central finite differences of the exact answer (relative step {FD_STEP:g})"
+    if kinks:
+        detail += (
+            f"; one-sided, for shortening, at {kinks} time(s) where the answer has a kink "
+            "(lanes of deterministic times that tie)"
+        )
     return _Derivatives(
         keys, base[0], d_apr, d_flow if inputs is not None else None, "finite-differences", detail
     )
+
+
+#: Two one-sided slopes further apart than this (relative) mark a kink, not curvature: a
+#: smooth answer's differ by about the relative step (1e-4) times its curvature.
+KINK_TOLERANCE = 1e-2
+
+
+def _kinked(at: float, above: float, below: float) -> bool:
+    """Whether the forward and backward slopes through (x, ``at``) disagree: a kink at x."""
+    forward, backward = above - at, at - below
+    scale = max(abs(forward), abs(backward))
+    return scale > 0 and abs(forward - backward) > KINK_TOLERANCE * scale
 
 
 def _value_of(net: TimedNetwork, key: tuple[str, str], setup: str, trouble: str) -> float:
@@ -378,9 +406,10 @@ def _levers(
         d = float(derivatives.d_apr[p])
         elasticity = x * d / apr if apr > 0 else math.nan
         room = x if key[1] == "time" else -(1.0 - x)  # what a 1 % improvement removes
-        gain = -room * d / apr if apr > 0 else math.nan
+        # + 0.0: a lever with nothing to gain reads 0, not -0 (IEEE: -0.0 + 0.0 is +0.0).
+        gain = -room * d / apr + 0.0 if apr > 0 else math.nan
         dn = float(d_npv[p]) if d_npv is not None else None
-        npv_gain = -room * dn / 100.0 if dn is not None else None
+        npv_gain = -room * dn / 100.0 + 0.0 if dn is not None else None
         out.append(Lever(key[0], key[1], x, d, elasticity, gain, dn, npv_gain))
     return out
 
