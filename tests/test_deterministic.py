@@ -178,3 +178,44 @@ def test_pih_variants_with_fixed_times_equal_the_thesis_semantics() -> None:
             assert exact.apr == pytest.approx(float(plan.apr[row]), rel=1e-13)
             checked += 1
     assert checked == 24
+
+
+def test_a_check_with_slack_before_its_checkpoint_makes_the_thesis_form_inexact() -> None:
+    """The checks of kitting.yaml meet the other lanes at coordination products but end
+    earlier: the concurrent attempt aborts at a failing check, the thesis form charges the
+    whole sub-plan (the figures docs/model.md quotes)."""
+    spec = load_spec(SPECS / "kitting.yaml")
+    [plan] = evaluate_spec(spec).plans
+    by_variant = {}
+    for row in range(len(plan.variants)):
+        variant = plan.variant_dict(row)
+        chosen = select_variant(spec, plan.plan_id, variant)
+        by_variant[variant["CAM2"]] = (
+            float(plan.apr[row]),
+            solve_deterministic(chosen.timed_network(0.0)).apr,
+        )
+    assert [round(x, 6) for x in by_variant[True]] == [0.068184, 0.068285]
+    assert [round(x, 6) for x in by_variant[False]] == [0.063447, 0.063629]
+    gaps = [100 * (exact / thesis - 1) for thesis, exact in by_variant.values()]
+    assert [round(g, 2) for g in gaps] == [0.15, 0.29]
+
+
+@pytest.mark.parametrize(("hold", "gap"), [(0.8, -0.32), (1.1, 0.0)])
+def test_a_two_arm_cell_is_exact_under_the_thesis_form_once_its_checks_end_together(
+    hold: float, gap: float
+) -> None:
+    """Right check 0.3 s before the left one (hold 0.8 s): the thesis form 0.32 % lower; both at
+    5.5 s (hold 1.1 s): equal to the last digits."""
+    from collabassess.api import from_dict
+    from tests.test_sensitivity import _tied_lanes
+
+    data = _tied_lanes(3.0)
+    data["actions"]["R_Hold"]["time"] = hold
+    spec = from_dict(data)
+    [plan] = evaluate_spec(spec).plans
+    chosen = select_variant(spec, plan.plan_id, plan.variant_dict(0))
+    exact = solve_deterministic(chosen.timed_network(0.0)).apr
+    thesis = float(plan.apr[0])
+    assert round(100 * (thesis / exact - 1), 2) == gap
+    if gap == 0.0:
+        assert thesis == pytest.approx(exact, rel=1e-13)

@@ -4,8 +4,8 @@
 # the kit tray and checks each pick with the cell camera (a detection action; a
 # failed check means the part is fished out of the tray: 12 s of
 # troubleshooting).  Meanwhile the person labels the tray and fetches the next
-# empty one.  The checks of both lanes and the person's task finish together
-# (coordination products), so every check lies on a checkpoint.  Both robots
+# empty one.  The checks of both lanes and the person's task meet at coordination
+# products: each check is on a checkpoint, though they end at different times.  Both robots
 # go home at a coordination product where the person takes the tray; the person
 # then inspects the kit (a detection action: a bad kit is reworked) while the
 # robots move to their bins for the next kit, and passes it on.
