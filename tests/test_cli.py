@@ -91,6 +91,9 @@ def test_evaluate_markdown_and_filters() -> None:
         (["--task-plan", "XX"], "--task-plan 'XX' is not a task plan of this spec"),
         (["--variant", "SZ=on"], "--variant 'SZ' is not a factor"),
         (["--variant", "SA=maybe"], "write FACTOR=on or FACTOR=off"),
+        (["--where", "SZ=on"], "--where 'SZ' is not a factor"),
+        (["--where", "SZ=on", "-f", "csv"], "--where 'SZ' is not a factor"),
+        (["--where", "SZ=on", "--sensitivity"], "--where 'SZ' is not a factor"),
     ],
 )
 def test_evaluate_bad_selection(args: list[str], fragment: str) -> None:

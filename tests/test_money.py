@@ -490,3 +490,20 @@ def test_kitting_is_bundled_clean_and_the_camera_pays() -> None:
     assert with_camera["economics"]["strategy_investment"] == 8000
     assert with_camera["economics"]["strategy_cost_per_second"] == pytest.approx(40 / 576000)
     assert document["units"]["money"] == "EUR"
+
+
+def test_an_investment_the_first_period_repays_is_said_so_not_zero_periods() -> None:
+    """The first period's cash flow counts at t = 0, so a small investment pays back in
+    0 periods: the text says what that means instead of "in 0 periods"."""
+    from collabassess.report.money import strategy_whatif_text
+
+    quick = strategy_whatif(from_dict(_example(paying=True, investment=1.0)), "P", "S")
+    assert quick.payback_periods == 0
+    assert "repaid (discounted) by the cash flow of the first period" in (
+        strategy_whatif_text(quick)
+    )
+    slow = strategy_whatif(from_dict(_example(paying=True)), "P", "S")
+    assert slow.payback_periods is not None and slow.payback_periods > 0
+    assert f"repaid (discounted) in {slow.payback_periods:.4g} periods" in (
+        strategy_whatif_text(slow)
+    )

@@ -406,3 +406,14 @@ def test_a_spec_with_ranges_says_the_answer_is_at_their_values() -> None:
     assert f"the {verdict.ranged_inputs} input(s) given as ranges" in how_sure(verdict)
     assert "--input-draws" in how_sure(verdict)
     assert decide(evaluate_spec(_spec("kitting"))).ranged_inputs == 0
+
+
+def test_an_extra_investment_the_first_period_repays_says_so() -> None:
+    """A camera of 100 EUR is repaid by the first period's extra cash flow (counted at
+    t = 0): 0 periods, and the verdict says why instead of a bare "in 0 periods"."""
+    data = yaml.safe_load((SPECS / "kitting.yaml").read_text())
+    data["strategies"]["CAM2"]["investment"] = 100.0
+    verdict = decide(evaluate_spec(load_spec_data(data)))
+    assert verdict.extra_payback_periods == 0
+    text = "\n".join(verdict_lines(verdict))
+    assert "pays back in 0 periods (the cash flow of the first period repays it)" in text

@@ -322,7 +322,20 @@ def run_evaluate(request: EvaluateRequest) -> int:
     int
         0 on success, 1 for warnings under ``strict``, 2 for unusable input.
     """
-    return run_command(lambda: _run(request))
+    return run_command(lambda: _run_with_flags_named(request))
+
+
+def _run_with_flags_named(request: EvaluateRequest) -> int:
+    """:func:`_run`, with a factor the plans lack blamed on the flag that named it."""
+    from collabassess.exception import SelectionError
+
+    try:
+        return _run(request)
+    except SelectionError as exc:
+        # The engine's variant filter comes from --variant or, when that is absent, --where.
+        if exc.parameter == "variant" and request.variant is None and request.where:
+            raise SelectionError("where", exc.value, exc.reason) from None
+        raise
 
 
 def load_spec_or_bundled(spec_path: Path | None) -> Spec:

@@ -99,8 +99,12 @@ def strategy_whatif_text(result: StrategyWhatIf) -> str:
         f"{_num(result.running_cost_per_second)} {unit}/s "
         f"({_num(result.running_cost_per_period, 6)} {unit} per period)",
         f"  {'pays' if gain >= 0 else 'does not pay'}: NPV {_change(result.off.npv, result.on.npv)}"
-        f" {unit} with it; its own investment is repaid (discounted) in "
-        f"{_payback(result.payback_periods)} periods",
+        f" {unit} with it; its own investment is repaid (discounted) "
+        + (
+            "by the cash flow of the first period (counted at t = 0)"
+            if result.payback_periods == 0 and result.investment > 0
+            else f"in {_payback(result.payback_periods)} periods"
+        ),
     ]
     be_i, be_c = result.breakeven_investment, result.breakeven_running_cost_per_second
     be_c_period = result.breakeven_running_cost_per_period

@@ -56,6 +56,11 @@ def _periods(value: float | None) -> str:
     return f"{value:.3g} periods"
 
 
+def _at_once(payback: float | None) -> str:
+    """Why a payback of 0 periods is not a typo: the first period's cash flow counts at t = 0."""
+    return " (the cash flow of the first period repays it)" if payback == 0 else ""
+
+
 def _percent(value: float) -> str:
     return f"{value:+.3g} %" if math.isfinite(value) else ("+inf %" if value > 0 else "-inf %")
 
@@ -114,13 +119,13 @@ def _payback(v: Verdict) -> str | None:
     parts = []
     if v.best.npv is not None:
         payback = v.best.payback_periods
-        at_once = " (the cash flow of the first period repays it)" if payback == 0 else ""
-        parts.append(f"the best pays back its investment in {_periods(payback)}{at_once}")
+        parts.append(f"the best pays back its investment in {_periods(payback)}{_at_once(payback)}")
     if v.extra_investment is not None:
         if v.extra_investment > 0:
+            extra = v.extra_payback_periods
             parts.append(
                 f"its extra investment of {_money(v.extra_investment, v.currency)} over the "
-                f"runner-up pays back in {_periods(v.extra_payback_periods)}"
+                f"runner-up pays back in {_periods(extra)}{_at_once(extra)}"
             )
         else:
             parts.append("it needs no more investment than the runner-up")
