@@ -336,3 +336,28 @@ def test_a_steady_start_on_a_chain_too_large_is_refused_with_what_to_do() -> Non
     )  # fmt: skip
     assert done.returncode != 0 and "Traceback" not in done.stderr
     assert "steady start" in done.stderr and "from a cold start it is simulated" in done.stderr
+
+
+def test_deterministic_times_simulate_the_shift_and_refuse_shares_with_the_reason(
+    tmp_path: Path,
+) -> None:
+    """Fixed times have no phase-type fit: the APR is exact by parts, the shift is
+    simulated (its mean near T x APR), and time shares are refused naming the cv 0,
+    not with advice to estimate the APR by Monte Carlo."""
+    import yaml
+
+    from tests.test_sensitivity import _tied_lanes
+
+    path = tmp_path / "fixed.yaml"
+    path.write_text(yaml.safe_dump(_tied_lanes(3.0)))
+    common = ("evaluate", str(path), "-q", "--semantics", "concurrent", "--horizon", "1h")
+    shift = run_cli(*common, "-f", "json")
+    assert shift.returncode == 0, shift.stderr
+    result = json.loads(shift.stdout)["results"][0]
+    h = result["horizon"]
+    assert "'L_Pick' has a deterministic time, which the chain cannot hold" in h["method"]
+    assert h["expected"] == pytest.approx(3600 * result["apr"], rel=1e-2)
+    refused = run_cli(*common, "--shares")
+    assert refused.returncode == 2 and "Traceback" not in refused.stderr
+    assert "cannot hold the cv 0 (a deterministic time) of 'L_Pick'" in refused.stderr
+    assert "--semantics thesis" in refused.stderr and "estimate the APR" not in refused.stderr

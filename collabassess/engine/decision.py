@@ -18,7 +18,7 @@ import numpy as np
 
 from collabassess.engine.concurrent import solve_variant, variant_seed
 from collabassess.engine.evaluate import Evaluation, PlanEvaluation, variant_network
-from collabassess.exception import StateSpaceTooLarge
+from collabassess.exception import ChainError, StateSpaceTooLarge
 from collabassess.levels import variant_label
 from collabassess.markov.chain import ChainParameters
 from collabassess.markov.montecarlo import DEFAULT_SHIFTS, TimedNetwork, simulate_shifts
@@ -103,9 +103,9 @@ def agent_shares(model: SpecModel, plan: PlanEvaluation, row: int) -> dict[str, 
 
 
 def _simulated_horizon(
-    net: TimedNetwork, plan: PlanEvaluation, row: int, request: DecisionRequest
+    net: TimedNetwork, plan: PlanEvaluation, row: int, request: DecisionRequest, why: str
 ) -> PartsInHorizon:
-    """N(T) from a cold start by simulated shifts, for a chain too large to solve.
+    """N(T) from a cold start by simulated shifts, for a chain that cannot be solved (``why``).
 
     The mean, sd and P(N(T) >= n) are those of :data:`DEFAULT_SHIFTS` shifts; the time
     to the first product is E[setup] + mu and the renewal limits T / mu + (s^2 + mu^2) /
@@ -129,9 +129,8 @@ def _simulated_horizon(
         p_at_least=None if request.target is None else float(np.mean(counts >= request.target)),
         first_product_time=first,
         method=(
-            f"Monte Carlo: {DEFAULT_SHIFTS:,} simulated shifts (seed {options.seed}; the "
-            f"chain has more than {options.max_states:,} states), standard error of the "
-            f"mean {sd / math.sqrt(DEFAULT_SHIFTS):.3g}"
+            f"Monte Carlo: {DEFAULT_SHIFTS:,} simulated shifts (seed {options.seed}; {why}), "
+            f"standard error of the mean {sd / math.sqrt(DEFAULT_SHIFTS):.3g}"
         ),
         steps=0,
         neglected=math.nan,
@@ -140,26 +139,64 @@ def _simulated_horizon(
     )
 
 
+def _refuse_chain_figures(
+    plan: PlanEvaluation,
+    row: int,
+    request: DecisionRequest,
+    problem: str,
+    error: type[ChainError],
+    parameter: str,
+) -> None:
+    """Refuse time shares, or a horizon from a steady start, when the chain is not at hand."""
+    if not (request.shares or request.start == "steady"):
+        return
+    asked = "time shares" if request.shares else "a horizon from a steady start"
+    label = variant_label(plan.plan_id, plan.variant_dict(row))
+    message = (
+        f"{label}: {asked} under the concurrent semantics come from the variant's exact "
+        f"chain, which {problem}, or use semantics='thesis' for these figures"
+        + ("" if request.shares else " (from a cold start it is simulated)")
+    )
+    raise error(message, parameter=parameter)
+
+
 def _concurrent_decision(
     model: SpecModel, plan: PlanEvaluation, row: int, request: DecisionRequest
 ) -> tuple[PartsInHorizon | None, TimeShares | None, OeeSplit | None, dict[str, AgentShare] | None]:
     """The figures of variant ``row`` from its concurrent chain (built again here)."""
     group, k = plan.group_of(row)
     net = variant_network(plan, group, k, model)
+    timed = zip(net.actions, net.cv, net.time, strict=True)
+    fixed = next((a for a, cv, t in timed if cv <= 0 < t), None)
+    if fixed is not None:
+        # A deterministic time has no phase-type fit: the APR is exact by parts, but the
+        # figures that need the chain itself are simulated (a horizon) or refused.
+        _refuse_chain_figures(
+            plan,
+            row,
+            request,
+            f"cannot hold the cv 0 (a deterministic time) of {fixed!r}; give the actions a "
+            "cv > 0 (a small one, such as 0.05, is close to fixed times)",
+            ChainError,
+            "cv",
+        )
+        why = f"{fixed!r} has a deterministic time, which the chain cannot hold"
+        return _simulated_horizon(net, plan, row, request, why), None, None, None
     try:
         solved = solve_variant(net, plan.options.max_states)
     except StateSpaceTooLarge:
-        if request.shares or request.start == "steady":
-            asked = "time shares" if request.shares else "a horizon from a steady start"
-            raise StateSpaceTooLarge(
-                f"{variant_label(plan.plan_id, plan.variant_dict(row))}: {asked} under the "
-                "concurrent semantics come from the variant's exact chain, which has more "
-                f"than {plan.options.max_states:,} states; raise max_states, give the actions "
-                "larger cvs (fewer phases), or use semantics='thesis' for these figures"
-                + ("" if request.shares else " (from a cold start it is simulated)"),
-                parameter="max_states",
-            ) from None
-        return _simulated_horizon(net, plan, row, request), None, None, None
+        states = f"{plan.options.max_states:,}"
+        _refuse_chain_figures(
+            plan,
+            row,
+            request,
+            f"has more than {states} states; raise max_states, give the actions larger "
+            "cvs (fewer phases)",
+            StateSpaceTooLarge,
+            "max_states",
+        )
+        why = f"the chain has more than {states} states"
+        return _simulated_horizon(net, plan, row, request, why), None, None, None
     pi = solved.solution.stationary
     horizon = shares = oee = agents = None
     if request.horizon is not None:
