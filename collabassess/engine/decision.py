@@ -139,25 +139,34 @@ def _simulated_horizon(
     )
 
 
-def _refuse_chain_figures(
+@dataclass(frozen=True)
+class _ChainUnavailable:
+    """Why a variant's exact chain is not at hand: for the refusal, and for the method."""
+
+    problem: str  # "the variant's exact chain, which <problem>"
+    why: str  # "Monte Carlo: ... simulated shifts (seed s; <why>)"
+    error: type[ChainError]
+    parameter: str
+
+
+def _without_chain(
+    net: TimedNetwork,
     plan: PlanEvaluation,
     row: int,
     request: DecisionRequest,
-    problem: str,
-    error: type[ChainError],
-    parameter: str,
-) -> None:
-    """Refuse time shares, or a horizon from a steady start, when the chain is not at hand."""
-    if not (request.shares or request.start == "steady"):
-        return
-    asked = "time shares" if request.shares else "a horizon from a steady start"
-    label = variant_label(plan.plan_id, plan.variant_dict(row))
-    message = (
-        f"{label}: {asked} under the concurrent semantics come from the variant's exact "
-        f"chain, which {problem}, or use semantics='thesis' for these figures"
-        + ("" if request.shares else " (from a cold start it is simulated)")
-    )
-    raise error(message, parameter=parameter)
+    unavailable: _ChainUnavailable,
+) -> PartsInHorizon:
+    """The shift simulated from a cold start; time shares or a steady start refused."""
+    if request.shares or request.start == "steady":
+        asked = "time shares" if request.shares else "a horizon from a steady start"
+        label = variant_label(plan.plan_id, plan.variant_dict(row))
+        raise unavailable.error(
+            f"{label}: {asked} under the concurrent semantics come from the variant's exact "
+            f"chain, which {unavailable.problem}, or use semantics='thesis' for these figures"
+            + ("" if request.shares else " (from a cold start it is simulated)"),
+            parameter=unavailable.parameter,
+        )
+    return _simulated_horizon(net, plan, row, request, unavailable.why)
 
 
 def _concurrent_decision(
@@ -171,32 +180,26 @@ def _concurrent_decision(
     if fixed is not None:
         # A deterministic time has no phase-type fit: the APR is exact by parts, but the
         # figures that need the chain itself are simulated (a horizon) or refused.
-        _refuse_chain_figures(
-            plan,
-            row,
-            request,
+        unavailable = _ChainUnavailable(
             f"cannot hold the cv 0 (a deterministic time) of {fixed!r}; give the actions a "
             "cv > 0 (a small one, such as 0.05, is close to fixed times)",
+            f"{fixed!r} has a deterministic time, which the chain cannot hold",
             ChainError,
             "cv",
         )
-        why = f"{fixed!r} has a deterministic time, which the chain cannot hold"
-        return _simulated_horizon(net, plan, row, request, why), None, None, None
+        return _without_chain(net, plan, row, request, unavailable), None, None, None
     try:
         solved = solve_variant(net, plan.options.max_states)
     except StateSpaceTooLarge:
         states = f"{plan.options.max_states:,}"
-        _refuse_chain_figures(
-            plan,
-            row,
-            request,
+        unavailable = _ChainUnavailable(
             f"has more than {states} states; raise max_states, give the actions larger "
             "cvs (fewer phases)",
+            f"the chain has more than {states} states",
             StateSpaceTooLarge,
             "max_states",
         )
-        why = f"the chain has more than {states} states"
-        return _simulated_horizon(net, plan, row, request, why), None, None, None
+        return _without_chain(net, plan, row, request, unavailable), None, None, None
     pi = solved.solution.stationary
     horizon = shares = oee = agents = None
     if request.horizon is not None:
