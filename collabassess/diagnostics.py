@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 from enum import StrEnum
 
-__all__ = ["Diagnostic", "KeyPath", "Severity", "format_path"]
+__all__ = ["Diagnostic", "KeyPath", "Severity", "format_path", "undefined_action_hint"]
 
 KeyPath = tuple[str | int, ...]
 
@@ -72,3 +73,19 @@ def format_path(path: KeyPath) -> str:
         else:
             out += ("." if out else "") + str(part)
     return out
+
+
+def undefined_action_hint(name: str, actions: Iterable[object]) -> str:
+    """The hint for an undefined action: the closest defined one, else where to define it.
+
+    Examples
+    --------
+    >>> undefined_action_hint("Plce", ["Pick", "Place"])
+    "did you mean 'Place'?"
+    >>> undefined_action_hint("Weld", ["Pick", "Place"])
+    'define it under actions'
+    """
+    import difflib
+
+    found = difflib.get_close_matches(name, [str(a) for a in actions], n=1)
+    return f"did you mean {found[0]!r}?" if found else "define it under actions"

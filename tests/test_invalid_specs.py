@@ -146,3 +146,21 @@ def test_missing_file_is_unusable() -> None:
     result = run_cli("validate", "no/such/spec.yaml")
     assert result.returncode == 2
     assert "the file does not exist" in result.stdout
+
+
+def test_an_effect_on_a_misspelt_action_suggests_the_defined_one(tmp_path: Path) -> None:
+    """As a lane's reference does: a strategy's change of 'Plce' asks for 'Place'."""
+    text = (FIXTURES / "invalid" / "effect_unknown_action.yaml").read_text()
+    text = text.replace("  A3: {time: 1.5}", "  A3: {time: 1.5}\n  Place: {time: 1.0}")
+    near = tmp_path / "near.yaml"
+    near.write_text(text.replace("{change: A7,", "{change: Plce,"))
+    far = tmp_path / "far.yaml"
+    far.write_text(text)
+    hints = {
+        path.name: [(d.code, d.hint) for d in validate_files([path]).diagnostics]
+        for path in (near, far)
+    }
+    assert hints == {
+        "near.yaml": [("ref-action", "did you mean 'Place'?")],
+        "far.yaml": [("ref-action", "define it under actions")],
+    }

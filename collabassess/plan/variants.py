@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from collabassess.diagnostics import KeyPath
+from collabassess.diagnostics import KeyPath, undefined_action_hint
 from collabassess.exception import LimitError, StructureError
 from collabassess.plan.structure import (
     PlanStructure,
@@ -226,7 +226,7 @@ def _check_lane(
     for index, action_id in enumerate(sequence):
         action = spec.actions.get(action_id)
         if action is None:
-            close = _close(action_id, spec.actions)
+            close = undefined_action_hint(action_id, spec.actions)
             raise StructureError(
                 (*lane_path, index), "ref-action", f"action {action_id!r} is not defined", close
             )
@@ -247,13 +247,6 @@ def _check_lane(
                 "give the second occurrence its own action id",
             )
         seen.add(action_id)
-
-
-def _close(name: str, choices: object) -> str:
-    import difflib
-
-    found = difflib.get_close_matches(name, list(choices), n=1)  # type: ignore[call-overload]
-    return f"did you mean {found[0]!r}?" if found else "define it under actions"
 
 
 def _executor(
@@ -491,7 +484,7 @@ def _require_action(spec: SpecModel, action_id: str, path: KeyPath) -> None:
             path,
             "ref-action",
             f"action {action_id!r} is not defined",
-            _close(action_id, spec.actions),
+            undefined_action_hint(action_id, spec.actions),
         )
     if action.kind != "manipulation":
         raise StructureError(

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import re
 
-from collabassess.diagnostics import Diagnostic, KeyPath
+from collabassess.diagnostics import Diagnostic, KeyPath, undefined_action_hint
 from collabassess.taskspec.models import (
     MAX_CV,
     MIN_CV,
@@ -156,7 +156,7 @@ def _strategy_findings(spec: Spec) -> list[Diagnostic]:
                             (*path, key),
                             "ref-action",
                             f"action {action_id!r} is not defined",
-                            "define it under actions",
+                            undefined_action_hint(action_id, model.actions),
                         )
                     )
     return out
