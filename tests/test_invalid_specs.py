@@ -164,3 +164,19 @@ def test_an_effect_on_a_misspelt_action_suggests_the_defined_one(tmp_path: Path)
         "near.yaml": [("ref-action", "did you mean 'Place'?")],
         "far.yaml": [("ref-action", "define it under actions")],
     }
+
+
+def test_a_check_at_the_end_names_the_lane_or_the_sequence(tmp_path: Path) -> None:
+    """A lane has a name; a single ``sequence`` has none of its own to show."""
+    sequence = FIXTURES / "invalid" / "detection_last.yaml"  # P: {..., sequence: [A1, A3, A2]}
+    [finding] = validate_files([sequence]).diagnostics
+    assert finding.message == "the sequence ends with the detection action 'A2'"
+    lanes = tmp_path / "lanes.yaml"
+    lanes.write_text(
+        "version: 1\ntask: {name: t}\nagents:\n  Y: {type: robot, manipulators: [left, right]}\n"
+        "actions:\n  s: {kind: setup, time: 1}\n  f: {kind: troubleshooting, time: 2}\n"
+        "  a: {time: 1}\n  c: {time: 1, success: 0.9, detection: true}\n"
+        "task_plans:\n  P: {agent: Y, lanes: {left: [a], right: [c]}}\n"
+    )
+    [finding] = [d for d in validate_files([lanes]).diagnostics if d.code == "detection-last"]
+    assert finding.message == "lane 'right' ends with the detection action 'c'"

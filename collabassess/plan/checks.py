@@ -131,10 +131,12 @@ def check_lanes_end(
                 else ("task_plans", resolved.plan_id, "lanes", lane)
             )
             by = f" (after strategies {', '.join(enabled)})" if enabled else ""
+            # A single sequence has no lane names of its own: say "the sequence".
+            where = "the sequence" if resolved.plan.sequence is not None else f"lane {lane!r}"
             raise StructureError(
                 (*path, len(sequence) - 1) if not enabled else path,
                 "detection-last",
-                f"lane {lane!r} ends with the detection action {last!r}{by}",
+                f"{where} ends with the detection action {last!r}{by}",
                 "a plan's last action must not be a detection action: its "
                 "outcome could not change what happens next",
             )
