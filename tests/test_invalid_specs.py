@@ -180,3 +180,18 @@ def test_a_check_at_the_end_names_the_lane_or_the_sequence(tmp_path: Path) -> No
     )
     [finding] = [d for d in validate_files([lanes]).diagnostics if d.code == "detection-last"]
     assert finding.message == "lane 'right' ends with the detection action 'c'"
+
+
+def test_a_text_cut_at_a_comma_inside_braces_gets_the_quoting_hint(tmp_path: Path) -> None:
+    """``{goal: Pick a cover, place it}``: YAML reads 'place it' as a key; no key has a
+    space, so the hint says to quote the text."""
+    path = tmp_path / "comma.yaml"
+    path.write_text(
+        "version: 1\ntask: {name: t, goal: Pick a cover, place it}\nagents:\n"
+        "  R: {type: robot}\nactions:\n  s: {kind: setup, time: 1}\n"
+        "  f: {kind: troubleshooting, time: 2}\n  a: {time: 1}\n"
+        "task_plans:\n  P: {agent: R, sequence: [a]}\n"
+    )
+    [finding] = validate_files([path]).diagnostics
+    assert (finding.code, finding.line, finding.column) == ("unknown-key", 2, 37)
+    assert finding.hint.startswith("put the text before it in quotes if it contains a comma")

@@ -177,6 +177,10 @@ def _unknown_key(error: Any, doc: YamlDocument, loc: tuple[Any, ...], path: KeyP
     hint = (f"did you mean {close[0]!r}? " if close else "") + (
         f"allowed keys: {', '.join(allowed)}" if allowed else "remove it"
     )
+    if any(c.isspace() for c in key.strip()):
+        # No key has a space: this is most likely the rest of a text cut at a comma
+        # inside {...} (YAML ends a flow mapping's value there).
+        hint = f"put the text before it in quotes if it contains a comma ({hint})"
     return doc.diagnostic(path, "unknown-key", f"unknown key {key!r}", hint)
 
 
