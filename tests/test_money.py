@@ -507,3 +507,31 @@ def test_an_investment_the_first_period_repays_is_said_so_not_zero_periods() -> 
     assert f"repaid (discounted) in {slow.payback_periods:.4g} periods" in (
         strategy_whatif_text(slow)
     )
+
+
+def test_a_person_a_robot_action_is_bonded_to_is_paid_and_an_idle_one_is_not() -> None:
+    """C_r and the investment sum the plan's robot and every person its actions are
+    bonded to (docs/model.md): 0.002 + 36 / 3600 EUR/s and 1,000 + 50 EUR; the third
+    agent, in no action of the plan, costs the plan nothing."""
+    from collabassess.engine.evaluate import plan_economic_inputs
+    from collabassess.plan.variants import resolve_plan
+
+    data = copy.deepcopy(EXAMPLE)
+    data["agents"] = {
+        "R": {
+            "type": "robot",
+            "manipulators": ["arm"],
+            "cost_per_second": 0.002,
+            "investment": 1000,
+        },
+        "H": {"type": "human", "cost_per_hour": 36, "investment": 50},
+        "U": {"type": "human", "cost_per_second": 5.0, "investment": 1e6},
+    }
+    plan = data["task_plans"]["P"]
+    plan["agent"] = "R"
+    data["actions"][plan["sequence"][0]]["bonded_to"] = "H"
+    spec = from_dict(data)
+    inputs = plan_economic_inputs(spec, resolve_plan(spec.model, "P"))
+    assert inputs is not None
+    assert inputs.system_cost_per_second == pytest.approx(0.002 + 0.01, rel=1e-15)
+    assert inputs.investment == 1050
