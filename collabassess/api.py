@@ -259,9 +259,9 @@ def input_draws(
     --------
     >>> u = input_draws("specs/kitting-ranges.yaml", 100, seed=1)
     >>> [v.label for v in u.variants]
-    ['kitting [CAM2=on]', 'kitting [CAM2=off]']
+    ['kitting[CAM2]', 'kitting[none]']
     >>> u.better.a, u.better.b
-    ('kitting [CAM2=on]', 'kitting [CAM2=off]')
+    ('kitting[CAM2]', 'kitting[none]')
     """
     return input_uncertainty(
         _spec(spec),

@@ -199,8 +199,8 @@ def test_a_ranged_strategy_effect_is_drawn_into_the_variant_with_it_on() -> None
         float(evaluate(from_dict(data(float(x))), ["P"], {"S": True}).plans[0].apr[0])
         for x in scales
     ]
-    np.testing.assert_allclose(u.samples["P [S=on]"], on, rtol=1e-15)
-    assert (u.samples["P [S=off]"] == _apr(_spec_data(), "P")).all()
+    np.testing.assert_allclose(u.samples["P[S]"], on, rtol=1e-15)
+    assert (u.samples["P[none]"] == _apr(_spec_data(), "P")).all()
     assert u.variants[0].probability_best == 1.0  # fewer failures: S on is always better
 
 
@@ -380,7 +380,7 @@ def test_input_draws_on_the_cli(tmp_path: Any) -> None:
     ]
     assert doc["variants"][0]["apr_low"] == u.variants[0].apr_interval[0]
     markdown = run_cli("evaluate", spec, "--input-draws", "40", "-f", "markdown").stdout
-    assert "\n## How sure: 40 joint draws" in markdown and "\n- kitting [CAM2=on]: APR" in markdown
+    assert "\n## How sure: 40 joint draws" in markdown and "\n- kitting[CAM2]: APR" in markdown
     as_csv = run_cli("evaluate", spec, "--input-draws", "40", "-f", "csv")
     header, *rows = as_csv.stdout.splitlines()
     assert header.endswith(
@@ -404,13 +404,13 @@ def test_the_bundled_example_gives_the_documented_figures() -> None:
         for v in u.variants
     }
     assert shown == {
-        "kitting [CAM2=on]": [237.51, 220.05, 253.94, 773314, 651121, 910388],
-        "kitting [CAM2=off]": [219.37, 202.67, 236.36, 673805, 557793, 805605],
+        "kitting[CAM2]": [237.51, 220.05, 253.94, 773314, 651121, 910388],
+        "kitting[none]": [219.37, 202.67, 236.36, 673805, 557793, 805605],
     }
     assert u.better is not None
     assert (u.better.a, u.better.b, u.better.probability) == (
-        "kitting [CAM2=on]",
-        "kitting [CAM2=off]",
+        "kitting[CAM2]",
+        "kitting[none]",
         1.0,
     )
     gain = [round(3600 * x, 2) for x in (u.better.difference_median, *u.better.difference_interval)]

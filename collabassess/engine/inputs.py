@@ -40,7 +40,7 @@ from collabassess.engine.evaluate import (
 from collabassess.engine.options import EvaluationOptions
 from collabassess.engine.uncertainty import DEFAULT_CI_LEVEL, percentile_interval
 from collabassess.exception import AnalysisError
-from collabassess.levels import variant_words
+from collabassess.levels import variant_label
 from collabassess.markov.transient import Start, expected_products_batch
 from collabassess.results import InputChances
 from collabassess.taskspec.models import InputRange, SpecModel
@@ -435,8 +435,8 @@ def _checked_inputs(
 
 
 def _label(plan_id: str, variant: Mapping[str, bool]) -> str:
-    words = variant_words(variant)
-    return f"{plan_id} [{words}]" if words else plan_id
+    # The label every other output gives the variant: kitting[CAM2], kitting[none].
+    return variant_label(plan_id, variant)
 
 
 def _better(

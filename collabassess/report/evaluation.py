@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import io
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 from collabassess.engine.evaluate import Evaluation
@@ -41,8 +41,12 @@ def _fmt(value: float | None, digits: int = 6) -> str:
     return f"{value:.{digits}g}"
 
 
-def _on(variant: dict[str, bool]) -> str:
-    return ",".join(strategies_on(variant)) or "-"
+def _on(variant: Mapping[str, bool], sep: str = ",") -> str:
+    """The strategies on, as a variant label names them (``none``: every factor off).
+
+    ``-`` for a plan without factors.
+    """
+    return sep.join(strategies_on(variant)) or ("none" if variant else "-")
 
 
 def _summary_table(evaluation: Evaluation) -> Any:
@@ -106,7 +110,7 @@ def _ranking_rows(evaluation: Evaluation, sep: str) -> tuple[list[str], list[lis
         head += [f"NPV ({currency})", "payback (periods)", f"cost per part ({currency})"]
     rows = []
     for r in ranking(evaluation):
-        row = [str(r.rank), r.task_plan, sep.join(strategies_on(r.variant)) or "-"]
+        row = [str(r.rank), r.task_plan, _on(r.variant, sep)]
         row += [f"{r.apr:.6g}", f"{r.apr * SECONDS_PER_HOUR:.4g}"]
         if econ is not None:
             row += [_fmt(r.npv, 7), _payback(r.payback_periods), _fmt(r.cost_per_part, 5)]
@@ -253,7 +257,7 @@ def _dominance_markdown(evaluation: Evaluation) -> list[str]:
         "|---|---:|---|---:|",
     ]
     for plan_id, best in dom.best.items():
-        on = ", ".join(strategies_on(best.variant)) or "-"
+        on = _on(best.variant, ", ")
         lines.append(
             f"| {plan_id} | {best.apr:.6g} | {on} | {_fmt(dom.ratio_to_best[plan_id], 4)} |"
         )
