@@ -208,3 +208,16 @@ def test_bad_options_are_refused_with_the_fix(
     )
     assert result.returncode == 2, result.stderr
     assert fragment in result.stderr and "Traceback" not in result.stderr
+
+
+def test_text_tables_show_labels_as_written_and_titles_unwrapped() -> None:
+    """rich reads "[none]" as markup and drops it, and wraps a table's title to the
+    table's width: the text output keeps kitting[none] in titles and cells, and a
+    variant's title on one line."""
+    result = run_cli("evaluate", str(SPECS / "kitting.yaml"), "--horizon", "1h")
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.splitlines()
+    assert "kitting[none] — hrc-direct; R1: single-arm, R2: single-arm, OP: human" in lines
+    assert any(line.startswith("│ kitting[none] │") for line in lines)
+    narrow = run_cli("evaluate", str(SPECS / "hrc-indirect.yaml"))
+    assert "P1 — hrc-indirect; R1: single-arm, H1: human" in narrow.stdout.splitlines()

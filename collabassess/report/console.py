@@ -6,7 +6,7 @@ import io
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["DEFAULT_WIDTH", "TableStyle", "table_console"]
+__all__ = ["DEFAULT_WIDTH", "TableStyle", "print_titled", "table_console"]
 
 #: Width of the text tables written to a file (or when nobody says otherwise).
 DEFAULT_WIDTH = 120
@@ -31,4 +31,18 @@ def table_console(style: TableStyle) -> Any:
         force_terminal=style.colour,
         no_color=not style.colour,
         highlight=False,
+        # Labels such as kitting[none] are data, not markup: rich would drop "[none]".
+        markup=False,
     )
+
+
+def print_titled(console: Any, title: str, table: Any) -> None:
+    """``table`` under ``title`` on a line of its own, wrapped only at the console's width.
+
+    A rich table's own title is wrapped to the table's width, which cuts the
+    title of a narrow table mid-phrase.
+    """
+    from rich.text import Text
+
+    console.print(Text(title))
+    console.print(table)

@@ -15,7 +15,7 @@ from typing import Any
 
 from collabassess.engine.decision import DecisionRequest, evaluation_decisions
 from collabassess.engine.evaluate import Evaluation
-from collabassess.report.console import TableStyle, table_console
+from collabassess.report.console import TableStyle, print_titled, table_console
 from collabassess.report.documents import evaluation_document
 from collabassess.report.evaluation import PLAIN, render_csv, render_markdown, render_table
 from collabassess.report.jsonout import json_document
@@ -239,13 +239,13 @@ def decision_table(
     console = table_console(replace(style, width=min(style.width, DECISION_WIDTH)))
     decisions = list(evaluation_decisions(evaluation, request))
     for t in _tables(decisions, evaluation.options.semantics):
-        table = Table(title=t.title, title_justify="left")
+        table = Table()
         for i, name in enumerate(t.header):
             text = i == 0 or name == "agent"
             table.add_column(name, justify="left" if text else "right", no_wrap=True)
         for row in t.rows:
             table.add_row(*row)
-        console.print(table)
+        print_titled(console, t.title, table)
         if t.note:
             console.print(t.note)
     file = console.file

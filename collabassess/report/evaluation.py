@@ -13,7 +13,7 @@ from collabassess.engine.ranking import RANK_WORDS
 from collabassess.engine.sweep import plan_summaries
 from collabassess.export.diagrams import chain_mermaid, plan_mermaid
 from collabassess.levels import strategies_on
-from collabassess.report.console import TableStyle, table_console
+from collabassess.report.console import TableStyle, print_titled, table_console
 from collabassess.report.documents import evaluation_document
 from collabassess.report.jsonout import json_document
 from collabassess.report.tabular import render_csv
@@ -336,12 +336,13 @@ def render_table(
     with it).
     """
     from rich.table import Table
+    from rich.text import Text
 
     console = table_console(style)
     model = evaluation.spec.model
     econ = model.economics
     currency = (econ.currency if econ else "") or "currency"
-    console.print(f"[bold]{model.task.name}[/bold]  ({evaluation.spec.file})")
+    console.print(Text.assemble((model.task.name, "bold"), f"  ({evaluation.spec.file})"))
     if evaluation.options.semantics == "thesis":
         console.print(
             "States: S0 setup, S1 ... Sm executing sub-plan SP1 ... SPm, S(m+1) "
@@ -349,18 +350,17 @@ def render_table(
         )
     for plan in evaluation.plans:
         for v in variant_results(plan):
-            table = Table(
-                title=f"{v.label} — {v.pattern}; "
-                + ", ".join(f"{a}: {s}" for a, s in v.systems.items()),
-                title_justify="left",
+            title = f"{v.label} — {v.pattern}; " + ", ".join(
+                f"{a}: {s}" for a, s in v.systems.items()
             )
+            table = Table()
             table.add_column("sub-plan")
             table.add_column("actions")
             table.add_column("t (s)", justify="right")
             table.add_column("r", justify="right")
             for s in v.subplans:
                 table.add_row(s.id, " ".join(s.actions), f"{s.time:.6g}", f"{s.success:.6g}")
-            console.print(table)
+            print_titled(console, title, table)
             for line in _chain_lines(v):
                 console.print(line)
             console.print(_apr_line(v, currency))

@@ -177,14 +177,18 @@ def levers_table(found: Sequence[VariantSensitivity], shown: int = SHOWN_LEVERS)
     from rich.console import Console
     from rich.table import Table
 
-    console = Console(file=io.StringIO(), width=160, color_system=None, force_terminal=False)
+    from collabassess.report.console import print_titled
+
+    console = Console(
+        file=io.StringIO(), width=160, color_system=None, force_terminal=False, markup=False
+    )
     for sensitivity in found:
-        table = Table(title=_title(sensitivity), title_justify="left")
+        table = Table()
         for i, name in enumerate(_HEADER):
             table.add_column(name, justify="left" if i in (1, 2) else "right")
         for row in _rows(sensitivity, shown):
             table.add_row(*row)
-        console.print(table)
+        print_titled(console, _title(sensitivity), table)
     console.print(LEGEND)
     file = console.file
     assert isinstance(file, io.StringIO)
