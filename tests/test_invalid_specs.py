@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 
-from collabassess.api import validate_files
+from collabassess.api import from_dict, validate_files
+from collabassess.exception import SpecInvalid
 from tests.conftest import FIXTURES, run_cli
 
 EXPECTED = {
@@ -195,3 +197,52 @@ def test_a_text_cut_at_a_comma_inside_braces_gets_the_quoting_hint(tmp_path: Pat
     [finding] = validate_files([path]).diagnostics
     assert (finding.code, finding.line, finding.column) == ("unknown-key", 2, 37)
     assert finding.hint.startswith("put the text before it in quotes if it contains a comma")
+
+
+def _two_robots(lanes: dict[str, list[str]], coordination: list[list[str]]) -> dict[str, Any]:
+    return {
+        "version": 1,
+        "task": {"name": "lane-ends-at-a-check"},
+        "agents": {"R1": {"type": "robot", "manipulators": ["arm"]},
+                   "R2": {"type": "robot", "manipulators": ["arm"]}},
+        "actions": {"su": {"kind": "setup", "time": 2.0},
+                    "ts": {"kind": "troubleshooting", "time": 10.0}, "a1": {"time": 1.8},
+                    "a3": {"time": 2.0}, "b1": {"time": 2.6}, "z": {"time": 0.0},
+                    "J": {"time": 1.2, "success": 0.88, "detection": True},
+                    "K": {"time": 0.7, "success": 0.9, "detection": True}},
+        "task_plans": {"cell": {"agents": ["R1", "R2"], "lanes": lanes,
+                                "coordination": coordination}},
+    }  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("lanes", "coordination", "padded"),
+    [
+        # R2 ends at the joint check J; R1 goes on with a3 after it.
+        ({"R1": ["a1", "J", "a3"], "R2": ["b1", "J"]}, [], {"R2": ["b1", "J", "z"]}),
+        # R2 ends at check K, coordinated with a1, after which R1 goes on.
+        ({"R1": ["a1", "a3"], "R2": ["b1", "K"]}, [["a1", "K"]], {"R2": ["b1", "K", "z"]}),
+    ],
+)
+def test_a_lane_may_end_at_a_check_another_lane_goes_on_after(
+    lanes: dict[str, list[str]], coordination: list[list[str]], padded: dict[str, list[str]]
+) -> None:
+    """Its outcome decides what the other lane does next, so it is no last action: the
+    APR equals that of the same plan with a 0 s action after the check (both semantics)."""
+    from collabassess.api import evaluate
+    from collabassess.engine.concurrent import EvaluationOptions
+
+    spec = from_dict(_two_robots(lanes, coordination))
+    assert not [d for d in spec.warnings if d.code == "detection-last"]
+    reference = from_dict(_two_robots({**lanes, **padded}, coordination))
+    for semantics in ("thesis", "concurrent"):
+        options = EvaluationOptions(semantics=semantics)
+        got = evaluate(spec, options=options).plans[0].apr[0]
+        want = evaluate(reference, options=options).plans[0].apr[0]
+        assert got == pytest.approx(want, rel=1e-12), semantics
+
+
+def test_a_check_at_the_end_of_a_lane_nothing_follows_is_still_refused() -> None:
+    with pytest.raises(SpecInvalid) as caught:
+        from_dict(_two_robots({"R1": ["a1", "a3"], "R2": ["b1", "K"]}, []))
+    assert [d.code for d in caught.value.diagnostics] == ["detection-last"]

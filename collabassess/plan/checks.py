@@ -121,10 +121,15 @@ def _reduced(structure: PlanStructure, detections: tuple[str, ...]) -> Reduction
 def check_lanes_end(
     spec: Spec, resolved: ResolvedPlan, structure: PlanStructure, enabled: tuple[str, ...]
 ) -> None:
-    """Raise ``detection-last`` when a lane ends with a detection action."""
+    """Raise ``detection-last`` when a lane ends with a detection action nothing follows.
+
+    A lane may end at a joint check, or at a check in a coordination product,
+    while another lane carries on after it: its outcome decides what that lane
+    does next.
+    """
     for lane, sequence in structure.lanes:
         last = sequence[-1]
-        if spec.model.actions[last].detection:
+        if spec.model.actions[last].detection and not _followed(structure, last):
             path = (
                 ("task_plans", resolved.plan_id, "sequence")
                 if resolved.plan.sequence is not None
@@ -140,6 +145,21 @@ def check_lanes_end(
                 "a plan's last action must not be a detection action: its "
                 "outcome could not change what happens next",
             )
+
+
+def _followed(structure: PlanStructure, action: str) -> bool:
+    """Whether an action comes after ``action`` in some lane, or after its product.
+
+    The members of a coordination product finish together, so an action after
+    any member follows them all.
+    """
+    together = {action}.union(*(g for g in structure.coordination if action in g))
+    return any(
+        sequence.index(member) < len(sequence) - 1
+        for _, sequence in structure.lanes
+        for member in together
+        if member in sequence
+    )
 
 
 def level_rows(
