@@ -11,9 +11,12 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 from collabassess.markov.chain import ChainParameters
 from collabassess.markov.concurrent import (
@@ -361,3 +364,79 @@ def test_deterministic_times_simulate_the_shift_and_refuse_shares_with_the_reaso
     assert refused.returncode == 2 and "Traceback" not in refused.stderr
     assert "cannot hold the cv 0 (a deterministic time) of 'L_Pick'" in refused.stderr
     assert "--semantics thesis" in refused.stderr and "estimate the APR" not in refused.stderr
+
+
+@settings(max_examples=12, deadline=None)
+@given(seed=st.integers(0, 10_000), seconds=st.sampled_from([3.0, 12.0, 40.0]))
+def test_sparse_steps_give_the_dense_powering_s_count_distribution(
+    seed: int, seconds: float
+) -> None:
+    """The same P(N(T) = n) two ways: one sparse step at a time (the concurrent chains of
+    many states) and binary powering of dense matrix polynomials."""
+    from collabassess.markov.transient import (
+        _count_guess,
+        _count_probabilities,
+        _poisson_window,
+        _stepped_probabilities,
+    )
+
+    chain, solution = _solved(random_network(np.random.default_rng(seed)))
+    counting = concurrent_counting_chain(chain)
+    assume(counting.state_count <= 80)  # the dense powering's s^3 products stay quick
+    step = counting.uniformised()
+    _, right, _, _ = _poisson_window(step.rate * seconds, 1e-12)
+    guess = _count_guess(chain_renewal_moments(counting, solution.stationary), seconds, right + 1)
+    begin = np.eye(counting.state_count)[counting.cold]
+    sparse = _stepped_probabilities(step, begin, seconds, 1e-12, guess, right + 1)
+    dense = _count_probabilities(step, begin, seconds, 1e-12, guess, right + 1)
+    assert len(sparse.probabilities) == len(dense.probabilities)
+    np.testing.assert_allclose(sparse.probabilities, dense.probabilities, rtol=0, atol=1e-12)
+    assert sparse.probabilities.sum() == pytest.approx(1.0, abs=1e-9)
+
+
+TWO_ROBOTS_JOINT_CHECK: dict[str, Any] = {
+    "version": 1,
+    "task": {"name": "two-robot-joint-check"},
+    "agents": {"R1": {"type": "robot", "manipulators": ["arm"]},
+               "R2": {"type": "robot", "manipulators": ["arm"]}},
+    "actions": {
+        "setup": {"kind": "setup", "time": 2.0}, "fix": {"kind": "troubleshooting", "time": 9.0},
+        "P1": {"time": 3.0, "cv": 0.5},
+        "C1": {"time": 1.0, "success": 0.9, "detection": True, "cv": 1.0},
+        "P2": {"time": 2.5, "cv": 0.7},
+        "J": {"time": 1.5, "success": 0.85, "detection": True, "cv": 0.3},
+        "Q1": {"time": 2.0, "cv": 1.5}, "Q2": {"time": 1.2, "cv": 0.4},
+        "C2": {"time": 0.8, "success": 0.93, "detection": True, "cv": 0.8},
+        "Z2": {"time": 0.7, "cv": 0.6},
+    },
+    "task_plans": {"cell": {"agents": ["R1", "R2"], "lanes": {
+        "R1": ["P1", "C1", "J", "Q1"], "R2": ["P2", "J", "Q2", "C2", "Z2"]}}},
+}  # fmt: skip
+
+
+def test_a_two_lane_chain_of_tens_of_states_is_exact_for_an_hour() -> None:
+    """75 states, 230 nonzero entries a step (two robots, a joint check): stepped
+    sparsely, 10 minutes and an hour are uniformised, not left to the renewal limit,
+    whose sd is 0.86 % off at 10 minutes (the figures docs/model.md quotes)."""
+    from collabassess.api import from_dict
+    from collabassess.engine.concurrent import EvaluationOptions, solve_variant
+    from collabassess.engine.evaluate import evaluate_spec, variant_network
+    from collabassess.markov.transient import chain_transitions, stepped
+
+    spec = from_dict(TWO_ROBOTS_JOINT_CHECK)
+    plan = evaluate_spec(spec, options=EvaluationOptions(semantics="concurrent")).plans[0]
+    group, k = plan.group_of(0)
+    solved = solve_variant(variant_network(plan, group, k, spec.model))
+    counting = concurrent_counting_chain(solved.chain)
+    assert (counting.state_count, chain_transitions(counting)) == (75, 230)
+    assert stepped(counting)
+    pi = solved.solution.stationary
+    for seconds in (600.0, 3600.0):
+        h = chain_parts_in_horizon(counting, pi, seconds, "cold", 35)
+        assert h.method.startswith("uniformisation"), h.method
+    exact = chain_parts_in_horizon(counting, pi, 600.0, "cold", 35)
+    renewal = chain_parts_in_horizon(counting, pi, 600.0, "cold", 35, method="renewal")
+    assert round(100 * (renewal.sd / exact.sd - 1), 2) == 0.86
+    assert renewal.expected == pytest.approx(exact.expected, rel=1e-9)
+    shift = chain_parts_in_horizon(counting, pi, 28800.0, "cold", 35)
+    assert shift.method.startswith("renewal limit (CLT)")

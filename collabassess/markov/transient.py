@@ -58,8 +58,12 @@ if TYPE_CHECKING:  # scipy is imported where a counting chain is solved
 __all__ = [
     "DEFAULT_TRUNCATION",
     "EXACT_MAX_CELLS",
+    "EXACT_MAX_STEPPED_WORK",
     "EXACT_MAX_STEPS",
     "EXACT_MAX_WORK",
+    "STEPPED_DENSITY",
+    "STEPPED_MIN_STATES",
+    "STEP_OVERHEAD_WORK",
     "CountDistribution",
     "CountingChain",
     "Method",
@@ -70,6 +74,7 @@ __all__ = [
     "chain_count_distribution",
     "chain_parts_in_horizon",
     "chain_renewal_moments",
+    "chain_transitions",
     "check_horizon_request",
     "concurrent_counting_chain",
     "count_distribution",
@@ -80,6 +85,7 @@ __all__ = [
     "parts_in_horizon",
     "renewal_moments",
     "step_matrices",
+    "stepped",
 ]
 
 #: Bound on the probability mass that the exact method neglects.
@@ -91,6 +97,14 @@ EXACT_MAX_CELLS = 20_000_000
 #: For a counting chain of many states (the concurrent one): above this estimated work
 #: (multiply-adds, a few seconds) the renewal limit is used.
 EXACT_MAX_WORK = 1e9
+#: A counting chain of at least this many states, with at most this share of nonzero
+#: step entries, is stepped sparsely instead of powered densely.
+STEPPED_MIN_STATES = 16
+STEPPED_DENSITY = 0.25
+#: The work bound of a chain stepped sparsely, and the fixed cost of one of its steps,
+#: in the same multiply-adds (about a nanosecond each stepped: 4e9 is a few seconds).
+EXACT_MAX_STEPPED_WORK = 4e9
+STEP_OVERHEAD_WORK = 20_000
 
 #: Where the horizon starts: in S0 before setup (``cold``) or in the stationary distribution.
 Start = Literal["cold", "steady"]
@@ -422,6 +436,52 @@ def _count_probabilities(
         max_count = min(cap, 2 * max_count)
 
 
+def _stepped_probabilities(
+    step: Uniformised,
+    start_vector: NDArray[np.float64],
+    seconds: float,
+    eps: float,
+    max_count: int,
+    cap: int,
+) -> CountDistribution:
+    """:func:`_count_probabilities` one sparse step at a time, v P^L included.
+
+    For a chain of many states and few transitions (the concurrent one) the
+    binary powering's dense s^3 products cost more than R sparse steps of
+    (keep + 1) x nnz each.  The counter is held transposed, s x (keep + 1), so
+    that every step is a CSR product with a dense block.
+    """
+    from scipy import sparse
+
+    s = step.p0.shape[0]
+    left, right, weights, outside = _poisson_window(step.rate * seconds, eps)
+    p0 = sparse.csr_array(step.p0.T)
+    p1 = sparse.csr_array(step.p1.T)
+
+    def advance(u: NDArray[np.float64]) -> NDArray[np.float64]:
+        nxt = np.asarray(p0 @ u)
+        counted = np.asarray(p1 @ u)
+        nxt[:, 1:] += counted[:, :-1]
+        nxt[:, -1] += counted[:, -1]  # the overflow bucket keeps what reaches it
+        return nxt
+
+    while True:
+        keep = max_count + 1
+        u = np.zeros((s, keep + 1))
+        u[:, 0] = start_vector
+        for _ in range(left):
+            u = advance(u)
+        total = weights[0] * u
+        for w in weights[1:]:
+            u = advance(u)
+            total += w * u
+        probabilities = total[:, :keep].sum(axis=0)
+        dropped = float(total[:, keep].sum())
+        if dropped <= eps or max_count >= cap:
+            return CountDistribution(probabilities, right, left, step.rate, outside, dropped)
+        max_count = min(cap, 2 * max_count)
+
+
 def _count_guess(moments: RenewalMoments, seconds: float, cap: int) -> int:
     """The largest count kept at first: the renewal mean plus ten sd (and 20), at most cap."""
     guess = 0.0
@@ -466,12 +526,15 @@ def _method_choice(
     seconds: float,
     eps: float,
     max_work: float | None = None,
+    transitions: int | None = None,
 ) -> str | None:
     """Why the exact method is not used (None: it is), for Lambda = ``rate`` and s ``states``.
 
     With ``max_work``, also when the estimated multiply-adds exceed it: (R - L) window
     steps of a (counts, s) by (s, s) product, plus log2 L polynomial squarings of
-    about counts s^3 each.
+    about counts s^3 each; or, for a chain stepped sparsely (``transitions``: the
+    nonzero entries of a step), R steps of counts x transitions each, plus a fixed
+    cost per step.
     """
     from scipy.stats import poisson
 
@@ -487,6 +550,8 @@ def _method_choice(
             return f"the product counter would need {cells:,.0f} cells > {EXACT_MAX_CELLS:,}"
         left = int(poisson.ppf(eps / 2, rate * seconds)) if rate * seconds > 0 else 0
         work = (right - left) * cells + math.log2(left + 2) * (counts + 21) * states**3
+        if transitions is not None:
+            work = right * ((counts + 21) * transitions + STEP_OVERHEAD_WORK)
         if max_work is not None and work > max_work:
             return f"uniformisation would take about {work:,.0f} multiply-adds > {max_work:,.0f}"
     return None
@@ -642,7 +707,19 @@ def chain_count_distribution(
     _, right, _, _ = _poisson_window(step.rate * seconds, eps)
     cap = right + 1
     max_count = _count_guess(moments, seconds, cap)
-    return _count_probabilities(step, start_vector, seconds, eps, max_count, cap)
+    solve = _stepped_probabilities if stepped(chain) else _count_probabilities
+    return solve(step, start_vector, seconds, eps, max_count, cap)
+
+
+def stepped(chain: CountingChain) -> bool:
+    """Whether N(T) is found one sparse step at a time (many states, few transitions)."""
+    s = chain.state_count
+    return s >= STEPPED_MIN_STATES and chain_transitions(chain) <= STEPPED_DENSITY * s * s
+
+
+def chain_transitions(chain: CountingChain) -> int:
+    """The nonzero entries of one uniformised step: transitions plus the diagonal."""
+    return int(chain.others.nnz + chain.products.nnz + chain.state_count)
 
 
 def chain_parts_in_horizon(
@@ -674,7 +751,11 @@ def chain_parts_in_horizon(
     reason = None
     if method == "auto" and math.isfinite(moments.mean):
         rate = float(chain.leaving().max())
-        reason = _method_choice(rate, chain.state_count, moments, seconds, eps, EXACT_MAX_WORK)
+        sparse_steps = chain_transitions(chain) if stepped(chain) else None
+        limit = EXACT_MAX_STEPPED_WORK if sparse_steps is not None else EXACT_MAX_WORK
+        reason = _method_choice(
+            rate, chain.state_count, moments, seconds, eps, limit, sparse_steps
+        )
     exact: Callable[[], CountDistribution] | None = None
     if method == "exact" or (method == "auto" and reason is None):
         begin = np.asarray(stationary, dtype=float)
