@@ -422,17 +422,37 @@ def _count_probabilities(
 ) -> CountDistribution:
     """P(N(T) = n), n <= max_count, doubling max_count up to ``cap`` until the rest is <= eps."""
     s = step.p0.shape[0]
-    left, right, weights, outside = _poisson_window(step.rate * seconds, eps)
+    window = _poisson_window(step.rate * seconds, eps)
     start = start_vector.reshape(1, 1, s)
+
+    def mass_by_count(keep: int) -> NDArray[np.float64]:
+        v = _power_times(start, step, window[0], keep)[:, 0]
+        v = np.concatenate([v, np.zeros((keep + 1 - len(v), s))])
+        return np.asarray(_window_sum(v, step, window[2]).sum(axis=1))
+
+    return _doubled_until_kept(mass_by_count, window, step.rate, eps, max_count, cap)
+
+
+def _doubled_until_kept(
+    mass_by_count: Callable[[int], NDArray[np.float64]],
+    window: tuple[int, int, NDArray[np.float64], float],
+    rate: float,
+    eps: float,
+    max_count: int,
+    cap: int,
+) -> CountDistribution:
+    """The distribution of counts 0..max_count, max_count doubled until the rest is <= eps.
+
+    ``mass_by_count(keep)`` gives the mass of counts 0..keep - 1 and, last, of
+    the overflow; max_count grows up to ``cap``.
+    """
+    left, right, _, outside = window
     while True:
         keep = max_count + 1
-        v = _power_times(start, step, left, keep)[:, 0]
-        v = np.concatenate([v, np.zeros((keep + 1 - len(v), s))])
-        total = _window_sum(v, step, weights)
-        probabilities = total[:keep].sum(axis=1)
-        dropped = float(total[keep].sum())
+        mass = mass_by_count(keep)
+        dropped = float(mass[keep])
         if dropped <= eps or max_count >= cap:
-            return CountDistribution(probabilities, right, left, step.rate, outside, dropped)
+            return CountDistribution(mass[:keep], right, left, rate, outside, dropped)
         max_count = min(cap, 2 * max_count)
 
 
@@ -454,7 +474,8 @@ def _stepped_probabilities(
     from scipy import sparse
 
     s = step.p0.shape[0]
-    left, right, weights, outside = _poisson_window(step.rate * seconds, eps)
+    window = _poisson_window(step.rate * seconds, eps)
+    left, _, weights, _ = window
     p0 = sparse.csr_array(step.p0.T)
     p1 = sparse.csr_array(step.p1.T)
 
@@ -465,8 +486,7 @@ def _stepped_probabilities(
         nxt[:, -1] += counted[:, -1]  # the overflow bucket keeps what reaches it
         return nxt
 
-    while True:
-        keep = max_count + 1
+    def mass_by_count(keep: int) -> NDArray[np.float64]:
         u = np.zeros((s, keep + 1))
         u[:, 0] = start_vector
         for _ in range(left):
@@ -475,11 +495,9 @@ def _stepped_probabilities(
         for w in weights[1:]:
             u = advance(u)
             total += w * u
-        probabilities = total[:, :keep].sum(axis=0)
-        dropped = float(total[:, keep].sum())
-        if dropped <= eps or max_count >= cap:
-            return CountDistribution(probabilities, right, left, step.rate, outside, dropped)
-        max_count = min(cap, 2 * max_count)
+        return np.asarray(total.sum(axis=0))
+
+    return _doubled_until_kept(mass_by_count, window, step.rate, eps, max_count, cap)
 
 
 def _count_guess(moments: RenewalMoments, seconds: float, cap: int) -> int:
@@ -753,9 +771,7 @@ def chain_parts_in_horizon(
         rate = float(chain.leaving().max())
         sparse_steps = chain_transitions(chain) if stepped(chain) else None
         limit = EXACT_MAX_STEPPED_WORK if sparse_steps is not None else EXACT_MAX_WORK
-        reason = _method_choice(
-            rate, chain.state_count, moments, seconds, eps, limit, sparse_steps
-        )
+        reason = _method_choice(rate, chain.state_count, moments, seconds, eps, limit, sparse_steps)
     exact: Callable[[], CountDistribution] | None = None
     if method == "exact" or (method == "auto" and reason is None):
         begin = np.asarray(stationary, dtype=float)
