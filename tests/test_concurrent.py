@@ -585,3 +585,36 @@ def test_whatif_concurrent_equals_the_closed_form_on_one_lane() -> None:
     assert [p["breakeven_delta_t"] for p in concurrent.region] == pytest.approx(
         [p["breakeven_delta_t"] for p in thesis.region], rel=1e-9, abs=1e-12
     )
+
+
+def test_a_strategy_that_changes_a_time_keeps_its_cv_not_its_sd() -> None:
+    """A: 2 s with time_sd 1 (cv 0.5); halved by a strategy it is 1 s of cv 0.5, the
+    same as written so, and not 1 s of sd 1 (cv 1), in two parallel lanes."""
+
+    def spec(a: dict[str, float], strategy: bool) -> dict[str, object]:
+        data: dict[str, object] = {
+            "version": 1,
+            "task": {"name": "t"},
+            "agents": {"Y": {"type": "robot", "manipulators": ["l", "r"]}},
+            "actions": {"s": {"kind": "setup", "time": 1.0},
+                        "f": {"kind": "troubleshooting", "time": 4.0},
+                        "A": a, "B": {"time": 1.5, "cv": 0.8},
+                        "C": {"time": 0.5, "success": 0.9, "detection": True, "cv": 0.7},
+                        "D": {"time": 0.4, "cv": 0.6}},
+            "task_plans": {"P": {"agent": "Y",
+                                 "lanes": {"l": ["A", "C", "D"], "r": ["B", "C"]}}},
+        }  # fmt: skip
+        if strategy:
+            data["strategies"] = {"H": {"effects": [{"change": "A", "time_scale": 0.5}]}}
+            data["task_plans"]["P"]["apply"] = ["H"]  # type: ignore[index]
+        return data
+
+    def apr(data: dict[str, object]) -> float:
+        options = EvaluationOptions(semantics="concurrent")
+        return float(
+            collabassess.evaluate(collabassess.from_dict(data), options=options).plans[0].apr[0]
+        )
+
+    halved = apr(spec({"time": 2.0, "time_sd": 1.0}, strategy=True))
+    assert halved == pytest.approx(apr(spec({"time": 1.0, "cv": 0.5}, False)), rel=1e-13)
+    assert abs(halved / apr(spec({"time": 1.0, "time_sd": 1.0}, False)) - 1) > 1e-3

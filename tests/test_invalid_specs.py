@@ -246,3 +246,24 @@ def test_a_check_at_the_end_of_a_lane_nothing_follows_is_still_refused() -> None
     with pytest.raises(SpecInvalid) as caught:
         from_dict(_two_robots({"R1": ["a1", "a3"], "R2": ["b1", "K"]}, []))
     assert [d.code for d in caught.value.diagnostics] == ["detection-last"]
+
+
+def test_an_effect_on_an_action_a_strategy_removed_names_the_strategies_on(
+    tmp_path: Path,
+) -> None:
+    """Whether 'b' is there depends on the variant: the finding says which one."""
+    path = tmp_path / "gone.yaml"
+    path.write_text(
+        "version: 1\ntask: {name: t}\nagents:\n  R: {type: robot}\nactions:\n"
+        "  s: {kind: setup, time: 1}\n  f: {kind: troubleshooting, time: 2}\n"
+        "  a: {time: 1}\n  b: {time: 1}\n  c: {time: 1}\n"
+        "task_plans:\n  P: {agent: R, sequence: [a, b], factors: [X, Y]}\n"
+        "strategies:\n  X:\n    effects:\n      - {remove: b}\n"
+        "  Y:\n    effects:\n      - {insert: c, after: b}\n"
+    )
+    [finding] = validate_files([path]).diagnostics
+    assert finding.code == "effect-target" and finding.line == 19
+    assert finding.message == (
+        "cannot insert 'c' after 'b': 'b' is not in this task plan's variant "
+        "(with strategies X, Y on)"
+    )

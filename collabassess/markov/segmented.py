@@ -963,7 +963,8 @@ def _method(blocks: Sequence[BlockSolution], size: int) -> str:
     if PRODUCT in kinds:
         parts.append(f"{kinds.count(PRODUCT)} by their own product chain")
     if SINGLE in kinds:
-        parts.append(f"{kinds.count(SINGLE)} single actions")
+        singles = kinds.count(SINGLE)
+        parts.append(f"{singles} single action{'s' if singles != 1 else ''}")
     return (
         f"exact: {len(blocks)} block{'s' if len(blocks) != 1 else ''} at synchronisation "
         f"points ({', '.join(parts)}; {size:,} phases and states in all)"

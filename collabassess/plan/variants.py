@@ -459,7 +459,23 @@ def structural_strategies(spec: SpecModel, names: tuple[str, ...]) -> tuple[str,
 def build_structure(
     spec: SpecModel, resolved: ResolvedPlan, enabled: tuple[str, ...]
 ) -> PlanStructure:
-    """Apply the structural effects of the enabled strategies, in strategy order."""
+    """Apply the structural effects of the enabled strategies, in strategy order.
+
+    A ``effect-target`` error names the strategies on, as ``detection-last`` does:
+    whether an action is there depends on the variant.
+    """
+    try:
+        return _applied(spec, resolved, enabled)
+    except StructureError as exc:
+        if exc.code != "effect-target":
+            raise
+        on = ", ".join(n for n in resolved.strategy_order if n in enabled)
+        raise StructureError(
+            exc.path, exc.code, f"{exc.message} (with strategies {on} on)", exc.hint
+        ) from None
+
+
+def _applied(spec: SpecModel, resolved: ResolvedPlan, enabled: tuple[str, ...]) -> PlanStructure:
     structure = resolved.base
     for name in resolved.strategy_order:
         if name not in enabled:

@@ -375,7 +375,11 @@ class TaskPlan(_Strict):
 
 
 class ChangeEffect(_Ranged):
-    """Change an action's information (applied: time, then time_scale, then time_delta)."""
+    """Change an action's information: time or time_scale then time_delta; success, failure_scale.
+
+    ``time`` sets the time and excludes the other two; ``failure_scale``
+    multiplies the failure probability 1 - r after ``success`` sets r.
+    """
 
     change: Name
     time: Time | None = None
