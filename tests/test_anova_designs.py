@@ -270,3 +270,36 @@ def test_plots_of_each_kind_of_design(tmp_path: Path) -> None:
     done = run_cli("anova", str(path), "--factors", "material,temperature", "--response",
                    "life", "--plot", str(three), "-q")  # fmt: skip
     assert done.returncode == 0 and {p.stem for p in three.iterdir()} == {"residuals"}
+
+
+def test_a_study_group_of_unequal_replicates_gets_the_least_squares_anova() -> None:
+    """report --data analyses a group as the anova command does: least squares (type 3,
+    held to statsmodels) when replicates differ, contrasts when the 2^2 is balanced; and
+    a note where an effect and the raw means on vs off point opposite ways."""
+    import pandas as pd
+    import statsmodels.formula.api as smf
+    from statsmodels.stats.anova import anova_lm
+
+    from collabassess.analysis.anova import factorial_anova
+    from collabassess.analysis.study import _group_anova
+
+    # A lowers the APR at either level of B, but is on mostly where B is off (high APR).
+    cells = {(False, False): [0.121], (True, False): [0.112, 0.108, 0.111, 0.109],
+             (False, True): [0.061, 0.058, 0.062, 0.059], (True, True): [0.050]}  # fmt: skip
+    levels = np.array([k for k, v in cells.items() for _ in v], dtype=bool)
+    y = np.array([x for v in cells.values() for x in v])
+    result = _group_anova(y, levels, ["A", "B"], 0.05)
+    assert result.method.startswith("least squares")
+    frame = pd.DataFrame({"A": levels[:, 0], "B": levels[:, 1], "apr": y})
+    oracle = anova_lm(smf.ols("apr ~ C(A, Sum) * C(B, Sum)", data=frame).fit(), typ=3)
+    expected = [oracle.loc[n, "F"] for n in ("C(A, Sum)", "C(B, Sum)", "C(A, Sum):C(B, Sum)")]
+    assert [t.F for t in result.terms] == pytest.approx(expected, rel=1e-10)
+    a = result.terms[0]
+    assert a.effect is not None and a.mean_on is not None and a.mean_off is not None
+    assert a.effect * (a.mean_on - a.mean_off) < 0  # the design makes them disagree
+    assert any(n.startswith("A: the effect") and "differ in sign" in n for n in result.notes)
+    assert not any(n.startswith("factors read as") for n in result.notes)
+    balanced = np.array([k for k in cells for _ in range(2)], dtype=bool)
+    yb = np.arange(8, dtype=float) / 10 + 0.05
+    by_contrasts = factorial_anova(yb, balanced, ["A", "B"], response="apr")
+    assert _group_anova(yb, balanced, ["A", "B"], 0.05) == by_contrasts

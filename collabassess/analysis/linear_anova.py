@@ -629,6 +629,7 @@ def least_squares_anova(
     ss_error = float(fit.ssr) if df_error > 0 else 0.0
     ms_error = ss_error / df_error if df_error > 0 else None
     coefficients, rows = _table_rows(design, y, model, fit, table, alpha, notes)
+    notes += _opposite_signs(rows)
     result = _assemble(
         design,
         y,
@@ -835,6 +836,25 @@ def _assemble(
         "residuals": [float(v) for v in fit.resid],
         "two_way_means": two_way_means(y, np.nan_to_num(design.coded, nan=0.0), design.factors),
     }
+
+
+def _opposite_signs(rows: Sequence[AnovaTerm]) -> list[str]:
+    """A note where an effect and the raw change of the means point opposite ways."""
+    opposite = [
+        r.term
+        for r in rows
+        if r.effect is not None
+        and r.mean_on is not None
+        and r.mean_off is not None
+        and r.effect * (r.mean_on - r.mean_off) < 0
+    ]
+    if not opposite:
+        return []
+    return [
+        f"{', '.join(opposite)}: the effect (twice the coded coefficient, adjusted for the "
+        "other terms) and the change of the raw means on vs off differ in sign; in an "
+        "unbalanced design the raw means also carry the other factors' imbalance"
+    ]
 
 
 def analyse_design(

@@ -6,14 +6,19 @@
 
 from __future__ import annotations
 
+import dataclasses
+from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import NDArray
 
 from collabassess.analysis.anova import factorial_anova
 from collabassess.analysis.compare import compare_groups
+from collabassess.analysis.design import code_design
+from collabassess.analysis.linear_anova import analyse_design
 from collabassess.analysis.ttest import two_sample
 from collabassess.analysis.whatif import whatif
 from collabassess.analysis.whatif_concurrent import whatif_concurrent
@@ -417,6 +422,25 @@ def _ttests(
         )
 
 
+def _group_anova(
+    y: NDArray[np.float64], levels: NDArray[np.bool_], factors: list[str], alpha: float
+) -> AnovaResult:
+    """The ANOVA of one group, as the anova command analyses it.
+
+    Contrasts for a balanced, complete 2^k design, least squares for any other
+    (unequal replicates, a missing cell).
+    """
+    cells = Counter(map(tuple, levels.tolist()))
+    if len(cells) == 2 ** len(factors) and len(set(cells.values())) == 1:
+        return factorial_anova(y, levels, factors, response="apr", alpha=alpha)
+    words = {f: ["on" if v else "off" for v in levels[:, j]] for j, f in enumerate(factors)}
+    design = code_design(words, factors, {f: ("off", "on") for f in factors})
+    result = analyse_design(y, design, response="apr", alpha=alpha)
+    # The strategies are on/off by construction: no reading of the factors to report.
+    kept = [n for n in result.notes if not n.startswith("factors read as")]
+    return dataclasses.replace(result, notes=kept)
+
+
 def _group_analysis(
     study: StudyAssessment,
     key: str,
@@ -432,7 +456,7 @@ def _group_analysis(
     y = np.array([e.apr for e in members])
     levels = np.array([[e.variant[f] for f in usable] for e in members], dtype=bool)
     try:
-        study.anova[key] = factorial_anova(y, levels, usable, response="apr", alpha=alpha)
+        study.anova[key] = _group_anova(y, levels, usable, alpha)
     except AnalysisError as exc:
         study.anova_skipped[key] = str(exc)
     effects = {}
