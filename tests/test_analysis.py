@@ -864,7 +864,11 @@ def test_whatif_concurrent_respects_the_other_checks_of_the_sub_plan() -> None:
     assert reachable.breakeven_delta_t > 0
     ceiling = [p["success"] for p in reachable.region]
     assert ceiling[0] == pytest.approx(0.97 * 0.95) and max(ceiling) <= 0.97 + 1e-12
-    assert len(ceiling) == 1 + int((0.97 - 0.9215) / ((1 - 0.9215) / 20))
+    # The grid of 21 points up to the ceiling, and the target r = 0.96 itself.
+    assert len(ceiling) == 2 + int((0.97 - 0.9215) / ((1 - 0.9215) / 20))
+    assert 0.96 in ceiling and ceiling == sorted(ceiling)
+    at_target = next(p for p in reachable.region if p["success"] == 0.96)
+    assert at_target["breakeven_delta_t"] == reachable.breakeven_delta_t
     at_ceiling = whatif_for_spec(spec, "R2", 0, success=0.97, options=options)
     assert at_ceiling.apr_new_at_zero > reachable.apr_new_at_zero
 

@@ -186,7 +186,10 @@ def whatif_concurrent(
         for d in np.linspace(0.0, max_delta, points)
     ]
     region = []
-    for s in np.linspace(min(model.r_j, r_new), 1.0, 21):
+    # The target itself is on the grid: the region reaches it even where the closing
+    # action cannot raise r much further (the region then ends at the last r it reaches).
+    grid = np.union1d(np.linspace(min(model.r_j, r_new), 1.0, 21), [r_new])
+    for s in grid:
         try:
             region.append({"success": float(s), "breakeven_delta_t": model.breakeven(float(s))})
         except AnalysisError:
