@@ -25,6 +25,8 @@ import pytest
 from collabassess.economics import cashflow
 from collabassess.economics.cashflow import EconomicInputs
 from collabassess.markov import chain
+from collabassess.plan.reduce import reduce_structure, segment_information
+from collabassess.plan.structure import PlanStructure
 
 RNG = np.random.default_rng(31)
 TAU = RNG.uniform(0.5, 3.0, size=(3, 4))
@@ -41,9 +43,9 @@ def _float32(value: Any) -> Any:
 
 
 def _decimal(value: Any) -> Any:
-    """Nested lists of Decimals with the same values (repr round-trips a float64)."""
+    """Arrays of Decimals with the same values (repr round-trips a float64)."""
     if isinstance(value, np.ndarray):
-        return [_decimal(v) for v in value] if value.ndim else Decimal(repr(float(value)))
+        return np.array([_decimal(v) for v in value.ravel()], dtype=object).reshape(value.shape)
     if isinstance(value, float | np.floating):
         return Decimal(repr(float(value)))
     return value
@@ -56,7 +58,33 @@ def _as_float64(value: Any) -> Any:
     return value
 
 
+HIGH_R = RNG.uniform(0.6, 0.99, size=(3, 4))  # P_m > 1/2 in some rows: the precise 1 - P_m
+
+#: Two lanes that meet at J (a checkpoint) and one action after it: two sub-plans.
+REDUCTION = reduce_structure(
+    PlanStructure((("l", ("A", "X", "J", "E")), ("r", ("B", "J"))), ()), {"J"}.__contains__
+)
+ACTIONS = ("A", "X", "J", "E", "B")
+
+
+def _per_action(values: np.ndarray) -> dict[str, Any]:
+    return {a: values[:, k] for k, a in enumerate(ACTIONS)}
+
+
+def _segment_information(times: Any, successes: Any) -> Any:
+    return segment_information(REDUCTION, _per_action(times), _per_action(successes))
+
+
 CASES: dict[str, tuple[Callable[..., Any], tuple[Any, ...]]] = {
+    "apr_closed_form": (chain.apr_closed_form, (TAU, LOW_R, np.float64(0.7), np.float64(2.3))),
+    "apr_closed_form_near_certain": (
+        chain.apr_closed_form,
+        (TAU, HIGH_R**0.1, np.float64(0.7), np.float64(2.3)),
+    ),
+    "segment_information": (
+        _segment_information,
+        (RNG.uniform(0.5, 3.0, size=(6, 5)), RNG.uniform(0.05, 0.99, size=(6, 5))),
+    ),
     "cash_flow_per_second": (
         cashflow.cash_flow_per_second,
         (LOW_R[:, 0] / 7, LOW_R, COSTS, LOW_R[:, 1] / 50, INPUTS),
