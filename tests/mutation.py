@@ -14,8 +14,15 @@ one mutant (module, function, the changed lines) or, as ``[[pattern]]``, for
 one kind of change in the listed functions (regular expressions over the
 changed lines).
 
-    .venv/bin/python -m tests.mutation            # run mutmut (about 40 min on 2 cores), report
+    .venv/bin/python -m tests.mutation            # run mutmut (hours on 2 cores), report
     .venv/bin/python -m tests.mutation --report   # only rewrite the report from mutants/
+    .venv/bin/python -m tests.mutation --survivors  # after new tests: re-test the survivors
+
+Every mutant's verdict is kept in ``mutation/results.json`` (committed), with
+mutmut's hash of each function, so a run can stop and go on later on another
+machine: a run first writes the stored verdicts into a fresh ``mutants/`` as
+mutmut's own ``.meta`` files, and mutmut then keeps the verdict of every
+mutant whose function is unchanged and checks only the rest.
 
 The score of a module is killed / (checked mutants - argued equivalents).
 Timeouts count as killed (the mutant made the tests hang, which they notice);
@@ -40,6 +47,7 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 REPORT = ROOT / "mutation" / "REPORT.md"
 EQUIVALENT = ROOT / "mutation" / "equivalent.toml"
+RESULTS = ROOT / "mutation" / "results.json"
 MUTANTS = ROOT / "mutants"
 TARGET = 0.90
 KILLED = {"killed", "timeout", "caught by type check", "segfault"}
@@ -128,6 +136,102 @@ def _changed(diff: str) -> tuple[str, str]:
     return "\n".join(removed), "\n".join(added)
 
 
+def _meta_path(module: str) -> Path:
+    return MUTANTS / f"{module}.meta"
+
+
+def _prefix(module: str) -> str:
+    """``collabassess/plan/reduce.py`` -> ``collabassess.plan.reduce.`` (mutmut's names)."""
+    return module.removesuffix(".py").replace("/", ".") + "."
+
+
+def _status_by_exit_code() -> dict[int | None, str]:
+    from mutmut.stats import status_by_exit_code
+
+    return status_by_exit_code
+
+
+def save_results(modules: list[str]) -> None:
+    """Write every mutant's status, and mutmut's function hashes, to ``RESULTS``."""
+    status_by_exit_code = _status_by_exit_code()
+    stored: dict[str, Any] = {}
+    for module in modules:
+        meta = json.loads(_meta_path(module).read_text())
+        prefix = _prefix(module)
+        stored[module] = {
+            "code_hash": code_hash(ROOT / module),
+            "function_hashes": dict(sorted(meta["hash_by_function_name"].items())),
+            "status": {
+                name.removeprefix(prefix): status_by_exit_code[code]
+                for name, code in sorted(meta["exit_code_by_key"].items())
+            },
+        }
+    document = {"mutmut": _mutmut_version(), "modules": stored}
+    RESULTS.write_text(json.dumps(document, indent=1, ensure_ascii=False) + "\n")
+
+
+def _mutmut_version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("mutmut")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def stored_results() -> dict[str, Any]:
+    """The module -> {code_hash, function_hashes, status} record of ``RESULTS``."""
+    if not RESULTS.exists():
+        return {}
+    modules: dict[str, Any] = json.loads(RESULTS.read_text())["modules"]
+    return modules
+
+
+def stored_survivors() -> list[str]:
+    """The mutmut names of every mutant stored as a survivor (or as reached by no test)."""
+    return [
+        _prefix(module) + name
+        for module, record in stored_results().items()
+        for name, status in record["status"].items()
+        if status in MISSED
+    ]
+
+
+def restore_results() -> int:
+    """Seed a fresh ``mutants/`` with the stored verdicts; the number of mutants seeded.
+
+    A module whose ``.meta`` already exists keeps it (a run in progress here is
+    newer).  mutmut, generating the mutants, keeps a seeded verdict only where
+    the function's hash is still the stored one.
+    """
+    code_of: dict[str, int | None] = {}
+    for code, status in _status_by_exit_code().items():
+        code_of.setdefault(status, code)
+    seeded = 0
+    for module, record in stored_results().items():
+        meta = _meta_path(module)
+        if module not in _modules() or meta.exists():
+            continue
+        codes = {_prefix(module) + name: code_of[s] for name, s in record["status"].items()}
+        meta.parent.mkdir(parents=True, exist_ok=True)
+        meta.write_text(json.dumps(_seed_meta(codes, record["function_hashes"])))
+        seeded += sum(code is not None for code in codes.values())
+    return seeded
+
+
+def _seed_meta(codes: dict[str, int | None], hashes: dict[str, str]) -> dict[str, Any]:
+    """A ``.meta`` file in mutmut 3.10's layout with only verdicts and function hashes."""
+    return {
+        "exit_code_by_key": codes,
+        "hash_by_function_name": hashes,
+        "type_check_error_by_key": {},
+        "durations_by_key": {},
+        "estimated_durations_by_key": {},
+        "source_span_by_key": {},
+        "removed_span_by_key": {},
+    }
+
+
 def collect() -> list[Mutant]:
     """Every mutant of the configured modules with its status (needs a finished run)."""
     from mutmut.mutation.diff_apply import get_diff_for_mutant
@@ -135,7 +239,7 @@ def collect() -> list[Mutant]:
 
     out = []
     for module in _modules():
-        meta = MUTANTS / f"{module}.meta"
+        meta = _meta_path(module)
         if not meta.exists():
             raise SystemExit(f"{meta} is missing: run `python -m tests.mutation` first")
         codes = json.loads(meta.read_text())["exit_code_by_key"]
@@ -267,17 +371,25 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--report", action="store_true", help="only rewrite the report")
     parser.add_argument("--jobs", type=int, default=2, help="mutants checked at once")
+    parser.add_argument(
+        "--survivors",
+        action="store_true",
+        help="re-test only the stored survivors (after tests were added)",
+    )
     args = parser.parse_args(argv)
     if not args.report:
+        print(f"restored {restore_results()} stored verdicts into {MUTANTS.name}/")
         mutmut = Path(sys.executable).with_name("mutmut")
+        names = stored_survivors() if args.survivors else []
         done = subprocess.run(
-            [str(mutmut), "run", "--max-children", str(args.jobs)], cwd=ROOT, check=False
+            [str(mutmut), "run", "--max-children", str(args.jobs), *names], cwd=ROOT, check=False
         )
         if done.returncode != 0:
             return done.returncode
     REPORT.parent.mkdir(exist_ok=True)
     REPORT.write_text(render(collect()))
-    print(f"wrote {REPORT.relative_to(ROOT)}")
+    save_results(_modules())
+    print(f"wrote {REPORT.relative_to(ROOT)} and {RESULTS.relative_to(ROOT)}")
     return 0
 
 

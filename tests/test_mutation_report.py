@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+import re
 import tomllib
 from pathlib import Path
 
@@ -92,7 +94,7 @@ def test_the_report_was_made_from_the_current_code() -> None:
     stale = [m for m in modules if mutation.code_hash(mutation.ROOT / m) != reported[m]]
     assert not stale, (
         f"{', '.join(stale)} changed since mutation/REPORT.md was written: "
-        "rerun `python -m tests.mutation` (about 40 min) and review the survivors"
+        "rerun `python -m tests.mutation` and review the survivors"
     )
 
 
@@ -139,3 +141,80 @@ def test_a_module_the_run_has_not_reached_has_no_score() -> None:
     assert "| `m.py` | 2 | 0 | 0 | 0 | 2 | - | - |" in text
     assert "| **all** | 2 | 0 | 0 | 0 | 2 | - | - |" in text
     assert "The run was not finished: 2 mutants were not checked." in text
+
+
+def _survivors_listed(report: str) -> dict[str, set[str]]:
+    """module -> mutmut names of the survivors the report prints (``### `f` (N): ...``)."""
+    sections = re.split(r"^## Survivors in `([^`]+)`$", report, flags=re.MULTILINE)
+    listed: dict[str, set[str]] = {}
+    for module, body in zip(sections[1::2], sections[2::2], strict=True):
+        names = set()
+        for function, number in re.findall(r"^### `([^`]+)` \((\d+)\):", body, re.MULTILINE):
+            local = "xǁ" + function.replace(".", "ǁ") if "." in function else "x_" + function
+            names.add(f"{local}__mutmut_{number}")
+        listed[module] = names
+    return listed
+
+
+def test_the_stored_verdicts_are_the_reports() -> None:
+    """mutation/results.json, from which a run goes on, counts as the report's table says,
+    names the survivors it prints, and was made from the same code."""
+    report = mutation.REPORT.read_text()
+    stored = mutation.stored_results()
+    hashes = mutation.reported_hashes(report)
+    listed = _survivors_listed(report)
+    assert set(stored) == set(mutation._modules())
+    for module, record in stored.items():
+        assert record["code_hash"] == hashes[module], f"{module}: rerun `python -m tests.mutation`"
+        statuses = record["status"]
+        killed = sum(s in mutation.KILLED for s in statuses.values())
+        missed = {name for name, s in statuses.items() if s in mutation.MISSED}
+        assert f"| `{module}` | {len(statuses)} | {killed} | {len(missed)} |" in report
+        assert missed == listed.get(module, set())
+        functions = {name.split("__mutmut_")[0] for name in statuses}
+        assert functions <= set(record["function_hashes"])
+
+
+def test_stored_verdicts_seed_a_fresh_mutants_folder(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """save_results then restore_results gives mutmut back the same verdicts and hashes;
+    a .meta already there (a run in progress) is left alone."""
+    module = "collabassess/kinematics/fcam.py"
+    codes = {
+        "collabassess.kinematics.fcam.x_f__mutmut_1": 1,
+        "collabassess.kinematics.fcam.x_f__mutmut_2": 0,
+        "collabassess.kinematics.fcam.xǁCǁm__mutmut_1": None,
+    }
+    hashes = {"x_f": "0123456789ab", "xǁCǁm": "ba9876543210"}
+    mutants = tmp_path / "mutants"
+    monkeypatch.setattr(mutation, "MUTANTS", mutants)
+    monkeypatch.setattr(mutation, "RESULTS", tmp_path / "results.json")
+    statuses = {1: "killed", 3: "killed", 0: "survived", None: "not checked"}
+    monkeypatch.setattr(mutation, "_status_by_exit_code", lambda: statuses)
+    meta = mutants / f"{module}.meta"
+    meta.parent.mkdir(parents=True)
+    meta.write_text(json.dumps(mutation._seed_meta(codes, hashes)))
+    mutation.save_results([module])
+    record = mutation.stored_results()[module]
+    assert record["status"] == {"x_f__mutmut_1": "killed", "x_f__mutmut_2": "survived",
+                                "xǁCǁm__mutmut_1": "not checked"}  # fmt: skip
+    assert mutation.restore_results() == 0  # the .meta is there: kept as it is
+    meta.unlink()
+    assert mutation.restore_results() == 2
+    seeded = json.loads(meta.read_text())
+    assert seeded["exit_code_by_key"] == codes and seeded["hash_by_function_name"] == hashes
+
+
+def test_the_survivors_to_re_test_are_the_stored_ones(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    module = "collabassess/kinematics/fcam.py"
+    record = {"code_hash": "0", "function_hashes": {}, "status": {
+        "x_f__mutmut_1": "killed", "x_f__mutmut_2": "survived", "x_f__mutmut_3": "no tests",
+        "x_f__mutmut_4": "not checked", "x_f__mutmut_5": "timeout"}}  # fmt: skip
+    results = tmp_path / "results.json"
+    results.write_text(json.dumps({"mutmut": "3.10.0", "modules": {module: record}}))
+    monkeypatch.setattr(mutation, "RESULTS", results)
+    prefix = "collabassess.kinematics.fcam."
+    assert mutation.stored_survivors() == [prefix + "x_f__mutmut_2", prefix + "x_f__mutmut_3"]
