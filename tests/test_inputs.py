@@ -290,8 +290,25 @@ def test_spec_mapping_validates_back_to_the_same_model(
 
 @pytest.mark.parametrize("name", sorted(p.name for p in SPECS.glob("*.yaml")))
 def test_every_bundled_spec_survives_spec_mapping(name: str) -> None:
+    """Through from_model's whole check too: a default written out would count as given
+    (kitting's OP gives cost_per_hour; a cost_per_second: 0.0 beside it is refused)."""
     model = load(SPECS / name).model
     assert SpecModel.model_validate(spec_mapping(model)) == model
+    assert from_model(model).model == model
+
+
+def test_a_ranged_value_edited_after_validation_is_kept() -> None:
+    """model_copy(update=...) edits the plain value: the range follows it within its
+    bounds and is dropped outside them, never the edit."""
+    ranged = from_dict(_spec_data(time={"value": 3.0, "low": 2.0, "high": 4.0})).model
+    old = ranged.actions["a"]
+    for edited, bounds in ((3.5, (2.0, 4.0)), (5.0, None)):
+        new = old.model_copy(update={"time": edited})
+        model = ranged.model_copy(update={"actions": {**ranged.actions, "a": new}})
+        again = from_model(model).model.actions["a"]
+        assert again.time == edited
+        got = None if again.time_range is None else (again.time_range.low, again.time_range.high)
+        assert got == bounds
 
 
 def test_an_action_what_if_on_a_ranged_spec_equals_the_plain_specs() -> None:
@@ -427,3 +444,25 @@ def test_input_uncertainty_refuses_what_it_cannot_do() -> None:
     data = copy.deepcopy(_spec_data(success={"value": 0.9, "low": 0.8, "high": 0.95}))
     with pytest.raises(AnalysisError, match="economics"):
         input_uncertainty(from_dict(data), 10, rng=np.random.default_rng(0), rank_by="npv")
+
+
+def test_a_range_twin_in_a_change_effect_is_located_at_its_own_key() -> None:
+    """Not at the effect's tag: strategies.S.effects[0].success_range."""
+    data = _spec_data()
+    data["task_plans"]["P"]["factors"] = ["S"]
+    effect = {"change": "a", "success": 0.95, "success_range": {"value": 0.95, "low": 0.9,
+                                                                "high": 0.99}}  # fmt: skip
+    data["strategies"] = {"S": {"effects": [effect]}}
+    with pytest.raises(SpecInvalid) as caught:
+        from_dict(data)
+    [finding] = caught.value.diagnostics
+    assert finding.path == ("strategies", "S", "effects", 0, "success_range")
+    assert finding.code == "unknown-key" and "with L <= V <= H" in finding.hint
+
+
+def test_a_range_model_built_in_python_reads_as_the_mapping() -> None:
+    from collabassess.taskspec.models import Action, TimeRange
+
+    built = Action(time=TimeRange(value=2.0, low=1.5, high=3.0))
+    written = Action.model_validate({"time": {"value": 2.0, "low": 1.5, "high": 3.0}})
+    assert built == written and built.time == 2.0

@@ -188,12 +188,13 @@ def _hidden_range_key(
     error: Any, doc: YamlDocument, loc: tuple[Any, ...], path: KeyPath
 ) -> Diagnostic:
     key, field = error["ctx"]["key"], error["ctx"]["field"]
+    # Located from the key itself: a union's tag (change) ends the error's own location.
     return doc.diagnostic(
-        (*path, key),
+        _path_in_data((*loc, key), doc.data),
         "unknown-key",
         f"unknown key {key!r}",
-        f"give the range as the value of {field!r}, e.g. {field}: {{value: 2.0, low: 1.8, "
-        f"high: 2.5}}, in place of a plain number",
+        f"give the range as the value of {field!r} in place of a plain number: "
+        f"{field}: {{value: V, low: L, high: H}} with L <= V <= H",
     )
 
 

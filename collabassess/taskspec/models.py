@@ -207,12 +207,15 @@ class _Ranged(_Strict):
                     "unknown key '{key}': a range is given as the value of '{field}'",
                     {"key": key, "field": field},
                 )
-        ranged = [k for k in ranged_fields(cls) if isinstance(data.get(k), dict)]
+        # A mapping, or a range model built in Python (Action(time=TimeRange(...))).
+        ranged = [k for k in ranged_fields(cls) if isinstance(data.get(k), dict | InputRange)]
         if not ranged:
             return data
         data = dict(data)
         for key in ranged:
             given = data.pop(key)
+            if isinstance(given, InputRange):
+                given = given.model_dump(exclude_none=True)
             data[key + RANGE_SUFFIX] = given
             # Without a usable value the range's own finding says so; the plain
             # field takes a bound so that it does not report the same gap twice.
@@ -246,7 +249,9 @@ def spec_mapping(model: BaseModel) -> dict[str, Any]:
     >>> Action.model_validate(spec_mapping(action)) == action
     True
     """
-    data = model.model_dump(by_alias=True, exclude_none=True)
+    # exclude_unset: a default written out would count as given (cost_per_second: 0.0
+    # beside cost_per_hour is refused); model_copy(update=...) marks what it sets.
+    data = model.model_dump(by_alias=True, exclude_unset=True, exclude_none=True)
     _fold_ranges(model, data)
     return data
 
@@ -255,8 +260,15 @@ def _fold_ranges(value: Any, data: Any) -> None:
     if isinstance(value, _Ranged):
         for field in ranged_fields(type(value)):
             given = data.pop(field + RANGE_SUFFIX, None)
-            if given is not None:
-                data[field] = given
+            current = getattr(value, field)
+            if given is None or current is None:
+                continue
+            # A value edited after validation (model_copy) wins over the range's stale
+            # one: the range keeps its bounds around it, or is dropped outside them.
+            if given["low"] <= current <= given["high"]:
+                data[field] = {**given, "value": current}
+            else:
+                data[field] = current
     if isinstance(value, BaseModel):
         for name, info in type(value).model_fields.items():
             key = info.alias or name
