@@ -245,7 +245,7 @@ def spec_mapping(model: BaseModel) -> dict[str, Any]:
     >>> action.time, action.time_range.high
     (2.0, 3.0)
     >>> spec_mapping(action)["time"]
-    {'value': 2.0, 'low': 1.5, 'high': 3.0, 'distribution': 'triangular'}
+    {'value': 2.0, 'low': 1.5, 'high': 3.0}
     >>> Action.model_validate(spec_mapping(action)) == action
     True
     """
