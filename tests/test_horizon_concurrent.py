@@ -429,9 +429,10 @@ def test_a_two_lane_chain_of_tens_of_states_is_exact_for_an_hour() -> None:
     solved = solve_variant(variant_network(plan, group, k, spec.model))
     counting = concurrent_counting_chain(solved.chain)
     assert (counting.state_count, chain_transitions(counting)) == (75, 230)
-    assert stepped(counting)
     pi = solved.solution.stationary
+    moments = chain_renewal_moments(counting, pi)
     for seconds in (600.0, 3600.0):
+        assert stepped(counting, seconds, moments, 1e-12)
         h = chain_parts_in_horizon(counting, pi, seconds, "cold", 35)
         assert h.method.startswith("uniformisation"), h.method
     exact = chain_parts_in_horizon(counting, pi, 600.0, "cold", 35)
@@ -440,3 +441,28 @@ def test_a_two_lane_chain_of_tens_of_states_is_exact_for_an_hour() -> None:
     assert renewal.expected == pytest.approx(exact.expected, rel=1e-9)
     shift = chain_parts_in_horizon(counting, pi, 28800.0, "cold", 35)
     assert shift.method.startswith("renewal limit (CLT)")
+
+
+def test_a_sparse_chain_whose_dense_powering_is_cheaper_is_powered() -> None:
+    """20 states in a cycle, 19 fast phases (200/s) and one slow state (0.02/s): the
+    uniformisation rate makes R huge, where the dense window costs less than R sparse
+    steps, so the chain is powered densely and stays exact."""
+    from scipy import sparse
+
+    from collabassess.markov.transient import CountingChain, stepped
+
+    n = 20
+    rates = np.full(n, 200.0)
+    rates[0] = 0.02
+    others = sparse.lil_matrix((n, n))
+    products = sparse.lil_matrix((n, n))
+    for i in range(n - 1):
+        others[i, i + 1] = rates[i]
+    products[n - 1, 0] = rates[n - 1]  # the product completes the cycle
+    counting = CountingChain(sparse.csr_matrix(others), sparse.csr_matrix(products), 0)
+    pi = (1 / rates) / (1 / rates).sum()
+    moments = chain_renewal_moments(counting, pi)
+    assert not stepped(counting, 600.0, moments, 1e-12)
+    h = chain_parts_in_horizon(counting, pi, 600.0, "cold", 10)
+    assert h.method.startswith("uniformisation"), h.method
+    assert h.expected == pytest.approx(600 / (1 / rates).sum(), rel=0.05)

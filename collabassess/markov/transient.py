@@ -548,11 +548,9 @@ def _method_choice(
 ) -> str | None:
     """Why the exact method is not used (None: it is), for Lambda = ``rate`` and s ``states``.
 
-    With ``max_work``, also when the estimated multiply-adds exceed it: (R - L) window
-    steps of a (counts, s) by (s, s) product, plus log2 L polynomial squarings of
-    about counts s^3 each; or, for a chain stepped sparsely (``transitions``: the
-    nonzero entries of a step), R steps of counts x transitions each, plus a fixed
-    cost per step.
+    With ``max_work``, also when the estimated work of the cheaper exact path
+    (:func:`_exact_work`; ``transitions`` given: the stepped one may be it)
+    exceeds it.
     """
     from scipy.stats import poisson
 
@@ -560,19 +558,51 @@ def _method_choice(
     if right > EXACT_MAX_STEPS:
         return f"uniformisation would need {right:,} steps > {EXACT_MAX_STEPS:,}"
     if math.isfinite(moments.mean):
-        counts = seconds / moments.mean + 10 * math.sqrt(
-            seconds * moments.variance / moments.mean**3
-        )
-        cells = (counts + 21) * states**2
+        dense, stepped_work = _exact_work(rate, states, moments, seconds, eps, transitions)
+        counter = _counts(moments, seconds) + 21
+        cells = counter * (states if stepped_work < dense else states**2)
         if cells > EXACT_MAX_CELLS:
             return f"the product counter would need {cells:,.0f} cells > {EXACT_MAX_CELLS:,}"
-        left = int(poisson.ppf(eps / 2, rate * seconds)) if rate * seconds > 0 else 0
-        work = (right - left) * cells + math.log2(left + 2) * (counts + 21) * states**3
-        if transitions is not None:
-            work = right * ((counts + 21) * transitions + STEP_OVERHEAD_WORK)
+        work = min(dense, stepped_work)
         if max_work is not None and work > max_work:
             return f"uniformisation would take about {work:,.0f} multiply-adds > {max_work:,.0f}"
     return None
+
+
+def _counts(moments: RenewalMoments, seconds: float) -> float:
+    """The counts the exact method keeps: the renewal mean plus ten sd."""
+    return seconds / moments.mean + 10 * math.sqrt(seconds * moments.variance / moments.mean**3)
+
+
+def _exact_work(
+    rate: float,
+    states: int,
+    moments: RenewalMoments,
+    seconds: float,
+    eps: float,
+    transitions: int | None,
+) -> tuple[float, float]:
+    """The estimated multiply-adds of the dense path and of the stepped one (inf: none).
+
+    Dense: (R - L) window steps of a (counts, s) by (s, s) product, plus log2 L
+    polynomial squarings of about counts s^3 each.  Stepped (``transitions``:
+    the nonzero entries of a step): R steps of counts x transitions each plus a
+    fixed cost per step, scaled to the dense path's units by the ratio of the
+    two bounds (a stepped multiply-add costs that much less).
+    """
+    from scipy.stats import poisson
+
+    if not math.isfinite(moments.mean):
+        return math.inf, math.inf
+    mean = rate * seconds
+    right = int(poisson.isf(eps / 2, mean)) if mean > 0 else 0
+    left = int(poisson.ppf(eps / 2, mean)) if mean > 0 else 0
+    counter = _counts(moments, seconds) + 21
+    dense = (right - left) * counter * states**2 + math.log2(left + 2) * counter * states**3
+    if transitions is None:
+        return dense, math.inf
+    stepped_work = right * (counter * transitions + STEP_OVERHEAD_WORK)
+    return dense, stepped_work * EXACT_MAX_WORK / EXACT_MAX_STEPPED_WORK
 
 
 def check_horizon_request(seconds: float, start: str, target: int | None) -> None:
@@ -725,14 +755,23 @@ def chain_count_distribution(
     _, right, _, _ = _poisson_window(step.rate * seconds, eps)
     cap = right + 1
     max_count = _count_guess(moments, seconds, cap)
-    solve = _stepped_probabilities if stepped(chain) else _count_probabilities
+    sparse = stepped(chain, seconds, moments, eps)
+    solve = _stepped_probabilities if sparse else _count_probabilities
     return solve(step, start_vector, seconds, eps, max_count, cap)
 
 
-def stepped(chain: CountingChain) -> bool:
-    """Whether N(T) is found one sparse step at a time (many states, few transitions)."""
+def stepped(chain: CountingChain, seconds: float, moments: RenewalMoments, eps: float) -> bool:
+    """Whether N(T) is found one sparse step at a time rather than by dense powering.
+
+    For a chain of many states and few transitions, where that is the cheaper
+    path (:func:`_exact_work`).
+    """
     s = chain.state_count
-    return s >= STEPPED_MIN_STATES and chain_transitions(chain) <= STEPPED_DENSITY * s * s
+    if s < STEPPED_MIN_STATES or chain_transitions(chain) > STEPPED_DENSITY * s * s:
+        return False
+    rate = float(chain.leaving().max())
+    dense, stepped_work = _exact_work(rate, s, moments, seconds, eps, chain_transitions(chain))
+    return stepped_work < dense
 
 
 def chain_transitions(chain: CountingChain) -> int:
@@ -769,9 +808,11 @@ def chain_parts_in_horizon(
     reason = None
     if method == "auto" and math.isfinite(moments.mean):
         rate = float(chain.leaving().max())
-        sparse_steps = chain_transitions(chain) if stepped(chain) else None
-        limit = EXACT_MAX_STEPPED_WORK if sparse_steps is not None else EXACT_MAX_WORK
-        reason = _method_choice(rate, chain.state_count, moments, seconds, eps, limit, sparse_steps)
+        sparse = stepped(chain, seconds, moments, eps)
+        transitions = chain_transitions(chain) if sparse else None
+        reason = _method_choice(
+            rate, chain.state_count, moments, seconds, eps, EXACT_MAX_WORK, transitions
+        )
     exact: Callable[[], CountDistribution] | None = None
     if method == "exact" or (method == "auto" and reason is None):
         begin = np.asarray(stationary, dtype=float)

@@ -256,19 +256,24 @@ def spec_mapping(model: BaseModel) -> dict[str, Any]:
     return data
 
 
+def _fold_ranged(value: _Ranged, data: dict[str, Any]) -> None:
+    """Each range of ``value`` back into its field's place in ``data``."""
+    for field in ranged_fields(type(value)):
+        given = data.pop(field + RANGE_SUFFIX, None)
+        current = getattr(value, field)
+        if given is None or current is None:
+            continue
+        # A value edited after validation (model_copy) wins over the range's stale
+        # one: the range keeps its bounds around it, or is dropped outside them.
+        if given["low"] <= current <= given["high"]:
+            data[field] = {**given, "value": current}
+        else:
+            data[field] = current
+
+
 def _fold_ranges(value: Any, data: Any) -> None:
     if isinstance(value, _Ranged):
-        for field in ranged_fields(type(value)):
-            given = data.pop(field + RANGE_SUFFIX, None)
-            current = getattr(value, field)
-            if given is None or current is None:
-                continue
-            # A value edited after validation (model_copy) wins over the range's stale
-            # one: the range keeps its bounds around it, or is dropped outside them.
-            if given["low"] <= current <= given["high"]:
-                data[field] = {**given, "value": current}
-            else:
-                data[field] = current
+        _fold_ranged(value, data)
     if isinstance(value, BaseModel):
         for name, info in type(value).model_fields.items():
             key = info.alias or name
