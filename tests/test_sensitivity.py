@@ -548,12 +548,14 @@ def test_a_time_at_a_tie_of_deterministic_lanes_gets_the_slope_for_shortening() 
     assert "one-sided, for shortening" in detail
 
 
-@settings(max_examples=6, deadline=None)
-@given(l_pick=st.sampled_from([3.0, 2.6, 3.4]) | st.floats(2.5, 3.5))
+@settings(max_examples=8, deadline=None)
+@given(l_pick=st.sampled_from([3.0, 2.6, 3.4, 3.00015, 2.99985]) | st.floats(2.5, 3.5))
 def test_time_levers_of_deterministic_lanes_are_the_slope_for_shortening(l_pick: float) -> None:
     """Off the tie the answer is smooth there and either side gives the slope; at it, the
-    side below: in both cases the backward difference of an independent re-evaluation."""
-    h = 1e-6 * l_pick
+    side below: in both cases the backward difference of an independent re-evaluation.
+    3.00015 and 2.99985 lie closer to the tie than one step (3e-4): the step must not
+    straddle it."""
+    h = 1e-7 * l_pick
     below = (_concurrent_apr(l_pick) - _concurrent_apr(l_pick - h)) / h
     lever, _ = _lever_of(l_pick)
     scale = abs(_concurrent_apr(l_pick)) / l_pick

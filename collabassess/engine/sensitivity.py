@@ -333,9 +333,10 @@ def _finite_differences(
         if key[1] == "time" and _kinked(base[0], values[0][0], values[1][0]):
             # Deterministic lanes that tie: the APR's slope differs on the two sides of the
             # time, and the lever is about shortening it, so take the side below.
-            points, weights = (x, x - step), (1.0, -1.0)
-            values = [base, values[1]]
             kinks += 1
+            moved = _MovedSolve(solve, net, key, setup, trouble)
+            d_apr[p], d_flow[p] = _slope_below(moved, x, step, base)
+            continue
         d_apr[p] = sum(w * v[0] for w, v in zip(weights, values, strict=True)) / step
         d_flow[p] = sum(w * v[1] for w, v in zip(weights, values, strict=True)) / step
     detail = f"central finite differences of the exact answer (relative step {FD_STEP:g})"
@@ -347,6 +348,50 @@ def _finite_differences(
     return _Derivatives(
         keys, base[0], d_apr, d_flow if inputs is not None else None, "finite-differences", detail
     )
+
+
+@dataclass(frozen=True)
+class _MovedSolve:
+    """The exact answer (APR, cash flow) with one parameter of ``net`` set to a value."""
+
+    solve: Callable[[TimedNetwork], tuple[float, float]]
+    net: TimedNetwork
+    key: tuple[str, str]
+    setup: str
+    trouble: str
+
+    def __call__(self, value: float) -> tuple[float, float]:
+        return self.solve(_moved_network(self.net, self.key, value, self.setup, self.trouble))
+
+
+#: The backward step is shrunk tenfold at most this many times (to 1e-9 relative).
+KINK_REFINEMENTS = 5
+
+
+def _slope_below(
+    solve: Callable[[float], tuple[float, float]],
+    x: float,
+    step: float,
+    base: tuple[float, float],
+) -> tuple[float, float]:
+    """The backward slopes (APR, cash flow) at x, the step shrunk until two agree.
+
+    A tie just below x (closer than one step) would be straddled by the first
+    step and give part of the slope on each side; shrinking the step tenfold
+    until two successive slopes agree to 1e-3 leaves it out.
+    """
+
+    def slope(h: float) -> tuple[float, float]:
+        lower = solve(x - h)
+        return (base[0] - lower[0]) / h, (base[1] - lower[1]) / h
+
+    coarse = slope(step)
+    for k in range(1, KINK_REFINEMENTS + 1):
+        fine = slope(step / 10**k)
+        if abs(fine[0] - coarse[0]) <= 1e-3 * max(abs(fine[0]), abs(coarse[0]), 1e-300):
+            return fine
+        coarse = fine
+    return coarse
 
 
 #: Two one-sided slopes further apart than this (relative) mark a kink, not curvature: a
