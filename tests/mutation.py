@@ -166,8 +166,48 @@ def save_results(modules: list[str]) -> None:
                 for name, code in sorted(meta["exit_code_by_key"].items())
             },
         }
-    document = {"mutmut": _mutmut_version(), "modules": stored}
+    document = {
+        "mutmut": _mutmut_version(),
+        "config": config_hash(),
+        "tests": tests_hash(),
+        "modules": stored,
+    }
     RESULTS.write_text(json.dumps(document, indent=1, ensure_ascii=False) + "\n")
+
+
+def config_hash() -> str:
+    """A hash of ``[tool.mutmut]``: which modules, which mutations, which tests judge.
+
+    Another configuration numbers and judges the mutants otherwise, so stored
+    verdicts made under it must not be reused.
+    """
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["mutmut"]
+    return hashlib.sha256(json.dumps(config, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def tests_hash() -> str:
+    """A hash of every test file, to tell whether tests changed since a run."""
+    digest = hashlib.sha256()
+    for path in sorted((ROOT / "tests").rglob("*.py")):
+        digest.update(path.relative_to(ROOT).as_posix().encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def seeding_problem() -> str | None:
+    """Why the stored verdicts must not seed a run here (None: they may)."""
+    if not RESULTS.exists():
+        return f"{RESULTS.name} is missing"
+    document = json.loads(RESULTS.read_text())
+    if document.get("mutmut") != _mutmut_version():
+        return f"they were made by mutmut {document.get('mutmut')}, not {_mutmut_version()}"
+    if document.get("config") != config_hash():
+        return "[tool.mutmut] in pyproject.toml changed since (mutants are numbered anew)"
+    return None
+
+
+def tests_changed() -> bool:
+    """Whether a test file changed since the stored verdicts were made."""
+    return bool(RESULTS.exists() and json.loads(RESULTS.read_text()).get("tests") != tests_hash())
 
 
 def _mutmut_version() -> str:
@@ -378,7 +418,16 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     if not args.report:
-        print(f"restored {restore_results()} stored verdicts into {MUTANTS.name}/")
+        problem = seeding_problem()
+        if problem is not None:
+            print(f"not restoring the stored verdicts: {problem}")
+        else:
+            print(f"restored {restore_results()} stored verdicts into {MUTANTS.name}/")
+        if problem is None and tests_changed():
+            print(
+                "tests changed since the stored verdicts: --survivors re-tests the survivors; "
+                "a test deleted or weakened needs a full run without mutation/results.json"
+            )
         mutmut = Path(sys.executable).with_name("mutmut")
         names = stored_survivors() if args.survivors else []
         done = subprocess.run(

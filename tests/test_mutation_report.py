@@ -162,6 +162,10 @@ def test_the_stored_verdicts_are_the_reports() -> None:
     report = mutation.REPORT.read_text()
     stored = mutation.stored_results()
     hashes = mutation.reported_hashes(report)
+    document = json.loads(mutation.RESULTS.read_text())
+    pinned = tomllib.loads((mutation.ROOT / "pyproject.toml").read_text())["project"]
+    assert f"mutmut=={document['mutmut']}" in pinned["optional-dependencies"]["mutation"]
+    assert document["config"] == mutation.config_hash(), "[tool.mutmut] changed: rerun it"
     listed = _survivors_listed(report)
     assert set(stored) == set(mutation._modules())
     for module, record in stored.items():
@@ -218,3 +222,19 @@ def test_the_survivors_to_re_test_are_the_stored_ones(
     monkeypatch.setattr(mutation, "RESULTS", results)
     prefix = "collabassess.kinematics.fcam."
     assert mutation.stored_survivors() == [prefix + "x_f__mutmut_2", prefix + "x_f__mutmut_3"]
+
+
+def test_stored_verdicts_are_not_reused_under_another_configuration(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    results = tmp_path / "results.json"
+    monkeypatch.setattr(mutation, "RESULTS", results)
+    monkeypatch.setattr(mutation, "_mutmut_version", lambda: "3.10.0")
+    assert mutation.seeding_problem() == "results.json is missing"
+    document = {"mutmut": "3.10.0", "config": mutation.config_hash(), "tests": "x", "modules": {}}
+    results.write_text(json.dumps(document))
+    assert mutation.seeding_problem() is None and mutation.tests_changed()
+    results.write_text(json.dumps({**document, "config": "0" * 16}))
+    assert "[tool.mutmut]" in (mutation.seeding_problem() or "")
+    results.write_text(json.dumps({**document, "mutmut": "3.9.0"}))
+    assert "mutmut 3.9.0" in (mutation.seeding_problem() or "")
