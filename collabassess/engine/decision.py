@@ -191,6 +191,8 @@ def _concurrent_decision(
     try:
         solved = solve_variant(net, plan.options.max_states)
     except StateSpaceTooLarge:
+        solved = None
+    if solved is None:  # outside the handler: a refusal below is not "during" that error
         states = f"{plan.options.max_states:,}"
         unavailable = _ChainUnavailable(
             f"has more than {states} states; raise max_states, give the actions larger "
