@@ -466,3 +466,18 @@ def test_a_sparse_chain_whose_dense_powering_is_cheaper_is_powered() -> None:
     h = chain_parts_in_horizon(counting, pi, 600.0, "cold", 10)
     assert h.method.startswith("uniformisation"), h.method
     assert h.expected == pytest.approx(600 / (1 / rates).sum(), rel=0.05)
+
+
+def test_gamma_times_simulate_the_shift_and_refuse_shares_of_another_distribution() -> None:
+    """The APR of --distribution gamma follows gamma times: the shift is simulated with
+    them (its mean near T x APR), and no phase-type chain answers the time shares."""
+    common = ("evaluate", str(SPECS / "hrc-direct.yaml"), "-q", "--semantics", "concurrent",
+              "--distribution", "gamma")  # fmt: skip
+    shift = run_cli(*common, "--horizon", "1h", "-f", "json")
+    assert shift.returncode == 0, shift.stderr
+    result = json.loads(shift.stdout)["results"][0]
+    assert "gamma times, which the chain cannot hold" in result["horizon"]["method"]
+    assert result["horizon"]["expected"] == pytest.approx(3600 * result["apr"], rel=0.02)
+    refused = run_cli(*common, "--shares")
+    assert refused.returncode == 2 and "Traceback" not in refused.stderr
+    assert "not the gamma ones the APR used" in refused.stderr

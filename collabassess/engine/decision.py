@@ -188,6 +188,18 @@ def _concurrent_decision(
             "cv",
         )
         return _without_chain(net, plan, row, request, unavailable), None, None, None
+    distribution = plan.options.distribution
+    if distribution != "phase-type":
+        # The APR followed these times (deterministic, gamma, lognormal); a phase-type
+        # chain would give figures of other times than the APR's.
+        unavailable = _ChainUnavailable(
+            f"holds phase-type times, not the {distribution} ones the APR used; use "
+            "distribution='phase-type'",
+            f"{distribution} times, which the chain cannot hold",
+            ChainError,
+            "distribution",
+        )
+        return _without_chain(net, plan, row, request, unavailable), None, None, None
     try:
         solved = solve_variant(net, plan.options.max_states)
     except StateSpaceTooLarge:
