@@ -169,51 +169,58 @@ def _without_chain(
     return _simulated_horizon(net, plan, row, request, unavailable.why)
 
 
-def _concurrent_decision(
-    model: SpecModel, plan: PlanEvaluation, row: int, request: DecisionRequest
-) -> tuple[PartsInHorizon | None, TimeShares | None, OeeSplit | None, dict[str, AgentShare] | None]:
-    """The figures of variant ``row`` from its concurrent chain (built again here)."""
-    group, k = plan.group_of(row)
-    net = variant_network(plan, group, k, model)
+def _no_phase_type_chain(net: TimedNetwork, distribution: str) -> _ChainUnavailable | None:
+    """Why no phase-type chain holds the times the APR used (None: one does).
+
+    A deterministic time has no phase-type fit (the APR is exact by parts); gamma,
+    lognormal or deterministic times of a Monte Carlo are other times than the
+    chain's.  Either way the figures that need the chain itself are simulated (a
+    horizon) or refused.
+    """
     timed = zip(net.actions, net.cv, net.time, strict=True)
     fixed = next((a for a, cv, t in timed if cv <= 0 < t), None)
     if fixed is not None:
-        # A deterministic time has no phase-type fit: the APR is exact by parts, but the
-        # figures that need the chain itself are simulated (a horizon) or refused.
-        unavailable = _ChainUnavailable(
+        return _ChainUnavailable(
             f"cannot hold the cv 0 (a deterministic time) of {fixed!r}; give the actions a "
             "cv > 0 (a small one, such as 0.05, is close to fixed times)",
             f"{fixed!r} has a deterministic time, which the chain cannot hold",
             ChainError,
             "cv",
         )
-        return _without_chain(net, plan, row, request, unavailable), None, None, None
-    distribution = plan.options.distribution
     if distribution != "phase-type":
-        # The APR followed these times (deterministic, gamma, lognormal); a phase-type
-        # chain would give figures of other times than the APR's.
-        unavailable = _ChainUnavailable(
+        return _ChainUnavailable(
             f"holds phase-type times, not the {distribution} ones the APR used; use "
             "distribution='phase-type'",
             f"{distribution} times, which the chain cannot hold",
             ChainError,
             "distribution",
         )
+    return None
+
+
+def _concurrent_decision(
+    model: SpecModel, plan: PlanEvaluation, row: int, request: DecisionRequest
+) -> tuple[PartsInHorizon | None, TimeShares | None, OeeSplit | None, dict[str, AgentShare] | None]:
+    """The figures of variant ``row`` from its concurrent chain (built again here)."""
+    group, k = plan.group_of(row)
+    net = variant_network(plan, group, k, model)
+    unavailable = _no_phase_type_chain(net, plan.options.distribution)
+    solved = None
+    if unavailable is None:
+        try:
+            solved = solve_variant(net, plan.options.max_states)
+        except StateSpaceTooLarge:
+            states = f"{plan.options.max_states:,}"
+            unavailable = _ChainUnavailable(
+                f"has more than {states} states; raise max_states, give the actions larger "
+                "cvs (fewer phases)",
+                f"the chain has more than {states} states",
+                StateSpaceTooLarge,
+                "max_states",
+            )
+    if unavailable is not None:  # outside the handler: a refusal is not "during" that error
         return _without_chain(net, plan, row, request, unavailable), None, None, None
-    try:
-        solved = solve_variant(net, plan.options.max_states)
-    except StateSpaceTooLarge:
-        solved = None
-    if solved is None:  # outside the handler: a refusal below is not "during" that error
-        states = f"{plan.options.max_states:,}"
-        unavailable = _ChainUnavailable(
-            f"has more than {states} states; raise max_states, give the actions larger "
-            "cvs (fewer phases)",
-            f"the chain has more than {states} states",
-            StateSpaceTooLarge,
-            "max_states",
-        )
-        return _without_chain(net, plan, row, request, unavailable), None, None, None
+    assert solved is not None
     pi = solved.solution.stationary
     horizon = shares = oee = agents = None
     if request.horizon is not None:
