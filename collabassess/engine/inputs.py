@@ -162,7 +162,7 @@ class VariantSpread:
     @property
     def label(self) -> str:
         """``plan`` or ``plan [SA=on,SB=off]``."""
-        return _label(self.plan_id, self.variant)
+        return variant_label(self.plan_id, self.variant)
 
 
 @dataclass(frozen=True)
@@ -360,7 +360,7 @@ def input_uncertainty(
     keys = list(nominal)
     plans = {p.plan_id: p for p in nominal_plans}
     variants = [plans[p].variant_dict(row) for p, row in keys]
-    labels = [_label(p, v) for (p, _), v in zip(keys, variants, strict=True)]
+    labels = [variant_label(p, v) for (p, _), v in zip(keys, variants, strict=True)]
     compared = npv if best_by == "npv" and npv is not None else apr
     samples = {label: compared[:, j] for j, label in enumerate(labels)}
     p_best = probability_best(samples)
@@ -432,11 +432,6 @@ def _checked_inputs(
     if rank_by == "npv" and spec.model.economics is None:
         raise AnalysisError("rank_by='npv' needs economics in the spec", parameter="rank_by")
     return inputs
-
-
-def _label(plan_id: str, variant: Mapping[str, bool]) -> str:
-    # The label every other output gives the variant: kitting[CAM2], kitting[none].
-    return variant_label(plan_id, variant)
 
 
 def _better(
