@@ -62,6 +62,7 @@ from collabassess.results import (
 __all__ = [
     "alias_structure",
     "analyse_design",
+    "balanced_two_level",
     "coding_table",
     "least_squares_anova",
     "natural_coefficients",
@@ -914,7 +915,7 @@ def analyse_design(
     if not np.all(np.isfinite(y)):
         run = int(np.flatnonzero(~np.isfinite(y))[0])
         raise AnalysisError(f"run {run}: the response is {y[run]}; every run needs a value")
-    if blocks is not None or posthoc is not None or not _tidy(design):
+    if blocks is not None or posthoc is not None or not balanced_two_level(design):
         return least_squares_anova(
             y,
             design,
@@ -949,8 +950,31 @@ def analyse_design(
     )
 
 
-def _tidy(design: Design) -> bool:
-    """A complete 2^k design with the same number of runs in every cell and no centre points."""
+def balanced_two_level(design: Design) -> bool:
+    """Whether ``design`` is a complete 2^k with equal replicates and no centre points.
+
+    Such a design is analysed by orthogonal contrasts
+    (:func:`analyse_design`); any other by least squares.
+
+    Parameters
+    ----------
+    design : Design
+        The coded factors.
+
+    Returns
+    -------
+    bool
+        Every factor two-level, every one of the 2^k cells holding the same
+        number (> 0) of runs, and no run at the centre.
+
+    Examples
+    --------
+    >>> from collabassess.analysis.design import code_design
+    >>> balanced_two_level(code_design({"A": ["0", "1", "0", "1"]}, ["A"]))
+    True
+    >>> balanced_two_level(code_design({"A": ["0", "1", "1"]}, ["A"]))
+    False
+    """
     if not design.all_two_level or design.centre.any():
         return False
     cells = ((design.coded > 0) @ (1 << np.arange(len(design.factors) - 1, -1, -1))).astype(int)

@@ -7,7 +7,6 @@
 from __future__ import annotations
 
 import dataclasses
-from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,7 +17,7 @@ from numpy.typing import NDArray
 from collabassess.analysis.anova import factorial_anova
 from collabassess.analysis.compare import compare_groups
 from collabassess.analysis.design import code_design
-from collabassess.analysis.linear_anova import analyse_design
+from collabassess.analysis.linear_anova import analyse_design, balanced_two_level
 from collabassess.analysis.ttest import two_sample
 from collabassess.analysis.whatif import whatif
 from collabassess.analysis.whatif_concurrent import whatif_concurrent
@@ -430,11 +429,10 @@ def _group_anova(
     Contrasts for a balanced, complete 2^k design, least squares for any other
     (unequal replicates, a missing cell).
     """
-    cells = Counter(map(tuple, levels.tolist()))
-    if len(cells) == 2 ** len(factors) and len(set(cells.values())) == 1:
-        return factorial_anova(y, levels, factors, response="apr", alpha=alpha)
     words = {f: ["on" if v else "off" for v in levels[:, j]] for j, f in enumerate(factors)}
     design = code_design(words, factors, {f: ("off", "on") for f in factors})
+    if balanced_two_level(design):  # as before: the contrasts without the design's notes
+        return factorial_anova(y, levels, factors, response="apr", alpha=alpha)
     result = analyse_design(y, design, response="apr", alpha=alpha)
     # The strategies are on/off by construction: no reading of the factors to report.
     kept = [n for n in result.notes if not n.startswith("factors read as")]
