@@ -766,12 +766,20 @@ def stepped(chain: CountingChain, seconds: float, moments: RenewalMoments, eps: 
     For a chain of many states and few transitions, where that is the cheaper
     path (:func:`_exact_work`).
     """
-    s = chain.state_count
-    if s < STEPPED_MIN_STATES or chain_transitions(chain) > STEPPED_DENSITY * s * s:
+    transitions = _sparse_transitions(chain)
+    if transitions is None:
         return False
     rate = float(chain.leaving().max())
-    dense, stepped_work = _exact_work(rate, s, moments, seconds, eps, chain_transitions(chain))
+    dense, stepped_work = _exact_work(rate, chain.state_count, moments, seconds, eps, transitions)
     return stepped_work < dense
+
+
+def _sparse_transitions(chain: CountingChain) -> int | None:
+    """The nonzero entries of a step, for a chain sparse and large enough to be stepped."""
+    s, transitions = chain.state_count, chain_transitions(chain)
+    return (
+        transitions if s >= STEPPED_MIN_STATES and transitions <= STEPPED_DENSITY * s * s else None
+    )
 
 
 def chain_transitions(chain: CountingChain) -> int:
@@ -808,10 +816,15 @@ def chain_parts_in_horizon(
     reason = None
     if method == "auto" and math.isfinite(moments.mean):
         rate = float(chain.leaving().max())
-        sparse = stepped(chain, seconds, moments, eps)
-        transitions = chain_transitions(chain) if sparse else None
+        # _method_choice bounds the cheaper path, as chain_count_distribution takes it.
         reason = _method_choice(
-            rate, chain.state_count, moments, seconds, eps, EXACT_MAX_WORK, transitions
+            rate,
+            chain.state_count,
+            moments,
+            seconds,
+            eps,
+            EXACT_MAX_WORK,
+            _sparse_transitions(chain),
         )
     exact: Callable[[], CountDistribution] | None = None
     if method == "exact" or (method == "auto" and reason is None):
