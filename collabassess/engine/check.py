@@ -224,8 +224,9 @@ def _gap_finding(spec: Spec, item: _Structure) -> Diagnostic | None:
         f"{worst.thesis:.6g} 1/s, {worst.how} {worst.concurrent:.6g} 1/s ({change:+.1f} %) "
         "with the actions' time variability (cv): the thesis form takes parallel lanes at "
         "the critical path of mean times and lets absorbed checks fail late",
-        "the thesis form is exact for deterministic times with every check on a checkpoint; "
-        "otherwise evaluate with --semantics concurrent (and give each action's cv)",
+        "the thesis form is exact for deterministic times with every check ending its "
+        "sub-plan (on a checkpoint, and on a critical path there); otherwise evaluate with "
+        "--semantics concurrent (and give each action's cv)",
     )
     return dataclasses.replace(finding, severity=Severity.WARNING)
 
