@@ -4,13 +4,16 @@ Both reduce the same random unichain generators (a ring plus 1 % random
 rates); the sequential reduction is the textbook one, one rank-1 update of
 the whole leading block per eliminated state.  Printed: median wall seconds
 (the sequential reduction at 2,000 states is timed once: it takes seconds),
-their ratio, and the largest relative difference of pi between the two.
+their ratio, and the largest relative difference of pi between the two; then
+the blocked solve on one BLAS thread against the default pool (the commands
+run OpenBLAS on one thread unless the user sets a thread count).
 """
 
 from __future__ import annotations
 
 import numpy as np
 from _common import median_seconds, sequential_gth
+from threadpoolctl import threadpool_info, threadpool_limits
 
 from collabassess.markov.chain import EXPLICIT_SOLVE_MAX_STATES, stationary_explicit
 
@@ -33,6 +36,17 @@ def main() -> None:
             f"{n:>5} states: blocked {blocked:.3f} s, sequential {sequential:.3f} s: "
             f"{sequential / blocked:.1f}x; max relative difference {difference:.1e}"
         )
+        with threadpool_limits(limits=1, user_api="blas"):
+            one_thread = median_seconds(lambda q=q: stationary_explicit(q), repeats)
+        print(
+            f"{'':>5}         blocked on one BLAS thread {one_thread:.3f} s against "
+            f"{blocked:.3f} s on {_blas_threads()}: {one_thread / blocked:.2f}x"
+        )
+
+
+def _blas_threads() -> str:
+    counts = sorted({pool["num_threads"] for pool in threadpool_info()})
+    return "/".join(map(str, counts)) + " threads"
 
 
 if __name__ == "__main__":

@@ -22,6 +22,7 @@ from collabassess.markov.concurrent import (
     build_chain,
     count_states,
     network_from_lists,
+    renewal_apr,
     solve_chain,
     solve_chain_explicit,
 )
@@ -249,6 +250,7 @@ def test_a_zero_time_check_at_the_start_is_retried_after_every_product() -> None
     renewal, explicit = solve_chain(chain), solve_chain_explicit(chain)
     assert renewal.apr == pytest.approx(0.36, rel=1e-13)
     assert explicit.apr == pytest.approx(0.36, rel=1e-12)
+    assert renewal_apr(net) == pytest.approx(0.36, rel=1e-13)  # no matrices assembled
     # S fails 0.1 / 0.9 times per product: phi = APR / 9.
     assert renewal.failure_flows == pytest.approx([0.04], rel=1e-12)
     assert np.allclose(renewal.stationary, explicit.stationary, rtol=1e-10, atol=1e-15)
@@ -277,6 +279,7 @@ def test_states_are_in_topological_order_for_mixed_fits() -> None:
     assert rows.size and np.all(cols > rows)
     renewal, explicit = solve_chain(chain), solve_chain_explicit(chain)
     assert renewal.apr == pytest.approx(explicit.apr, rel=1e-11)
+    assert renewal_apr(net) == pytest.approx(explicit.apr, rel=1e-11)  # levels rise unevenly
     assert np.allclose(renewal.failure_flows, explicit.failure_flows, rtol=1e-9, atol=1e-15)
 
 

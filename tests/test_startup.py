@@ -101,3 +101,40 @@ def test_a_csv_sweep_loads_no_json_layer_uncertainty_engine_or_arrow_compute(
     assert bool(_under(loaded, (*LANES, "collabassess.markov.concurrent"))) is lanes
     commands = [m for m in loaded if m.startswith("collabassess.cli.") and m.endswith("_cmd")]
     assert commands == ["collabassess.cli.evaluate_cmd"]
+
+
+def _blas_threads_after_validating(environment: dict[str, str]) -> list[int]:
+    probe = (
+        "import sys\n"
+        "from collabassess.cli.app import main\n"
+        "sys.argv = ['collabassess', 'validate', 'specs/non-collaboration.yaml']\n"
+        "try:\n"
+        "    main()\n"
+        "except SystemExit:\n"
+        "    pass\n"
+        "import threadpoolctl\n"
+        "pools = threadpoolctl.threadpool_info()\n"
+        "print(*[p['num_threads'] for p in pools if p['internal_api'] == 'openblas'])\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", probe],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+        env=environment,
+    )
+    return [int(n) for n in done.stdout.splitlines()[-1].split()]
+
+
+def test_a_command_runs_blas_on_one_thread_unless_the_user_set_a_count() -> None:
+    """Starting OpenBLAS's pool costs CPU at every start and buys nothing here."""
+    import os
+
+    from collabassess.cli.app import BLAS_THREAD_VARIABLES
+
+    plain = {k: v for k, v in os.environ.items() if k not in BLAS_THREAD_VARIABLES}
+    threads = _blas_threads_after_validating(plain)
+    assert threads and set(threads) == {1}  # numpy's OpenBLAS, scipy's if loaded
+    assert set(_blas_threads_after_validating({**plain, "OPENBLAS_NUM_THREADS": "2"})) == {2}
+    assert set(_blas_threads_after_validating({**plain, "OMP_NUM_THREADS": "2"})) == {2}

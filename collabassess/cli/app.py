@@ -12,6 +12,8 @@ builds only ``evaluate``.
 from __future__ import annotations
 
 import importlib
+import os
+import sys
 from collections.abc import Callable, Iterator, MutableMapping
 from typing import Annotated, Any
 
@@ -154,7 +156,28 @@ def main() -> None:
     The program name is fixed, so that shell completion reads
     ``_COLLABASSESS_COMPLETE`` however the tool was started.
     """
+    _one_blas_thread()
     app(prog_name="collabassess")
+
+
+#: The variables OpenBLAS reads its thread count from; one set by the user wins.
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")
+
+
+def _one_blas_thread() -> None:
+    """Run the command's BLAS on one thread, unless the user chose a thread count.
+
+    Starting OpenBLAS's thread pool doubles the CPU cost of importing numpy
+    (about 0.07 s on the development machine, a fifth of a ``validate``), and
+    the pool buys nothing here: the largest dense solve, blocked GTH at the
+    2,000-state limit, is as fast on one thread as on two, and the tool's
+    parallelism is its worker processes (``--jobs``, Dask), which inherit the
+    setting instead of oversubscribing the cores.  Once numpy is loaded the
+    variable no longer matters, so the environment is then left as it is.
+    """
+    if "numpy" in sys.modules or any(name in os.environ for name in BLAS_THREAD_VARIABLES):
+        return
+    os.environ["OPENBLAS_NUM_THREADS"] = "1"
 
 
 def command_names() -> list[str]:
@@ -219,6 +242,11 @@ _TERMINAL = """\
   the line (`--task-plan`), `FACTOR=on|off` for its strategies (`--where`, `--variant`),
   the sub-plans SP1 ... SPm of the chosen plan (`whatif --subplan`), and the header columns
   of the CSV on the line (`anova --factors A,B,...`, `--by`, `--response`, `--group`).
+- Threads: the commands run numpy's linear algebra (OpenBLAS) on one thread, as if
+  `OPENBLAS_NUM_THREADS=1` were set; `OPENBLAS_NUM_THREADS` or `OMP_NUM_THREADS` set by
+  you wins. Starting OpenBLAS's thread pool costs CPU at every start, the largest dense
+  solve (2,000 states) is no faster on two threads, and the tool's own parallelism is its
+  worker processes (`--jobs`, `--scheduler`), which inherit the setting.
 """
 
 

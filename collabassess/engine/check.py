@@ -100,10 +100,10 @@ def exact_then_monte_carlo(
     The Monte Carlo draws gamma times with each action's cv (an action of cv 0
     takes its mean time), ``episodes`` attempts seeded by GAP_SEED.
     """
-    from collabassess.engine.concurrent import solve_variant
+    from collabassess.engine.concurrent import exact_concurrent_apr
 
     try:
-        return solve_variant(net, GAP_MAX_STATES).solution.apr, 0.0, "the concurrent semantics"
+        return exact_concurrent_apr(net, GAP_MAX_STATES), 0.0, "the concurrent semantics"
     except ChainError:  # too many Erlang phases, or a deterministic time: simulate instead
         return _simulated(net, episodes)
 
@@ -115,10 +115,10 @@ def _within(thesis: float, concurrent: float, margin: float) -> bool:
 
 def _default_concurrent(net: TimedNetwork, thesis: float) -> tuple[float, float, str]:
     """Exact, else a pilot simulation, else (when the pilot cannot tell) the full one."""
-    from collabassess.engine.concurrent import solve_variant
+    from collabassess.engine.concurrent import exact_concurrent_apr
 
     try:
-        return solve_variant(net, GAP_MAX_STATES).solution.apr, 0.0, "the concurrent semantics"
+        return exact_concurrent_apr(net, GAP_MAX_STATES), 0.0, "the concurrent semantics"
     except ChainError:
         pilot = _simulated(net, GAP_PILOT_EPISODES)
     if thesis > 0 and abs(pilot[0] - thesis) + pilot[1] <= GAP_THRESHOLD * thesis:

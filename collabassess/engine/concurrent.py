@@ -32,6 +32,7 @@ from collabassess.markov.concurrent import (
     ConcurrentChain,
     StateSpaceTooLarge,
     build_chain,
+    renewal_apr,
     solve_chain,
 )
 from collabassess.markov.montecarlo import MonteCarloResult, TimedNetwork, simulate_attempts
@@ -49,6 +50,7 @@ __all__ = [
     "action_cv",
     "action_network",
     "concurrent_economics",
+    "exact_concurrent_apr",
     "monte_carlo_variant",
     "most_phases",
     "option_problem",
@@ -198,6 +200,29 @@ def solve_variant(net: TimedNetwork, max_states: int = DEFAULT_MAX_STATES) -> Co
         An action with cv 0 (deterministic: not phase-type), or more states than
         ``max_states`` (:class:`~collabassess.markov.concurrent.StateSpaceTooLarge`).
     """
+    network = _bounded_network(net, max_states)
+    chain = build_chain(network, max_states)
+    return ConcurrentVariant(
+        network, chain, solve_chain(chain), _phase_notes(net, network.phase_types)
+    )
+
+
+def exact_concurrent_apr(net: TimedNetwork, max_states: int = DEFAULT_MAX_STATES) -> float:
+    """The APR of :func:`solve_variant`, without building the chain's matrices.
+
+    :func:`~collabassess.markov.concurrent.renewal_apr` on the same network:
+    for a caller that needs the APR alone (it does not load scipy).
+
+    Raises
+    ------
+    ChainError
+        As :func:`solve_variant`.
+    """
+    return renewal_apr(_bounded_network(net, max_states), max_states)
+
+
+def _bounded_network(net: TimedNetwork, max_states: int) -> ActionNetwork:
+    """:func:`action_network`, refused before any fit if one action alone needs too many phases."""
     found = most_phases(net, max_states - 2)
     if found is not None:
         action, cv, k = found
@@ -207,11 +232,7 @@ def solve_variant(net: TimedNetwork, max_states: int = DEFAULT_MAX_STATES) -> Co
             "raise max_states, give a larger cv, or estimate the APR by Monte Carlo, "
             "which has no state limit",
         )
-    network = action_network(net)
-    chain = build_chain(network, max_states)
-    return ConcurrentVariant(
-        network, chain, solve_chain(chain), _phase_notes(net, network.phase_types)
-    )
+    return action_network(net)
 
 
 def variant_seed(seed: int, task_plan: str, variant: dict[str, bool]) -> np.random.SeedSequence:

@@ -59,6 +59,7 @@ __all__ = [
     "build_chain",
     "count_states",
     "network_from_lists",
+    "renewal_apr",
     "running_actions",
     "solve_chain",
     "solve_chain_explicit",
@@ -445,6 +446,12 @@ def build_chain(net: ActionNetwork, max_states: int = DEFAULT_MAX_STATES) -> Con
     StateSpaceTooLarge
         More than ``max_states`` reachable states.
     """
+    builder, edges, exit_rates = _enumerate(net, max_states)
+    return _assemble(net, builder, edges, exit_rates)
+
+
+def _enumerate(net: ActionNetwork, max_states: int) -> tuple[_Builder, _Edges, NDArray[np.float64]]:
+    """Every reachable state and transition, in discovery order, and each state's exit rate."""
     expected = count_states(net, max_states)
     if expected > max_states:
         raise StateSpaceTooLarge(
@@ -474,7 +481,56 @@ def build_chain(net: ActionNetwork, max_states: int = DEFAULT_MAX_STATES) -> Con
         for rate, outcome in builder.transitions(state):
             _record(edges, k + offset, rate, outcome, column(outcome[1]))
         k += 1
-    return _assemble(net, builder, edges, np.asarray(exit_rates))
+    return builder, edges, np.asarray(exit_rates)
+
+
+def renewal_apr(net: ActionNetwork, max_states: int = DEFAULT_MAX_STATES) -> float:
+    """The APR of :func:`solve_chain`, computed from the transitions without scipy.
+
+    The same renewal-reward argument: the expected visits of an attempt solve
+    (I - P^T) v = p0, and APR = S / E with S = sum_s v_s c_s / lambda_s and
+    E = sum_s v_s / lambda_s + F (tR + t0) / s0.  Every transition inside an
+    attempt raises the level (:meth:`_Builder.level`), so the visits are
+    final once every lower level has passed its share on:
+
+        v_t = p0_t + sum over levels below t of v_s P_st,
+
+    one vectorised step per level.  No matrix is assembled, so a caller that
+    needs only the APR (the semantics-gap check of ``validate``) does not
+    import scipy.sparse, about 0.15 s of CPU.  A test holds it to
+    :func:`solve_chain` on random networks.
+
+    Raises
+    ------
+    StateSpaceTooLarge
+        More than ``max_states`` reachable states.
+    """
+    builder, edges, exit_rates = _enumerate(net, max_states)
+    n = len(builder.order) + 2
+    level = np.zeros(n, dtype=np.int64)
+    level[2:] = [builder.level(state) for state in builder.order]
+    visits = np.zeros(n)
+    for state, value in edges.start.items():
+        visits[state] += value
+    passed = float(visits[2:].sum())
+    if passed == 0:  # every start fails: the cell only recovers
+        return 0.0
+    visits /= passed
+    source = np.asarray(edges.forward.rows, dtype=np.int64)
+    target = np.asarray(edges.forward.cols, dtype=np.int64)
+    probability = np.asarray(edges.forward.values, dtype=float) / exit_rates[source]
+    by_level = np.argsort(level[source], kind="stable")
+    source, target, probability = source[by_level], target[by_level], probability[by_level]
+    bounds = np.flatnonzero(np.diff(level[source])) + 1
+    for group in np.split(np.arange(len(source)), bounds):
+        np.add.at(visits, target[group], visits[source[group]] * probability[group])
+    dwell = visits / exit_rates
+    dwell[:2] = 0.0
+    success = math.fsum(dwell[state] * value for state, value in edges.completion.items())
+    failed = np.asarray(edges.failures.rows, dtype=np.int64)
+    failure = float(dwell[failed] @ np.asarray(edges.failures.values, dtype=float))
+    recovery = net.troubleshooting_time + net.setup_time
+    return success / (float(dwell.sum()) + failure / passed * recovery)
 
 
 def _level_order(builder: _Builder) -> NDArray[np.int64]:

@@ -1,0 +1,116 @@
+"""The APR from the transitions alone (no matrices, no scipy) against the assembled chain.
+
+``renewal_apr`` is what ``validate``'s semantics-gap check uses; it must give
+the APR of :func:`solve_chain` on the assembled chain (the same argument, a
+different order of additions) and of :func:`solve_chain_explicit` (pi Q = 0
+from the generator, an independent solve) on any action network.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from collabassess.engine.concurrent import exact_concurrent_apr, solve_variant
+from collabassess.exception import StateSpaceTooLarge
+from collabassess.markov.concurrent import (
+    build_chain,
+    network_from_lists,
+    renewal_apr,
+    solve_chain,
+    solve_chain_explicit,
+)
+from collabassess.markov.montecarlo import TimedNetwork
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: cvs above 1 give two-phase Coxians that complete from either phase; below, Erlang-like chains.
+CVS = st.sampled_from([0.45, 0.6, 0.8, 1.0, 1.5, 2.5])
+
+
+@st.composite
+def action_networks(draw: st.DrawFn) -> dict:
+    """A random DAG of 1-6 actions: zero times, checks anywhere, any fit."""
+    n = draw(st.integers(1, 6))
+    predecessors = [
+        tuple(sorted(draw(st.sets(st.integers(0, i - 1), max_size=2)))) if i else ()
+        for i in range(n)
+    ]
+    detection = [draw(st.booleans()) for _ in range(n)]
+    time = [draw(st.sampled_from([0.0, 0.5, 1.0, 2.5, 7.0])) for _ in range(n)]
+    time[-1] = time[-1] or 1.0  # a plan of zero-time actions has no finite APR
+    return {
+        "actions": [f"a{i}" for i in range(n)],
+        "predecessors": predecessors,
+        "time": time,
+        "success": [draw(st.sampled_from([0.0, 0.3, 0.9, 1.0])) if d else 1.0 for d in detection],
+        "detection": detection,
+        "cv": [draw(CVS) for _ in range(n)],
+        "setup_time": draw(st.sampled_from([0.5, 1.0, 4.0])),
+        "troubleshooting_time": draw(st.sampled_from([1.0, 3.0, 20.0])),
+    }
+
+
+@settings(max_examples=150, deadline=None)
+@given(action_networks())
+def test_the_apr_from_transitions_equals_the_assembled_chains(lists: dict) -> None:
+    net = network_from_lists(**lists)
+    chain = build_chain(net)
+    renewal = solve_chain(chain).apr
+    assert renewal_apr(net) == pytest.approx(renewal, rel=1e-12, abs=1e-300)
+    assert renewal_apr(net) == pytest.approx(solve_chain_explicit(chain).apr, rel=1e-9, abs=1e-15)
+
+
+def test_a_start_that_always_fails_gives_no_product() -> None:
+    net = network_from_lists(
+        ["S", "A"], [(), (0,)], [0.0, 1.0], [0.0, 1.0], [True, False], [1.0, 1.0], 1.0, 3.0
+    )
+    assert renewal_apr(net) == 0.0 == solve_chain(build_chain(net)).apr
+
+
+def _timed(cv: float) -> TimedNetwork:
+    return TimedNetwork(
+        ("A", "B", "C"),
+        ((), (), (0, 1)),
+        np.array([2.0, 3.0, 1.0]),
+        np.full(3, cv),
+        np.array([1.0, 1.0, 0.95]),
+        np.array([False, False, True]),
+        1.0,
+        10.0,
+    )
+
+
+def test_the_engine_gives_solve_variants_apr_and_its_refusals() -> None:
+    assert exact_concurrent_apr(_timed(0.4)) == pytest.approx(
+        solve_variant(_timed(0.4)).solution.apr, rel=1e-12
+    )
+    for small in (5, 40):  # one action's phases alone, then the whole chain, too many
+        with pytest.raises(StateSpaceTooLarge) as refused:
+            exact_concurrent_apr(_timed(0.2), max_states=small)
+        with pytest.raises(StateSpaceTooLarge) as expected:
+            solve_variant(_timed(0.2), max_states=small)
+        assert str(refused.value) == str(expected.value)
+
+
+@pytest.mark.parametrize("spec", ["specs/hrc-screwing.yaml", "specs/pih.yaml"])
+def test_validating_a_spec_with_lanes_loads_no_scipy(spec: str) -> None:
+    """The gap check solves concurrent chains without scipy.sparse (0.15 s of its import)."""
+    probe = (
+        "import sys\n"
+        "from collabassess.engine.check import validate_files\n"
+        f"outcome = validate_files([{spec!r}])\n"
+        "assert not outcome.unusable\n"
+        "assert 'collabassess.engine.concurrent' in sys.modules\n"
+        "print(' '.join(m for m in sys.modules if m.startswith('scipy')))\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, check=True
+    )
+    assert done.stdout.split() == []
