@@ -6,7 +6,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from enum import StrEnum
 
-__all__ = ["Diagnostic", "KeyPath", "Severity", "format_path", "undefined_action_hint"]
+__all__ = ["Diagnostic", "KeyPath", "Severity", "format_path", "quoted", "undefined_action_hint"]
 
 KeyPath = tuple[str | int, ...]
 
@@ -73,6 +73,26 @@ def format_path(path: KeyPath) -> str:
         else:
             out += ("." if out else "") + str(part)
     return out
+
+
+def quoted(value: object) -> str:
+    r"""A value as a message shows it: in single quotes as typed, or its repr where that is clearer.
+
+    ``repr`` doubles every backslash, so ``C:\runs`` would read ``'C:\\runs'``
+    and not paste back; a printable value without a single quote is shown
+    as it is.  A value with a tab, a newline or another unprintable
+    character, or with a single quote, is shown by ``repr``, which makes
+    those visible.
+
+    Examples
+    --------
+    >>> print(quoted("C:" + chr(92) + "runs"))
+    'C:\runs'
+    >>> print(quoted("on"), quoted("a" + chr(9) + "b"), quoted("it's"))
+    'on' 'a\tb' "it's"
+    """
+    text = str(value)
+    return f"'{text}'" if text.isprintable() and "'" not in text else repr(text)
 
 
 def undefined_action_hint(name: str, actions: Iterable[object]) -> str:

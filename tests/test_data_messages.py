@@ -57,6 +57,15 @@ CASES = [
      "add it with on/off (or 1/0) per row"),
     ("pih", PIH_HEADER, ["e1,1,GD,3.0,1,RD-T1,on,maybe,off"], "bad-level", 2, "SB",
      "'maybe' is not a factor level", "write 1/0, +/-, true/false, on/off or yes/no"),
+    # A bad level on an experiment's first row is that row's error, not "metadata varies"
+    # on the next; on a later row too, and a backslash in it is shown as typed.
+    ("pih", PIH_HEADER, ["e1,1,GD,3.0,1,RD-T1,on,maybe,off", "e1,1,GD,2.0,1,RD-T1,on,off,off"],
+     "bad-level", 2, "SB", "'maybe' is not a factor level", "write 1/0"),
+    ("pih", PIH_HEADER, ["e1,1,GD,3.0,1,RD-T1,on,off,off", "e1,1,GD,2.0,1,RD-T1,on,o\\ff,off"],
+     "bad-level", 3, "SB", "'o\\ff' is not a factor level", "write 1/0"),
+    ("pih", PIH_HEADER, ["e1,1,GD,3.0,1,RD-T1,on,off,off", "e1,1,GD,2.0,1,RD-T1,on,yes,off"],
+     "metadata-varies", 3, "SB", "'SB' is 'yes' here but 'off' on line 2 of the same experiment",
+     "metadata columns must be constant within an experiment"),
     ("pih", PIH_HEADER, ["e1,1,GD,3.0,1,RD-T1,on,off,off", "e1,1,S_LD_H,1.0,1,RD-T1,on,off,off"],
      "action-not-in-variant", 3, "action",
      "'S_LD_H' is not part of task plan 'RD-T1' in this variant (SA=on, SB=off, SC=off)",
@@ -98,3 +107,24 @@ def test_every_refusal_says_where_what_and_the_fix(
     assert d.dotted_path == (column or "")
     assert message in d.message
     assert hint in d.hint
+
+
+def test_a_level_may_be_spelled_differently_on_the_rows_of_one_experiment(
+    specs: dict[str, object], tmp_path: Path
+) -> None:
+    """``on`` / ``1`` / ``yes`` are one level: the same experiment, the same APR."""
+    actions = ["GD", "L_LD_H", "R_LD_P", "L_Pic_H", "R_Pic_P", "L_Pla_H", "Ins_T1", "L_Res", "R_Res"]
+    answers = []
+    for spellings in (["on,off,off"], ["on,off,off", "1,0,false", "yes,-,no"]):
+        path = tmp_path / f"runs-{len(spellings)}.csv"
+        lines = [
+            f"e1,{replicate},{action},{1.0 + 0.1 * k},1,RD-T1,{spellings[k % len(spellings)]}"
+            for replicate in (1, 2)
+            for k, action in enumerate(actions)
+        ]
+        path.write_text("\n".join([PIH_HEADER, *lines]) + "\n")
+        study = measure_experiments(specs["pih"], path, uncertainty=Uncertainty(draws=100))  # type: ignore[arg-type]
+        (experiment,) = study.experiments
+        answers.append((experiment.variant, experiment.apr))
+    assert answers[0] == answers[1]
+    assert answers[0][0] == {"SA": True, "SB": False, "SC": False}

@@ -34,6 +34,7 @@ from collabassess.data.table import (
     read_table,
     source_of,
 )
+from collabassess.diagnostics import quoted
 from collabassess.engine.concurrent import (
     EvaluationOptions,
     action_cv,
@@ -89,7 +90,7 @@ def _variant_of(
                 line,
                 "task_plan",
                 "unknown-task-plan",
-                f"task plan {plan_id!r} is not in the spec",
+                f"task plan {quoted(plan_id)} is not in the spec",
                 f"task plans: {', '.join(plans)}",
             )
     elif len(plans) == 1:
@@ -111,22 +112,27 @@ def _variant_of(
                 1,
                 factor,
                 "missing-column",
-                f"task plan {plan_id!r} has factor {factor!r}, but the data has no "
-                f"column {factor!r}",
+                f"task plan {quoted(plan_id)} has factor {quoted(factor)}, but the data has no "
+                f"column {quoted(factor)}",
                 "add it with on/off (or 1/0) per row",
             )
-        level = parse_level(meta[factor])
-        if level is None:
-            raise data_error(
-                file,
-                line,
-                factor,
-                "bad-level",
-                f"{meta[factor]!r} is not a factor level",
-                "write 1/0, +/-, true/false, on/off or yes/no",
-            )
-        variant[factor] = level
+        variant[factor] = _level(file, line, factor, meta[factor])
     return plan_id, variant
+
+
+def _level(file: CsvSource, line: int, factor: str, cell: str) -> bool:
+    """A factor column's cell as its level, or a located refusal."""
+    level = parse_level(cell)
+    if level is None:
+        raise data_error(
+            file,
+            line,
+            factor,
+            "bad-level",
+            f"{quoted(cell)} is not a factor level",
+            "write 1/0, +/-, true/false, on/off or yes/no",
+        )
+    return level
 
 
 def measure_experiments(
@@ -228,7 +234,7 @@ def _rows_by_experiment(
                 int(row[LINE]),
                 "action",
                 "unknown-action",
-                f"action {action!r} is not in the spec",
+                f"action {quoted(action)} is not in the spec",
                 "use the spec's action ids",
             )
         success = str(row["success"]).strip()
@@ -238,7 +244,7 @@ def _rows_by_experiment(
                 int(row[LINE]),
                 "success",
                 "bad-success",
-                f"success must be 0 or 1, got {success!r}",
+                f"success must be 0 or 1, got {quoted(success)}",
                 "write 1 when the action succeeded, 0 when it failed",
             )
         by_experiment.setdefault(name, []).append(i)
@@ -317,23 +323,36 @@ class _Experiment:
 
 
 def _check_metadata(
-    file: CsvSource, name: str, rows: list[dict[str, Any]], meta_columns: list[str]
-) -> dict[str, str]:
+    file: CsvSource,
+    name: str,
+    rows: list[dict[str, Any]],
+    meta: dict[str, str],
+    variant: dict[str, bool],
+) -> None:
+    """Every row of an experiment has its first row's metadata (``meta``).
+
+    A factor column holds the same *level* on every row, however it is
+    spelled (``on`` and ``1`` agree), and a cell that is no level is refused
+    as such on its own line; the first row's were read into ``variant``.
+    """
     first = rows[0]
-    meta = {c: str(first[c]).strip() for c in meta_columns}
     for row in rows[1:]:
-        for c in meta_columns:
-            if str(row[c]).strip() != meta[c]:
-                raise data_error(
-                    file,
-                    int(row[LINE]),
-                    c,
-                    "metadata-varies",
-                    f"{c!r} is {str(row[c]).strip()!r} here but {meta[c]!r} on "
-                    f"line {first[LINE]} of the same experiment {name!r}",
-                    "metadata columns must be constant within an experiment",
-                )
-    return meta
+        for c, expected in meta.items():
+            cell = str(row[c]).strip()
+            if c in variant:
+                if _level(file, int(row[LINE]), c, cell) == variant[c]:
+                    continue
+            elif cell == expected:
+                continue
+            raise data_error(
+                file,
+                int(row[LINE]),
+                c,
+                "metadata-varies",
+                f"{quoted(c)} is {quoted(cell)} here but {quoted(expected)} on "
+                f"line {first[LINE]} of the same experiment {quoted(name)}",
+                "metadata columns must be constant within an experiment",
+            )
 
 
 def _episodes_of(spec: Spec, exp: _Experiment) -> dict[str, list[int]]:
@@ -345,7 +364,8 @@ def _episodes_of(spec: Spec, exp: _Experiment) -> dict[str, list[int]]:
             exp.line(0),
             "action",
             "no-episodes",
-            f"experiment {exp.name!r} has only setup and troubleshooting rows: no episode ran",
+            f"experiment {quoted(exp.name)} has only setup and troubleshooting rows: "
+            "no episode ran",
             "add the rows of its executed manipulation actions",
         )
     chosen = exp.chosen
@@ -361,7 +381,7 @@ def _episodes_of(spec: Spec, exp: _Experiment) -> dict[str, list[int]]:
                 exp.line(i),
                 "action",
                 "action-not-in-variant",
-                f"{exp.action(i)!r} is not part of task plan {exp.plan_id!r} in "
+                f"{quoted(exp.action(i))} is not part of task plan {quoted(exp.plan_id)} in "
                 f"this variant ({variant_words(exp.variant, ', ') or 'no factors'})",
                 "check the experiment's factor columns",
             )
@@ -390,7 +410,7 @@ def _walk_episode(
                     exp.line(i),
                     "action",
                     "after-failure",
-                    f"episode {replicate!r} of {exp.name!r} goes on after the "
+                    f"episode {quoted(replicate)} of {quoted(exp.name)} goes on after the "
                     f"failed detection action on line {failed_at}",
                     "an episode stops at its first failed detection action",
                 )
@@ -400,7 +420,8 @@ def _walk_episode(
                     exp.line(i),
                     "success",
                     "failure-not-detection",
-                    f"{action!r} is not a detection action, so its failure cannot be observed",
+                    f"{quoted(action)} is not a detection action, so its failure cannot be "
+                    "observed",
                     "write 1, or make it a detection action in the spec",
                 )
             if not ok and failed_at is None:
@@ -433,8 +454,9 @@ def _one_experiment(
     options: EvaluationOptions,
     uncertainty: Uncertainty,
 ) -> tuple[ExperimentResult, list[EpisodeSubPlanTime]]:
-    meta = _check_metadata(file, name, rows, meta_columns)
+    meta = {c: str(rows[0][c]).strip() for c in meta_columns}
     plan_id, variant = _variant_of(spec, file, int(rows[0][LINE]), meta, columns)
+    _check_metadata(file, name, rows, meta, variant)
     exp = _Experiment(
         file, name, rows, times, meta, plan_id, variant, variant_model(spec, plan_id, variant)
     )
@@ -550,8 +572,8 @@ def _zero_cv(exp: _Experiment, action: str, time: float, n: int, line: int) -> D
         line,
         "time",
         "measured-cv-zero",
-        f"action {action!r} took {time:g} s in each of its {n} runs in experiment "
-        f"{exp.name!r}: its measured cv is 0, a deterministic time, which the concurrent "
+        f"action {quoted(action)} took {time:g} s in each of its {n} runs in experiment "
+        f"{quoted(exp.name)}: its measured cv is 0, a deterministic time, which the concurrent "
         "chain cannot hold",
         "fix every cv with cv=..., record the times at their real resolution, or evaluate "
         "with semantics='thesis'",
@@ -583,7 +605,7 @@ def _concurrent(
         options.cv,
         cvs=_solved_cvs(cvs, options),
     )
-    answer = answer_variant(net, options, where=f"experiment {exp.name!r}")
+    answer = answer_variant(net, options, where=f"experiment {quoted(exp.name)}")
     if answer.states is None or answer.stationary is None:
         return answer.apr, [], np.array([])
     return answer.apr, list(answer.states), answer.stationary
@@ -624,7 +646,7 @@ def _refuse_zero_times(exp: _Experiment, tau: NDArray[np.float64], ids: list[str
             exp.line(0),
             "time",
             "subplan-zero-time",
-            f"sub-plan {ids[j]} of experiment {exp.name!r} has a mean time of 0 s",
+            f"sub-plan {ids[j]} of experiment {quoted(exp.name)} has a mean time of 0 s",
             "times must be measured in seconds and > 0",
         )
 

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from collabassess.diagnostics import Diagnostic
+from collabassess.diagnostics import Diagnostic, quoted
 from collabassess.exception import DataError, ParameterTypeError
 
 if TYPE_CHECKING:
@@ -131,7 +131,7 @@ def _duplicate_header(name: str, records: _Records) -> None:
                         number,
                         (column,),
                         "duplicate-column",
-                        f"the header names the column {column!r} twice",
+                        f"the header names the column {quoted(column)} twice",
                         "rename or remove one of them: which one the analyses use would be a guess",
                     )
                 ]
@@ -233,7 +233,7 @@ def apply_where(
                 1,
                 column,
                 "missing-column",
-                f"where={condition!r} names {column!r}, which is not a column",
+                f"where={condition!r} names {quoted(column)}, which is not a column",
                 f"columns: {', '.join(c for c in frame.columns if c != LINE)}",
             )
         if frame.empty:
@@ -268,7 +268,7 @@ def numeric_column(
                 int(line),
                 column,
                 "not-a-number",
-                f"{cell!r} is not a number",
+                f"{quoted(cell)} is not a number",
                 "write a plain number",
             ) from None
         if not math.isfinite(value):
@@ -277,12 +277,17 @@ def numeric_column(
                 int(line),
                 column,
                 "not-finite",
-                f"{cell!r} is not a finite number",
+                f"{quoted(cell)} is not a finite number",
                 "write a finite number",
             )
         if non_negative and value < 0:
             raise data_error(
-                file, int(line), column, "negative", f"{cell!r} is negative", "times are >= 0 s"
+                file,
+                int(line),
+                column,
+                "negative",
+                f"{quoted(cell)} is negative",
+                "times are >= 0 s",
             )
         if abs(value) > MAX_MAGNITUDE:
             raise data_error(
@@ -290,7 +295,7 @@ def numeric_column(
                 int(line),
                 column,
                 "too-large",
-                f"{cell!r} is too large: sums of squares of values above {MAX_MAGNITUDE:g} "
+                f"{quoted(cell)} is too large: sums of squares of values above {MAX_MAGNITUDE:g} "
                 "overflow",
                 "rescale the column (another unit)",
             )
