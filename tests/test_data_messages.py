@@ -113,7 +113,8 @@ def test_a_level_may_be_spelled_differently_on_the_rows_of_one_experiment(
     specs: dict[str, object], tmp_path: Path
 ) -> None:
     """``on`` / ``1`` / ``yes`` are one level: the same experiment, the same APR."""
-    actions = ["GD", "L_LD_H", "R_LD_P", "L_Pic_H", "R_Pic_P", "L_Pla_H", "Ins_T1", "L_Res", "R_Res"]
+    actions = ["GD", "L_LD_H", "R_LD_P", "L_Pic_H", "R_Pic_P", "L_Pla_H", "Ins_T1"]
+    actions += ["L_Res", "R_Res"]
     answers = []
     for spellings in (["on,off,off"], ["on,off,off", "1,0,false", "yes,-,no"]):
         path = tmp_path / f"runs-{len(spellings)}.csv"
