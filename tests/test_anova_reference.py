@@ -18,6 +18,7 @@ import csv
 import dataclasses
 import itertools
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -536,3 +537,24 @@ def test_a_level_written_nan_is_a_level_and_a_missing_response_is_refused(tmp_pa
         from collabassess.analysis.linear_anova import analyse_design
 
         analyse_design(np.array([1.0, 2.0, math.nan, 2.0, 3.0, 3.0]), design)
+
+
+def test_the_error_row_is_split_only_where_there_is_lack_of_fit() -> None:
+    """A full model's error is all pure error: no second row repeating it; a linear one splits."""
+    full = _one(anova_table(FIXTURES / "battery.csv", "life", ["material", "temperature"]))
+    assert full.pure_error is not None and full.pure_error.df == full.error.df == 27
+    lines = anova_text(full).splitlines()
+    assert any(line.split()[:2] == ["Error", "27"] for line in lines)
+    assert not any("Pure error" in line or "Lack of fit" in line for line in lines)
+    linear = _one(
+        anova_table(
+            FIXTURES / "battery.csv",
+            "life",
+            ["material", "temperature"],
+            continuous=["temperature"],
+        )
+    )
+    assert linear.lack_of_fit is not None and linear.pure_error is not None
+    text = anova_text(linear)
+    assert re.search(r"^ +Lack of fit +3 ", text, re.M), text
+    assert re.search(r"^ +Pure error +27 ", text, re.M), text

@@ -106,9 +106,9 @@ def anova_rows(result: AnovaResult) -> list[list[str]]:
     if result.curvature is not None:
         rows.append(_plain_row("Curvature", result.curvature))
     rows.append(_plain_row("Error", result.error))
-    if result.lack_of_fit is not None:
+    if result.lack_of_fit is not None and result.pure_error is not None:
+        # Error split in two; without lack of fit the pure error would repeat the Error row.
         rows.append(_plain_row("  Lack of fit", result.lack_of_fit))
-    if result.pure_error is not None:
         rows.append(_plain_row("  Pure error", result.pure_error))
     rows.append(
         [
