@@ -63,6 +63,11 @@ CASES = [
      "bad-level", 2, "SB", "'maybe' is not a factor level", "write 1/0"),
     ("pih", PIH_HEADER, ["e1,1,GD,3.0,1,RD-T1,on,off,off", "e1,1,GD,2.0,1,RD-T1,on,o\\ff,off"],
      "bad-level", 3, "SB", "'o\\ff' is not a factor level", "write 1/0"),
+    # A row of another task plan is that, even where the factor columns come first.
+    ("pih", "experiment,replicate,action,time,success,SA,SB,SC,task_plan",
+     ["e1,1,GD,3.0,1,on,off,off,RD-T1", "e1,1,GD,2.0,1,,off,off,RS-T1"], "metadata-varies", 3,
+     "task_plan", "'task_plan' is 'RS-T1' here but 'RD-T1' on line 2 of the same experiment",
+     "metadata columns must be constant within an experiment"),
     ("pih", PIH_HEADER, ["e1,1,GD,3.0,1,RD-T1,on,off,off", "e1,1,GD,2.0,1,RD-T1,on,yes,off"],
      "metadata-varies", 3, "SB", "'SB' is 'yes' here but 'off' on line 2 of the same experiment",
      "metadata columns must be constant within an experiment"),

@@ -334,25 +334,28 @@ def _check_metadata(
     A factor column holds the same *level* on every row, however it is
     spelled (``on`` and ``1`` agree), and a cell that is no level is refused
     as such on its own line; the first row's were read into ``variant``.
+    The other columns (``task_plan`` among them) are compared first: a row
+    of another task plan is that, not a bad level of the first row's plan.
     """
     first = rows[0]
+    in_order = sorted(meta, key=lambda c: c in variant)  # factors last (a stable sort)
     for row in rows[1:]:
-        for c, expected in meta.items():
-            cell = str(row[c]).strip()
+        for c in in_order:
+            cell, expected = str(row[c]).strip(), meta[c]
             if c in variant:
-                if _level(file, int(row[LINE]), c, cell) == variant[c]:
-                    continue
-            elif cell == expected:
-                continue
-            raise data_error(
-                file,
-                int(row[LINE]),
-                c,
-                "metadata-varies",
-                f"{quoted(c)} is {quoted(cell)} here but {quoted(expected)} on "
-                f"line {first[LINE]} of the same experiment {quoted(name)}",
-                "metadata columns must be constant within an experiment",
-            )
+                same = _level(file, int(row[LINE]), c, cell) == variant[c]
+            else:
+                same = cell == expected
+            if not same:
+                raise data_error(
+                    file,
+                    int(row[LINE]),
+                    c,
+                    "metadata-varies",
+                    f"{quoted(c)} is {quoted(cell)} here but {quoted(expected)} on "
+                    f"line {first[LINE]} of the same experiment {quoted(name)}",
+                    "metadata columns must be constant within an experiment",
+                )
 
 
 def _episodes_of(spec: Spec, exp: _Experiment) -> dict[str, list[int]]:
