@@ -224,6 +224,12 @@ def test_levels_words_and_refusals_name_the_row(tmp_path: Path) -> None:
                       "--levels", "current=4:6")  # fmt: skip
     assert refused.returncode == 2 and "words.csv:7" in refused.stderr
     assert "'4.5' is neither level of current (4, 6) or the midpoint 5" in refused.stderr
+    rows[5] = ("4", "C:\\z", 1.0)  # a backslash is shown once, as typed
+    _write(path, "current,resistance,y", rows)
+    refused = run_cli("anova", str(path), "--factors", "current,resistance", "--response", "y",
+                      "--levels", "resistance=low:high")  # fmt: skip
+    assert "words.csv:7" in refused.stderr, refused.stderr
+    assert "'C:\\z' is neither level of resistance (low, high)" in refused.stderr
 
 
 def test_a_coded_zero_is_a_third_level_unless_the_whole_run_is_a_centre_point(

@@ -543,6 +543,7 @@ def test_the_error_row_is_split_only_where_there_is_lack_of_fit() -> None:
     """A full model's error is all pure error: no second row repeating it; a linear one splits."""
     full = _one(anova_table(FIXTURES / "battery.csv", "life", ["material", "temperature"]))
     assert full.pure_error is not None and full.pure_error.df == full.error.df == 27
+    assert full.lack_of_fit is None  # what JSON gives: pure_error with lack_of_fit null
     lines = anova_text(full).splitlines()
     assert any(line.split()[:2] == ["Error", "27"] for line in lines)
     assert not any("Pure error" in line or "Lack of fit" in line for line in lines)

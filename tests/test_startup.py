@@ -136,5 +136,5 @@ def test_a_command_runs_blas_on_one_thread_unless_the_user_set_a_count() -> None
     plain = {k: v for k, v in os.environ.items() if k not in BLAS_THREAD_VARIABLES}
     threads = _blas_threads_after_validating(plain)
     assert threads and set(threads) == {1}  # numpy's OpenBLAS, scipy's if loaded
-    assert set(_blas_threads_after_validating({**plain, "OPENBLAS_NUM_THREADS": "2"})) == {2}
-    assert set(_blas_threads_after_validating({**plain, "OMP_NUM_THREADS": "2"})) == {2}
+    for variable in BLAS_THREAD_VARIABLES:
+        assert set(_blas_threads_after_validating({**plain, variable: "2"})) == {2}, variable

@@ -8,6 +8,7 @@ from collections.abc import Mapping
 import numpy as np
 from numpy.typing import NDArray
 
+from collabassess.diagnostics import quoted
 from collabassess.draws import group_maxima, probability_best
 from collabassess.exception import AnalysisError
 from collabassess.results import Comparison, GroupSummary
@@ -82,7 +83,8 @@ def compare_groups(
     ref = reference if reference is not None else order[0]
     if ref not in grouped:
         raise AnalysisError(
-            f"the reference {ref!r} is not a value of {by!r}; values: {', '.join(order)}"
+            f"the reference {quoted(ref)} is not a value of {quoted(by)}; "
+            f"values: {', '.join(order)}"
         )
     summaries = []
     for key in order:

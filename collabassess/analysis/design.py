@@ -43,6 +43,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 # DesignError is re-exported: it belongs to the one family in collabassess.exception.
+from collabassess.diagnostics import quoted
 from collabassess.exception import AnalysisError, DesignError
 from collabassess.levels import parse_level
 
@@ -315,7 +316,7 @@ def _two_levels(name: str, distinct: list[str], notes: list[str]) -> FactorCodin
         return FactorCoding(name, pair, None, "words")
     low, high = sorted(distinct)
     notes.append(
-        f"{name}: {low!r} taken as the low level and {high!r} as the high one "
+        f"{name}: {quoted(low)} taken as the low level and {quoted(high)} as the high one "
         f"(alphabetical); say otherwise with --levels {name}=LOW:HIGH"
     )
     return FactorCoding(name, (low, high), None, "words")
@@ -347,7 +348,7 @@ def _given(name: str, pair: tuple[str, str], values: list[str]) -> FactorCoding:
             row,
             name,
             "bad-level",
-            f"{value!r} is neither level of {name} ({low}, {high}){where}",
+            f"{quoted(value)} is neither level of {name} ({low}, {high}){where}",
             f"fix the value, or the levels given with levels='{name}=LOW:HIGH'",
         )
     return coding
@@ -421,7 +422,7 @@ def _candidate(name: str, values: list[str], notes: list[str], kind: str | None)
             0,
             name,
             "one-level",
-            f"factor {name!r} takes one value ({distinct[0]!r}) in the data: "
+            f"factor {quoted(name)} takes one value ({quoted(distinct[0])}) in the data: "
             "a factorial design needs at least two levels",
             "leave it out of factors='A,B,...', or check the rows that where='COLUMN=VALUE' keeps",
         )
@@ -627,7 +628,7 @@ def _centre_runs(
                     row,
                     coding.name,
                     "stray-midpoint",
-                    f"{middle!r} is the midpoint of {coding.name} but {why}: a centre point "
+                    f"{quoted(middle)} is the midpoint of {coding.name} but {why}: a centre point "
                     "has every factor at its midpoint",
                     f"fix the run, or drop levels='{coding.name}=...' to analyse "
                     f"{coding.name} as a three-level factor",
@@ -697,8 +698,8 @@ def average_subsamples(
                     rows[1],
                     name,
                     "unit-disagrees",
-                    f"unit {unit!r} has several values of {name} ({', '.join(sorted(seen))}): "
-                    "its rows are not subsamples of one run",
+                    f"unit {quoted(unit)} has several values of {name} "
+                    f"({', '.join(sorted(seen))}): its rows are not subsamples of one run",
                     "check the unit column given as average_by='UNIT'",
                 )
     averaged = np.array([float(np.mean(y[rows])) for rows in order.values()])

@@ -22,7 +22,13 @@ from typer.core import TyperGroup
 
 from collabassess._version import __version__
 
-__all__ = ["cli_reference_markdown", "command_help", "command_names", "main"]
+__all__ = [
+    "BLAS_THREAD_VARIABLES",
+    "cli_reference_markdown",
+    "command_help",
+    "command_names",
+    "main",
+]
 
 #: Every command, in --help order, and the module under ``collabassess.cli`` that defines it
 #: (its ``register(app)`` adds it).  A test checks the table against the modules.
@@ -44,6 +50,9 @@ COMMAND_MODULES: dict[str, str] = {
 #: How every Typer app of the tool renders: plain help text, Python's own tracebacks
 #: (the CLI maps errors to exit codes itself), no rich markup.
 _RENDERING: dict[str, Any] = {"pretty_exceptions_enable": False, "rich_markup_mode": None}
+
+#: The variables OpenBLAS reads its thread count from; one set by the user wins.
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS")
 
 
 class _CommandsOnDemand(MutableMapping[str, Any]):
@@ -160,20 +169,18 @@ def main() -> None:
     app(prog_name="collabassess")
 
 
-#: The variables OpenBLAS reads its thread count from; one set by the user wins.
-BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")
-
-
 def _one_blas_thread() -> None:
     """Run the command's BLAS on one thread, unless the user chose a thread count.
 
     Starting OpenBLAS's thread pool doubles the CPU cost of importing numpy
     (about 0.07 s on the development machine, a fifth of a ``validate``), and
     the pool buys nothing here: the largest dense solve, blocked GTH at the
-    2,000-state limit, is as fast on one thread as on two, and the tool's
-    parallelism is its worker processes (``--jobs``, Dask), which inherit the
-    setting instead of oversubscribing the cores.  Once numpy is loaded the
-    variable no longer matters, so the environment is then left as it is.
+    2,000-state limit, is as fast on one thread as on two (on the 2-core
+    development machine), and the tool's parallelism on one machine is its
+    worker processes (``--jobs``), which inherit the setting instead of
+    oversubscribing the cores.  Dask workers started elsewhere keep their own
+    environment.  Once numpy is loaded the variable no longer matters, so the
+    environment is then left as it is.
     """
     if "numpy" in sys.modules or any(name in os.environ for name in BLAS_THREAD_VARIABLES):
         return
@@ -243,10 +250,12 @@ _TERMINAL = """\
   the sub-plans SP1 ... SPm of the chosen plan (`whatif --subplan`), and the header columns
   of the CSV on the line (`anova --factors A,B,...`, `--by`, `--response`, `--group`).
 - Threads: the commands run numpy's linear algebra (OpenBLAS) on one thread, as if
-  `OPENBLAS_NUM_THREADS=1` were set; `OPENBLAS_NUM_THREADS` or `OMP_NUM_THREADS` set by
-  you wins. Starting OpenBLAS's thread pool costs CPU at every start, the largest dense
-  solve (2,000 states) is no faster on two threads, and the tool's own parallelism is its
-  worker processes (`--jobs`, `--scheduler`), which inherit the setting.
+  `OPENBLAS_NUM_THREADS=1` were set; `OPENBLAS_NUM_THREADS`, `GOTO_NUM_THREADS` or
+  `OMP_NUM_THREADS` set by you wins. Starting OpenBLAS's thread pool costs CPU at every
+  start, the largest dense solve (2,000 states) was no faster on two threads on a 2-core
+  machine (`benchmarks/bench_explicit_solve.py` prints both), and the tool's own
+  parallelism on one machine is its worker processes (`--jobs`), which inherit the
+  setting. Dask workers (`--scheduler`) run in their own environment.
 """
 
 

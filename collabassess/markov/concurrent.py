@@ -506,31 +506,61 @@ def renewal_apr(net: ActionNetwork, max_states: int = DEFAULT_MAX_STATES) -> flo
         More than ``max_states`` reachable states.
     """
     builder, edges, exit_rates = _enumerate(net, max_states)
-    n = len(builder.order) + 2
-    level = np.zeros(n, dtype=np.int64)
-    level[2:] = [builder.level(state) for state in builder.order]
-    visits = np.zeros(n)
+    visits = np.zeros(len(builder.order) + 2)
     for state, value in edges.start.items():
         visits[state] += value
     passed = float(visits[2:].sum())
     if passed == 0:  # every start fails: the cell only recovers
         return 0.0
     visits /= passed
-    source = np.asarray(edges.forward.rows, dtype=np.int64)
-    target = np.asarray(edges.forward.cols, dtype=np.int64)
-    probability = np.asarray(edges.forward.values, dtype=float) / exit_rates[source]
-    by_level = np.argsort(level[source], kind="stable")
-    source, target, probability = source[by_level], target[by_level], probability[by_level]
-    bounds = np.flatnonzero(np.diff(level[source])) + 1
-    for group in np.split(np.arange(len(source)), bounds):
-        np.add.at(visits, target[group], visits[source[group]] * probability[group])
+    _pass_visits_on(visits, builder, edges.forward, exit_rates)
     dwell = visits / exit_rates
     dwell[:2] = 0.0
     success = math.fsum(dwell[state] * value for state, value in edges.completion.items())
     failed = np.asarray(edges.failures.rows, dtype=np.int64)
     failure = float(dwell[failed] @ np.asarray(edges.failures.values, dtype=float))
-    recovery = net.troubleshooting_time + net.setup_time
-    return success / (float(dwell.sum()) + failure / passed * recovery)
+    return success / _cycle(dwell, failure, passed, net.troubleshooting_time + net.setup_time)
+
+
+def _pass_visits_on(
+    visits: NDArray[np.float64],
+    builder: _Builder,
+    forward: _Triplets,
+    exit_rates: NDArray[np.float64],
+) -> None:
+    """Add v_s P_st to v_t over every transition s -> t inside an attempt (in place).
+
+    Sources are taken a level at a time, lowest first: a state's visits are
+    final once every lower level has passed its share on, as every
+    transition inside an attempt raises the level.  Setup and
+    troubleshooting (states 0 and 1) are never visited inside an attempt.
+    """
+    level = np.zeros(len(visits), dtype=np.int64)
+    level[2:] = _levels(builder)
+    source = np.asarray(forward.rows, dtype=np.int64)
+    target = np.asarray(forward.cols, dtype=np.int64)
+    probability = np.asarray(forward.values, dtype=float) / exit_rates[source]
+    by_level = np.argsort(level[source], kind="stable")
+    source, target, probability = source[by_level], target[by_level], probability[by_level]
+    bounds = np.flatnonzero(np.diff(level[source])) + 1
+    for group in np.split(np.arange(len(source)), bounds):
+        np.add.at(visits, target[group], visits[source[group]] * probability[group])
+
+
+def _levels(builder: _Builder) -> NDArray[np.int64]:
+    """The level (:meth:`_Builder.level`) of each running state, in ``builder.order``."""
+    return np.array([builder.level(state) for state in builder.order], dtype=np.int64)
+
+
+def _cycle(dwell: NDArray[np.float64], failure: float, passed: float, recovery: float) -> float:
+    """The mean renewal cycle E = sum_s v_s / lambda_s + F (tR + t0) / s0.
+
+    ``dwell`` holds v_s / lambda_s (zero for setup and troubleshooting),
+    ``failure`` is F, the chance that an attempt fails, ``passed`` s0 and
+    ``recovery`` tR + t0: each failure costs a recovery and 1 / s0 tries of
+    the start on average.
+    """
+    return float(dwell.sum()) + failure / passed * recovery
 
 
 def _level_order(builder: _Builder) -> NDArray[np.int64]:
@@ -538,8 +568,7 @@ def _level_order(builder: _Builder) -> NDArray[np.int64]:
 
     Reorders ``builder.order`` to match; setup (0) and troubleshooting (1) stay.
     """
-    levels = np.array([builder.level(state) for state in builder.order], dtype=np.int64)
-    order = np.argsort(levels, kind="stable")
+    order = np.argsort(_levels(builder), kind="stable")
     new = np.arange(len(order) + 2, dtype=np.int64)
     new[order + 2] = np.arange(2, len(order) + 2)
     builder.order[:] = [builder.order[k] for k in order.tolist()]
@@ -648,7 +677,7 @@ def solve_chain(chain: ConcurrentChain) -> ChainSolution:
     fail_by_action = np.asarray(chain.failures.T @ dwell, dtype=float).ravel()
     failure = float(fail_by_action.sum())
     rounds = failure / passed  # recoveries per attempt
-    cycle = float(dwell.sum()) + rounds * (chain.troubleshooting_time + chain.setup_time)
+    cycle = _cycle(dwell, failure, passed, chain.troubleshooting_time + chain.setup_time)
     pi = dwell / cycle
     pi[chain.setup_state] = rounds * chain.setup_time / cycle
     pi[chain.troubleshooting_state] = rounds * chain.troubleshooting_time / cycle
