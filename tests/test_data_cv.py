@@ -118,9 +118,12 @@ def test_cv_option_overrides_the_measured_cvs(tmp_path: Path) -> None:
     assert result.apr == pytest.approx(_by_hand(rows, dict.fromkeys(FIG34, 0.5)), rel=1e-12)
 
 
-def test_the_bootstrap_draws_use_the_measured_cvs(measured: tuple[Path, ExperimentResult]) -> None:
-    path, result = measured
+def test_the_bootstrap_draws_use_the_measured_cvs(tmp_path: Path) -> None:
+    # Measured here, not by the module's fixture: a mutation run credits a function to
+    # the first test that calls it, and the fixture runs once for the whole module.
+    path = _write(tmp_path / "r.csv", _rows(SPREAD))
     spec = load_spec(SPEC)
+    (result,) = measure_experiments(spec, path, options=CONCURRENT, uncertainty=FEW).experiments
     chosen = variant_model(spec, "R2", {})
 
     def draws(cvs: dict[str, float] | None) -> list[float]:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -27,6 +28,7 @@ from collabassess.engine.check import load_spec
 from collabassess.engine.concurrent import EvaluationOptions
 from collabassess.engine.evaluate import evaluate_spec
 from collabassess.engine.methods import answer_variant
+from collabassess.engine.rework import subplan_rework
 from collabassess.engine.sensitivity import (
     critical_share,
     evaluation_sensitivities,
@@ -46,7 +48,7 @@ from collabassess.markov.sensitivity import (
     concurrent_derivatives,
 )
 from collabassess.plan.reduce import Segment, segment_information
-from tests.conftest import SPECS
+from tests.conftest import FIXTURES, SPECS
 
 RTOL = 1e-6
 
@@ -227,8 +229,12 @@ def test_adjoint_on_a_multi_lane_plan_with_erlang_mixtures() -> None:
 # --- levers of a spec's variants -----------------------------------------------------------
 
 
-def _thesis_oracle(plan, row, action, kind, value):
-    """APR and NPV of the variant with one action's information moved, by the evaluation path."""
+def _thesis_oracle(model, plan, row, action, kind, value):
+    """APR and NPV of the variant with one action's information moved, by the evaluation path.
+
+    The moved variant's checks are priced again (a sub-plan's cost per failure
+    moves with its checks' rates where it holds several of different costs).
+    """
     group, k = plan.group_of(row)
     times = {a: v[k : k + 1].copy() for a, v in group.action_times.items()}
     succ = {a: v[k : k + 1].copy() for a, v in group.action_success.items()}
@@ -240,14 +246,29 @@ def _thesis_oracle(plan, row, action, kind, value):
     if inputs is None:
         return float(apr[0]), None
     pi = stationary_closed_form_batch(tau, r, t0, t_r)
-    cost = failure_flow_cost(pi, tau, r, group.rework_per_failure[k : k + 1])
-    flow = cash_flow_per_second(apr, r, group.rework_per_second[k : k + 1], cost, inputs)
+    per_second, per_failure = (
+        subplan_rework(model, group.reduction, succ, cost, 1)
+        for cost in ("rework_cost_per_second", "rework_cost_per_failure")
+    )
+    cost = failure_flow_cost(pi, tau, r, per_failure)
+    flow = cash_flow_per_second(apr, r, per_second, cost, inputs)
     return float(apr[0]), float(present_value(flow, inputs)[0])
 
 
-@pytest.mark.parametrize("name", ["kitting.yaml", "hrc-direct.yaml", "rrc-internal.yaml"])
-def test_thesis_levers_agree_with_the_evaluation_moved(name: str) -> None:
-    evaluation = evaluate_spec(load_spec(SPECS / name))
+@pytest.mark.parametrize(
+    "path",
+    [
+        SPECS / "kitting.yaml",
+        SPECS / "hrc-direct.yaml",
+        SPECS / "rrc-internal.yaml",
+        # Two checks of different costs in one sub-plan: its cost per failure moves with r.
+        FIXTURES / "specs" / "guided-cover.yaml",
+    ],
+    ids=lambda p: p.name,
+)
+def test_thesis_levers_agree_with_the_evaluation_moved(path: Path) -> None:
+    spec = load_spec(path)
+    evaluation = evaluate_spec(spec)
     for plan in evaluation.plans:
         for row in range(len(plan.variants)):
             found = variant_sensitivity(evaluation, plan, row)
@@ -255,8 +276,10 @@ def test_thesis_levers_agree_with_the_evaluation_moved(name: str) -> None:
             for lever in found.levers:
                 x = lever.value
                 step = 1e-6 * x if lever.parameter == "time" else 1e-7
-                high = _thesis_oracle(plan, row, lever.action, lever.parameter, x + step)
-                low = _thesis_oracle(plan, row, lever.action, lever.parameter, x - step)
+                high = _thesis_oracle(
+                    spec.model, plan, row, lever.action, lever.parameter, x + step
+                )
+                low = _thesis_oracle(spec.model, plan, row, lever.action, lever.parameter, x - step)
                 fd = (high[0] - low[0]) / (2 * step)
                 assert _close(lever.d_apr, fd, found.apr / x), lever
                 if lever.d_npv is not None:
@@ -372,13 +395,14 @@ def test_levers_are_ranked_best_first_and_a_perfect_check_gains_nothing() -> Non
 
 def test_the_top_lever_really_is_the_best_one_percent_improvement() -> None:
     # Improve each lever by 1 % in the evaluation path; the first lever must gain the most.
-    evaluation = evaluate_spec(load_spec(SPECS / "kitting.yaml"))
+    spec = load_spec(SPECS / "kitting.yaml")
+    evaluation = evaluate_spec(spec)
     plan = evaluation.plans[0]
     found = variant_sensitivity(evaluation, plan, 0)
     gains = []
     for lever in found.levers:
         better = lever.value * 0.99 if lever.parameter == "time" else 1 - 0.99 * (1 - lever.value)
-        apr, _ = _thesis_oracle(plan, 0, lever.action, lever.parameter, better)
+        apr, _ = _thesis_oracle(spec.model, plan, 0, lever.action, lever.parameter, better)
         gains.append(apr / found.apr - 1)
     assert int(np.argmax(gains)) == 0
     assert 100 * gains[0] == pytest.approx(found.levers[0].gain, rel=0.02)

@@ -26,6 +26,7 @@ from collabassess.economics.cashflow import (
 )
 from collabassess.economics.decision import cost_per_part, strategy_money
 from collabassess.engine.options import EvaluationOptions
+from collabassess.engine.rework import subplan_rework
 from collabassess.exception import SelectionError, SpecInvalid, StructureError
 from collabassess.levels import variant_words
 from collabassess.markov.chain import apr_closed_form, stationary_closed_form_batch
@@ -177,8 +178,6 @@ class PlanShape:
     pattern: str
     systems: dict[str, str]
     actions: tuple[str, ...]
-    rework_per_second: NDArray[np.float64]
-    rework_per_failure: NDArray[np.float64]
 
 
 #: Plan shapes by (plan id, enabled structural strategies): a sweep evaluated in
@@ -339,8 +338,6 @@ def _shape(spec: Spec, resolved: ResolvedPlan, enabled: tuple[str, ...]) -> Plan
         pattern=derive_pattern(model, resolved, structure),
         systems=system_types(model, resolved, structure),
         actions=tuple(structure.actions()),
-        rework_per_second=_rework(spec, reduction, "rework_cost_per_second"),
-        rework_per_failure=_rework(spec, reduction, "rework_cost_per_failure"),
     )
 
 
@@ -389,22 +386,16 @@ def _evaluate_group(
         r=r,
         setup_time=setup,
         troubleshooting_time=trouble,
-        rework_per_second=np.broadcast_to(shape.rework_per_second, tau.shape),
-        rework_per_failure=np.broadcast_to(shape.rework_per_failure, tau.shape),
+        rework_per_second=subplan_rework(
+            spec.model, reduction, succ, "rework_cost_per_second", len(variants)
+        ),
+        rework_per_failure=subplan_rework(
+            spec.model, reduction, succ, "rework_cost_per_failure", len(variants)
+        ),
         apr=apr_closed_form(tau, r, setup, trouble),
         action_times=times,
         action_success=succ,
     )
-
-
-def _rework(spec: Spec, reduction: Reduction, cost: str) -> NDArray[np.float64]:
-    """Per sub-plan, the rework cost (``cost``) of its detection actions, shape (1, m)."""
-    actions = spec.model.actions
-    per_subplan = [
-        sum(getattr(actions[a], cost) for a in seg.actions if actions[a].detection)
-        for seg in reduction.segments
-    ]
-    return np.array([per_subplan], dtype=float)
 
 
 def _variant_words(resolved: ResolvedPlan, row: NDArray[np.bool_]) -> str:

@@ -51,9 +51,10 @@ from collabassess.economics.cashflow import EconomicInputs, present_value
 from collabassess.engine.concurrent import concurrent_economics, phase_network, timed_network
 from collabassess.engine.evaluate import Evaluation, PlanEvaluation, StructureGroup
 from collabassess.engine.methods import LISTED_STATES, answer_variant
+from collabassess.engine.rework import first_failure_derivative
 from collabassess.exception import ChainError
 from collabassess.levels import variant_label
-from collabassess.markov.chain import ChainParameters
+from collabassess.markov.chain import ChainParameters, attempt_time
 from collabassess.markov.montecarlo import TimedNetwork
 from collabassess.markov.sensitivity import (
     ChainParameter,
@@ -61,6 +62,7 @@ from collabassess.markov.sensitivity import (
     concurrent_derivatives,
 )
 from collabassess.plan.reduce import Segment
+from collabassess.taskspec.models import SpecModel
 
 __all__ = [
     "FD_STEP",
@@ -200,8 +202,56 @@ def _thesis(evaluation: Evaluation, plan: PlanEvaluation, row: int) -> _Derivati
             inputs.profit_per_product * out.d_apr
             + d_r @ group.rework_per_second[k]
             - out.d_failure_flows @ group.rework_per_failure[k]
+            - _several_checks_term(model, group, k, keys, d_r, params)
         )
     return _Derivatives(keys, out.apr, out.d_apr, d_flow, "closed-form", _THESIS_DETAIL)
+
+
+def _several_checks_term(
+    model: SpecModel,
+    group: StructureGroup,
+    k: int,
+    keys: list[tuple[str, str]],
+    d_r: NDArray[np.float64],
+    params: ChainParameters,
+) -> NDArray[np.float64]:
+    """What a sub-plan of several priced checks adds to dF beyond its costs held fixed.
+
+    There the cost of one failure, c_j = e_j / (1 - r_j), moves with the
+    checks' rates (:mod:`collabassess.engine.rework`).  With
+    e_j = sum_k P_k c_k the rework of the cash flow is sum_j e_j^sec +
+    sum_j rho_j e_j^fail, rho_j = (prod_{i<j} r_i) / E the rate at which
+    attempts reach sub-plan j (phi_j = rho_j (1 - r_j)).  Against the terms
+    that hold c_j fixed (d_r C_j and d phi_j c_j), a success rate r_a of
+    sub-plan j adds
+
+        de_j^sec + dr_j C_j + rho_j (de_j^fail + dr_j c_j),   de_j = sum_k c_k dP_k / dr_a,
+
+    which is 0 for a sub-plan with one check.  Returned per key (0 for times).
+    """
+    out = np.zeros(len(keys))
+    row = {key: i for i, key in enumerate(keys)}
+    reach = np.concatenate(([1.0], np.cumprod(params.r[:-1])))
+    attempts = reach / float(
+        attempt_time(params.tau, params.r, params.setup_time, params.troubleshooting_time)
+    )
+    for j, segment in enumerate(group.reduction.segments):
+        checks = [a for a in segment.actions if model.actions[a].detection]
+        per_second = np.array([model.actions[a].rework_cost_per_second for a in checks], float)
+        per_failure = np.array([model.actions[a].rework_cost_per_failure for a in checks], float)
+        if len(checks) <= 1 or not (per_second.any() or per_failure.any()):
+            continue
+        rates = np.array([group.action_success[a][k] for a in checks], dtype=float)
+        for local, action in enumerate(checks):
+            i = row[(action, "success")]
+            chances = first_failure_derivative(rates, local)
+            dr = d_r[i, j]
+            out[i] = (
+                chances @ per_second
+                + dr * group.rework_per_second[k, j]
+                + attempts[j] * (chances @ per_failure + dr * group.rework_per_failure[k, j])
+            )
+    return out
 
 
 _THESIS_DETAIL = "closed form, chain rule action -> sub-plan -> APR"
