@@ -309,3 +309,21 @@ def test_a_study_group_of_unequal_replicates_gets_the_least_squares_anova() -> N
     yb = np.arange(8, dtype=float) / 10 + 0.05
     by_contrasts = factorial_anova(yb, balanced, ["A", "B"], response="apr")
     assert _group_anova(yb, balanced, ["A", "B"], 0.05) == by_contrasts
+
+
+def test_one_level_spelled_several_ways_is_one_level(tmp_path: Path) -> None:
+    """on / On / 1 are one level, as the experiment CSV reads them: not a third level."""
+    y = [1.0, 2.0, 3.5, 4.0, 1.2, 2.1, 3.2, 4.4]
+    plain = [("off", "off"), ("on", "off"), ("off", "on"), ("on", "on")] * 2
+    mixed = [("off", "0"), ("On", "off"), ("0", "on"), ("1", "yes")] * 2
+    tables = []
+    for name, levels in (("plain", plain), ("mixed", mixed)):
+        rows = [(a, b, v) for (a, b), v in zip(levels, y, strict=True)]
+        path = _write(tmp_path / f"{name}.csv", "A,B,y", rows)
+        tables.append(_anova(str(path), "--factors", "A,B", "--response", "y"))
+    plain_terms, mixed_terms = (_terms(t) for t in tables)
+    assert [t["df"] for t in mixed_terms.values()] == [1, 1, 1]
+    for term in ("A", "B", "A:B"):
+        assert mixed_terms[term]["F"] == pytest.approx(plain_terms[term]["F"], rel=1e-12)
+        assert mixed_terms[term]["effect"] == pytest.approx(plain_terms[term]["effect"], rel=1e-12)
+    assert "A: 'off', 'On', '0', '1' read as two levels, 'off' and 'On'" in tables[1]["notes"]

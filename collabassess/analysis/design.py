@@ -414,6 +414,27 @@ def _numbers_for_continuous(name: str, distinct: Sequence[str]) -> tuple[float, 
     return tuple(n for n in numbers if n is not None)
 
 
+def _one_spelling_per_level(name: str, values: list[str], notes: list[str]) -> list[str]:
+    """A column of on/off levels spelled more than two ways, as its two levels.
+
+    ``on``, ``On``, ``1`` and ``yes`` are one level (as the experiment CSV
+    reads them): a column whose every value is such a level, with more than
+    two spellings of two levels, is rewritten to the first spelling of each,
+    and a note says so.  Otherwise the values are returned as they are (two
+    spellings are the two levels already).
+    """
+    distinct = list(dict.fromkeys(values))
+    flags = [parse_level(v) for v in distinct]
+    if len(distinct) <= 2 or None in flags or len(set(flags)) != 2:
+        return values
+    first = {flag: distinct[flags.index(flag)] for flag in (True, False)}
+    notes.append(
+        f"{name}: {', '.join(quoted(v) for v in distinct)} read as two levels, "
+        f"{quoted(first[False])} and {quoted(first[True])}"
+    )
+    return [first[bool(parse_level(v))] for v in values]
+
+
 def _candidate(name: str, values: list[str], notes: list[str], kind: str | None) -> FactorCoding:
     """A factor's coding from its values alone (midpoints not yet judged)."""
     distinct = sorted(dict.fromkeys(values), key=values.index)
@@ -532,6 +553,9 @@ def code_design(
     kinds = _kinds(factors, categorical, continuous, given)
     notes: list[str] = []
     values = {f: [str(v).strip() for v in columns[f]] for f in factors}
+    for f in factors:
+        if f not in given and f not in kinds:
+            values[f] = _one_spelling_per_level(f, values[f], notes)
     codings = [
         _given(f, given[f], values[f])
         if f in given
