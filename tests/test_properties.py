@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -88,9 +89,10 @@ def test_apr_monotone_in_success_and_time(data: dict, pick: st.DataObject) -> No
         }
         gain = better["actions"][a]["success"] - data["actions"][a]["success"]
         improved = _apr(better)[0]
-        assert improved >= apr
-        if gain > 1e-9:  # below that the change is under the resolution of a double
+        if gain > 1e-9:
             assert improved > apr
+        else:  # under the resolution of a double (0.9999999999999999 -> 1): a few ulps either way
+            assert improved == pytest.approx(apr, rel=1e-15)
     manip = [a for a, v in data["actions"].items() if v.get("kind") is None]
     a = pick.draw(st.sampled_from(manip))
     slower = {

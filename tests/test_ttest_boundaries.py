@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy import stats
 
@@ -96,6 +96,8 @@ SUMMARY = st.tuples(
 
 @settings(max_examples=200, deadline=None)
 @given(SUMMARY, st.integers(-60, 300), st.booleans(), st.sampled_from(ALTERNATIVES))
+# Found by a run: with sd ** 2 (C's pow) the df moved by its last bit in the larger unit.
+@example((0.0, 906.3421306078349, 240736, 0.0, 1.0, 21), 52, True, "two-sided")
 def test_the_test_does_not_depend_on_the_unit(
     summary: tuple[float, float, int, float, float, int],
     exponent: int,

@@ -425,7 +425,9 @@ def _one_spelling_per_level(name: str, values: list[str], notes: list[str]) -> l
     """
     distinct = list(dict.fromkeys(values))
     flags = [parse_level(v) for v in distinct]
-    if len(distinct) <= 2 or None in flags or len(set(flags)) != 2:
+    symbols = {"-", "+"} & set(distinct)  # with - and +, a 0 is the centre point
+    numbers = all(_number(v) is not None for v in distinct)  # -1, 0, 1: three levels
+    if len(distinct) <= 2 or symbols or numbers or None in flags or len(set(flags)) != 2:
         return values
     first = {flag: distinct[flags.index(flag)] for flag in (True, False)}
     notes.append(

@@ -147,12 +147,15 @@ def _summary_test(
     result = stats.ttest_ind_from_stats(
         mean_a, sd_a, n_a, mean_b, sd_b, n_b, equal_var=not welch, alternative=alternative
     )
-    va, vb = sd_a**2 / n_a, sd_b**2 / n_b
+    # Products, not ** 2: C's pow need not round as a product does, and then a unit
+    # 2**k times smaller could move the last bit of df.
+    va, vb = sd_a * sd_a / n_a, sd_b * sd_b / n_b
     pooled_df = n_a + n_b - 2
-    pooled_sd = math.sqrt(((n_a - 1) * sd_a**2 + (n_b - 1) * sd_b**2) / pooled_df)
+    pooled_sd = math.sqrt(((n_a - 1) * (sd_a * sd_a) + (n_b - 1) * (sd_b * sd_b)) / pooled_df)
     if welch:
         se = math.sqrt(va + vb)
-        df = (va + vb) ** 2 / (va**2 / (n_a - 1) + vb**2 / (n_b - 1)) if va + vb > 0 else math.nan
+        total = va + vb
+        df = total * total / (va * va / (n_a - 1) + vb * vb / (n_b - 1)) if total > 0 else math.nan
     else:
         se = pooled_sd * math.sqrt(1 / n_a + 1 / n_b)
         df = pooled_df

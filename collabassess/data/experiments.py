@@ -393,7 +393,12 @@ def _episodes_of(spec: Spec, exp: _Experiment) -> dict[str, list[int]]:
 
 
 def _walk_episode(
-    spec: Spec, exp: _Experiment, replicate: str, members: list[int], tally: _Tally
+    spec: Spec,
+    exp: _Experiment,
+    replicate: str,
+    members: list[int],
+    tally: _Tally,
+    needs: dict[str, set[str]],
 ) -> None:
     """Count one episode's rows; record its sub-plan times, its time and whether it yielded."""
     reduction = exp.chosen.reduction
@@ -440,10 +445,89 @@ def _walk_episode(
             tally.subplan_times.append(
                 EpisodeSubPlanTime(exp.name, replicate, f"SP{j + 1}", elapsed)
             )
+    checks = (a for a in exp.chosen.structure.actions() if spec.model.actions[a].detection)
+    # A check the data never shows may have failed unrecorded: troubleshooting is no gap then.
+    failed = failed_at is not None or any(a not in needs for a in checks)
+    lost = _lost_row(exp, replicate, members, ran, needs, failed=failed)
+    if lost is not None:
+        raise lost
     good = failed_at is None and all(a in ran for a in exp.chosen.structure.actions())
     tally.observed += manipulation
     tally.episode_good.append(int(good))
     tally.episode_time.append(tally.observed - before)
+
+
+def _lost_row(
+    exp: _Experiment,
+    replicate: str,
+    members: list[int],
+    ran: dict[str, float],
+    needs: dict[str, set[str]],
+    *,
+    failed: bool,
+) -> DataError | None:
+    """A row an episode must have lost, or None.
+
+    An action cannot run before the actions it waits for (``needs``: the
+    ones the experiment measures somewhere, upstream of it in the plan), and
+    troubleshooting follows only a failed check (``failed``: one was recorded,
+    or the plan has a check the data never shows).  Either gap, left as it is,
+    would bias the measured success rates and the APR (a failed check's row
+    lost, a mistyped replicate).  An episode cut off at its end is no gap: it
+    yields no product, and its actions' times count.
+    """
+    for i in members:
+        action = exp.action(i)
+        if action == exp.chosen.resolved.troubleshooting and not failed:
+            return data_error(
+                exp.file,
+                exp.line(i),
+                "action",
+                "troubleshooting-without-failure",
+                f"episode {quoted(replicate)} of {quoted(exp.name)} has a troubleshooting "
+                "row but no failed detection action",
+                "add the failed check's row (success 0), or check the replicate column",
+            )
+        waited = sorted(needs.get(action, set()) - ran.keys()) if action in ran else []
+        if waited:
+            return data_error(
+                exp.file,
+                exp.line(i),
+                "action",
+                "missing-row",
+                f"episode {quoted(replicate)} of {quoted(exp.name)} runs {quoted(action)} "
+                f"but has no row for {quoted(waited[0])}, which it waits for",
+                "add the missing row, or check the replicate column",
+            )
+    return None
+
+
+def _waits_for(exp: _Experiment) -> dict[str, set[str]]:
+    """For each action the experiment measures, the nearest measured actions upstream of it.
+
+    Actions the data never shows and coordination nodes are looked through.
+    An episode in which each action that ran has these has every measured
+    action upstream of it, by induction along the plan.
+    """
+    kinds = exp.chosen.resolved
+    measured = {exp.action(i) for i in range(len(exp.rows))} - {kinds.setup, kinds.troubleshooting}
+    graph = exp.chosen.reduction.graph
+    needs: dict[str, set[str]] = {}
+    for action in measured:
+        found: set[str] = set()
+        seen: set[str] = set()
+        todo = list(graph.predecessors(action))
+        while todo:
+            node = todo.pop()
+            if node in seen:
+                continue
+            seen.add(node)
+            if node in measured:
+                found.add(node)
+            else:
+                todo.extend(graph.predecessors(node))
+        needs[action] = found
+    return needs
 
 
 def _one_experiment(
@@ -465,8 +549,9 @@ def _one_experiment(
     )
     tally = _Tally()
     episodes = _episodes_of(spec, exp)
+    needs = _waits_for(exp)
     for replicate, members in episodes.items():
-        _walk_episode(spec, exp, replicate, members, tally)
+        _walk_episode(spec, exp, replicate, members, tally, needs)
     cvs = _action_cvs(spec, exp, tally, options) if options.semantics == "concurrent" else {}
     result = _result(spec, exp, tally, len(episodes), options, cvs)
     return _with_interval(spec, exp, tally, result, options, uncertainty), tally.subplan_times
