@@ -22,6 +22,11 @@ GOOD = "e1,1,A,1.0,1,P"
 CASES = [
     # (spec, header, rows, code, line, column, in the message, in the hint)
     ("series", HEADER, [], "no-rows", 1, None, "header but no rows", "one row per executed action"),
+    # A spreadsheet's export: semicolons, decimal commas.
+    ("series", HEADER.replace(",", ";"), ["e1;1;A;1,5;1;P"], "csv-syntax", 2, None,
+     "the row has 2 fields, the header 1", "the file is separated by semicolons"),
+    ("series", HEADER, ['e1,1,A,"1,5",1,P'], "not-a-number", 2, "time", "'1,5' is not a number",
+     "write a point as the decimal separator: 1.5"),
     ("series", HEADER, [GOOD, " ,1,A,1.0,1,P"], "empty-cell", 3, "experiment",
      "the experiment name is empty", "name every row's experiment"),
     ("series", HEADER, [GOOD, "e1,1,Z9,1.0,1,P"], "unknown-action", 3, "action",

@@ -103,7 +103,7 @@ def _records(name: str, stream: Iterable[str]) -> _Records:
                     "csv-syntax",
                     f"not valid CSV: the row has {len(record)} fields, the header "
                     f"{len(found.header)}",
-                    "every row needs as many fields as the header",
+                    _field_count_hint(found.header),
                 )
             found.rows.append(record + [""] * (len(found.header) - len(record)))
             found.lines.append(start)
@@ -117,6 +117,17 @@ def _records(name: str, stream: Iterable[str]) -> _Records:
             "close every quoted field; remove NUL characters",
         ) from None
     return found
+
+
+def _field_count_hint(header: list[str]) -> str:
+    """The fix for a row longer than the header; a header of one field holding ``;`` says why."""
+    if len(header) == 1 and ";" in header[0]:
+        return (
+            "the header is one field with ';' in it: the file is separated by semicolons "
+            "(a spreadsheet's export with decimal commas); save it as comma-separated, "
+            "with a point as the decimal separator"
+        )
+    return "every row needs as many fields as the header"
 
 
 def _duplicate_header(name: str, records: _Records) -> None:
@@ -252,6 +263,15 @@ def _same(cell: str, value: str) -> bool:
         return False
 
 
+def _number_hint(cell: str) -> str:
+    """The fix for a cell that is no number; a decimal comma (``5,29``) is named."""
+    import re
+
+    if re.fullmatch(r"\s*[-+]?\d+,\d+\s*", cell):
+        return f"write a point as the decimal separator: {cell.strip().replace(',', '.')}"
+    return "write a plain number"
+
+
 def numeric_column(
     frame: pd.DataFrame, column: str, file: str | CsvSource, *, non_negative: bool = False
 ) -> list[float]:
@@ -269,7 +289,7 @@ def numeric_column(
                 column,
                 "not-a-number",
                 f"{quoted(cell)} is not a number",
-                "write a plain number",
+                _number_hint(str(cell)),
             ) from None
         if not math.isfinite(value):
             raise data_error(
