@@ -267,3 +267,31 @@ def test_an_effect_on_an_action_a_strategy_removed_names_the_strategies_on(
         "cannot insert 'c' after 'b': 'b' is not in this task plan's variant "
         "(with strategies X, Y on)"
     )
+
+
+@pytest.mark.parametrize(
+    ("effect", "typo", "meant", "allowed"),
+    [
+        ("{change: c, failure_scal: 0.5}", "failure_scal", "failure_scale", "change, time,"),
+        ("{insert: b, afterr: a}", "afterr", "after", "insert, after, lane"),
+    ],
+)
+def test_a_typo_in_a_strategy_effect_gets_did_you_mean(
+    tmp_path: Path, effect: str, typo: str, meant: str, allowed: str
+) -> None:
+    """The effect's kind (its tag) names the keys it takes, as an action's do."""
+    path = tmp_path / "effect.yaml"
+    path.write_text(
+        "version: 1\ntask: {name: t}\nagents:\n  R: {type: robot}\nactions:\n"
+        "  s: {kind: setup, time: 1}\n  f: {kind: troubleshooting, time: 2}\n  a: {time: 1}\n"
+        "  b: {time: 1}\n  c: {time: 1, success: 0.9, detection: true}\n"
+        f"strategies:\n  S:\n    effects:\n      - {effect}\n"
+        "task_plans:\n  P: {agent: R, sequence: [a, c], factors: [S]}\n"
+    )
+    [finding] = [d for d in validate_files([path]).diagnostics if d.code == "unknown-key"]
+    assert (finding.code, finding.message, finding.line) == (
+        "unknown-key",
+        f"unknown key {typo!r}",
+        14,
+    )
+    assert finding.hint.startswith(f"did you mean {meant!r}? allowed keys: {allowed}")

@@ -87,10 +87,17 @@ def _path_in_data(loc: tuple[Any, ...], data: Any) -> KeyPath:
 
 
 def _model_at(loc: tuple[Any, ...], data: Any) -> type[BaseModel] | None:
-    """The model class whose mapping holds the last key of ``loc``."""
+    """The model class whose mapping holds the last key of ``loc``.
+
+    A union tag that pydantic puts in the location (``change`` after
+    ``effects, 1``) names the effect's model: it is skipped, and the mapping
+    there picks the model.
+    """
     current: Any = SpecModel
     node = data
-    for part in loc[:-1]:
+    for depth, part in enumerate(loc[:-1]):
+        if depth >= 2 and loc[depth - 2] == "effects" and part in EFFECT_KINDS:
+            continue  # the tag of the effect at loc[depth - 1]
         if isinstance(node, dict):
             node = node.get(part)
         elif isinstance(node, list) and isinstance(part, int) and part < len(node):
@@ -98,6 +105,7 @@ def _model_at(loc: tuple[Any, ...], data: Any) -> type[BaseModel] | None:
         current = _step(current, part, node)
         if current is None:
             return None
+    current = _unwrap(current, node)
     return current if isinstance(current, type) and issubclass(current, BaseModel) else None
 
 
