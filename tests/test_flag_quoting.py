@@ -35,3 +35,20 @@ def test_a_backslash_comes_back_as_typed(tmp_path: Path) -> None:
     result = run_cli("anova", str(csv), "--factors", "A,B", "--response", "y", "--where", where)
     assert result.returncode == 2, result.stderr
     assert "cannot read --where 'C:\\runs\tnow'\n" in result.stderr, result.stderr
+
+
+@pytest.mark.parametrize("command", ["ttest", "anova", "compare"])
+def test_a_where_that_keeps_no_row_is_blamed_on_itself(command: str) -> None:
+    """Not "no row has supp = 'OJ'" further on: the filter left nothing, and says what is there."""
+    csv = "tests/fixtures/anova/toothgrowth.csv"
+    args = {
+        "ttest": ["--response", "len", "--group", "supp", "--a", "OJ", "--b", "VC"],
+        "anova": ["--factors", "supp,dose", "--response", "len"],
+        "compare": ["--response", "len", "--by", "supp"],
+    }[command]
+    result = run_cli(command, csv, *args, "--where", "dose=7")
+    assert result.returncode == 2, result.stderr
+    assert "error[where-keeps-nothing]: --where dose=7 keeps no row: 'dose' has 0.5, 1, 2" in (
+        result.stderr
+    )
+    assert "Traceback" not in result.stderr

@@ -250,8 +250,26 @@ def apply_where(
         if frame.empty:
             continue
         keep = [_same(cell, value) for cell in frame[column]]
+        if not any(keep):
+            raise _keeps_nothing(file, condition, column, list(frame[column]))
         frame = frame[keep]
     return frame
+
+
+def _keeps_nothing(
+    file: str | CsvSource, condition: str, column: str, cells: list[str]
+) -> DataError:
+    """A condition that no row meets: blamed on itself, with the values the column has."""
+    values = list(dict.fromkeys(str(c).strip() for c in cells))
+    shown = ", ".join(values[:10]) + (f" and {len(values) - 10} more" if len(values) > 10 else "")
+    return data_error(
+        file,
+        1,
+        column,
+        "where-keeps-nothing",
+        f"where={condition!r} keeps no row: {quoted(column)} has {shown}",
+        "values are compared as written (case matters) or as equal numbers",
+    )
 
 
 def _same(cell: str, value: str) -> bool:
