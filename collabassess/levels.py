@@ -13,6 +13,7 @@ __all__ = [
     "level_word",
     "parse_level",
     "parse_variant_text",
+    "strategies_label",
     "strategies_on",
     "variant_label",
     "variant_words",
@@ -61,6 +62,19 @@ def variant_words(variant: Mapping[str, bool], sep: str = ",") -> str:
 def strategies_on(variant: Mapping[str, bool]) -> list[str]:
     """The factors that are on, in the variant's order."""
     return [f for f, v in variant.items() if v]
+
+
+def strategies_label(variant: Mapping[str, bool], sep: str = ",") -> str:
+    """The strategies on, as tables show them: ``none`` (all factors off), ``-`` (no factors).
+
+    Examples
+    --------
+    >>> strategies_label({"SA": True, "SB": True}), strategies_label({"SA": False})
+    ('SA,SB', 'none')
+    >>> strategies_label({})
+    '-'
+    """
+    return sep.join(strategies_on(variant)) or ("none" if variant else "-")
 
 
 def variant_label(task_plan: str, variant: Mapping[str, bool]) -> str:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import io
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from typing import Any
 
 from collabassess.engine.evaluate import Evaluation
@@ -12,7 +12,7 @@ from collabassess.engine.materialise import dominance, ranking, variant_results
 from collabassess.engine.ranking import RANK_WORDS
 from collabassess.engine.sweep import plan_summaries
 from collabassess.export.diagrams import chain_mermaid, plan_mermaid
-from collabassess.levels import strategies_on
+from collabassess.levels import strategies_label
 from collabassess.report.console import TableStyle, print_titled, table_console
 from collabassess.report.documents import evaluation_document
 from collabassess.report.jsonout import json_document
@@ -41,14 +41,6 @@ def _fmt(value: float | None, digits: int = 6) -> str:
     return f"{value:.{digits}g}"
 
 
-def _on(variant: Mapping[str, bool], sep: str = ",") -> str:
-    """The strategies on, as a variant label names them (``none``: every factor off).
-
-    ``-`` for a plan without factors.
-    """
-    return sep.join(strategies_on(variant)) or ("none" if variant else "-")
-
-
 def _summary_table(evaluation: Evaluation) -> Any:
     from rich.table import Table
 
@@ -68,7 +60,7 @@ def _summary_table(evaluation: Evaluation) -> Any:
             f"{s.variants:,}",
             f"{s.shown:,}",
             f"{s.best.apr:.6g}",
-            _on(s.best.variant),
+            strategies_label(s.best.variant),
             f"{s.worst.apr:.6g}",
             *(f"{q:.6g}" for q in s.quartiles),
         )
@@ -81,7 +73,7 @@ def _summary_rows(evaluation: Evaluation) -> list[str]:
         q = " | ".join(f"{v:.6g}" for v in s.quartiles)
         rows.append(
             f"| {plan_id} | {s.variants:,} | {s.shown:,} | {s.best.apr:.6g} | "
-            f"{_on(s.best.variant)} | {s.worst.apr:.6g} | {q} |"
+            f"{strategies_label(s.best.variant)} | {s.worst.apr:.6g} | {q} |"
         )
     if any(not s.quartiles_exact for s in plan_summaries(evaluation).values()):
         rows += ["", f"Quartiles binned: within a relative {HISTOGRAM_RELATIVE_WIDTH:.1e}."]
@@ -110,7 +102,7 @@ def _ranking_rows(evaluation: Evaluation, sep: str) -> tuple[list[str], list[lis
         head += [f"NPV ({currency})", "payback (periods)", f"cost per part ({currency})"]
     rows = []
     for r in ranking(evaluation):
-        row = [str(r.rank), r.task_plan, _on(r.variant, sep)]
+        row = [str(r.rank), r.task_plan, strategies_label(r.variant, sep)]
         row += [f"{r.apr:.6g}", f"{r.apr * SECONDS_PER_HOUR:.4g}"]
         if econ is not None:
             row += [_fmt(r.npv, 7), _payback(r.payback_periods), _fmt(r.cost_per_part, 5)]
@@ -257,7 +249,7 @@ def _dominance_markdown(evaluation: Evaluation) -> list[str]:
         "|---|---:|---|---:|",
     ]
     for plan_id, best in dom.best.items():
-        on = _on(best.variant, ", ")
+        on = strategies_label(best.variant, ", ")
         lines.append(
             f"| {plan_id} | {best.apr:.6g} | {on} | {_fmt(dom.ratio_to_best[plan_id], 4)} |"
         )

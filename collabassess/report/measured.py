@@ -8,7 +8,7 @@ from typing import Any
 
 from collabassess.diagnostics import Diagnostic
 from collabassess.engine.verdict import Verdict
-from collabassess.levels import strategies_on
+from collabassess.levels import strategies_label
 from collabassess.report.jsonout import json_document
 from collabassess.report.serialize import experiment_dict
 from collabassess.report.verdict import verdict_dict, verdict_markdown, verdict_text
@@ -131,7 +131,7 @@ def measured_table(study: MeasuredStudy, spec_file: str, verdict: Verdict | None
         f"{'sum t (s)':>10} {'prod r %':>9} {'APR (1/s)':>11} {_ci_title(study):>22}",
     ]
     for e in study.experiments:
-        on = ",".join(strategies_on(e.variant)) or "-"
+        on = strategies_label(e.variant)
         lines.append(
             f"  {e.experiment:<14} {e.task_plan:<10} {on:<18} {e.episodes:>8} "
             f"{e.total_time:>10.3f} {100 * e.success:>9.1f} {e.apr:>11.5f} {_ci(e):>22}"
@@ -175,7 +175,7 @@ def measured_markdown(study: MeasuredStudy, spec_file: str, verdict: Verdict | N
         "|---|---|---|---:|---:|---:|---:|---:|",
     ]
     for e in study.experiments:
-        on = ", ".join(strategies_on(e.variant)) or "-"
+        on = strategies_label(e.variant, ", ")
         lines.append(
             f"| {e.experiment} | {e.task_plan} | {on} | {e.episodes} | "
             f"{e.total_time:.3f} | {100 * e.success:.1f} | {e.apr:.5f} | {_ci(e)} |"
