@@ -488,7 +488,7 @@ def _lost_row(
                 "row but no failed detection action",
                 "add the failed check's row (success 0), or check the replicate column",
             )
-        waited = sorted(needs.get(action, set()) - ran.keys()) if action in ran else []
+        waited = sorted(needs.get(action, set()) - ran.keys())  # none for setup rows
         if waited:
             return data_error(
                 exp.file,
@@ -505,29 +505,20 @@ def _lost_row(
 def _waits_for(exp: _Experiment) -> dict[str, set[str]]:
     """For each action the experiment measures, the nearest measured actions upstream of it.
 
-    Actions the data never shows and coordination nodes are looked through.
+    Actions the data never shows and coordination nodes are looked through
+    (one pass in topological order).
     An episode in which each action that ran has these has every measured
     action upstream of it, by induction along the plan.
     """
     kinds = exp.chosen.resolved
     measured = {exp.action(i) for i in range(len(exp.rows))} - {kinds.setup, kinds.troubleshooting}
     graph = exp.chosen.reduction.graph
-    needs: dict[str, set[str]] = {}
-    for action in measured:
-        found: set[str] = set()
-        seen: set[str] = set()
-        todo = list(graph.predecessors(action))
-        while todo:
-            node = todo.pop()
-            if node in seen:
-                continue
-            seen.add(node)
-            if node in measured:
-                found.add(node)
-            else:
-                todo.extend(graph.predecessors(node))
-        needs[action] = found
-    return needs
+    nearest: dict[str, set[str]] = {}
+    for node in graph.topological_order() or []:
+        nearest[node] = set().union(
+            *({p} if p in measured else nearest[p] for p in graph.predecessors(node))
+        )
+    return {a: nearest[a] for a in measured}
 
 
 def _one_experiment(
