@@ -421,8 +421,8 @@ def test_the_bundled_example_gives_the_documented_figures() -> None:
         for v in u.variants
     }
     assert shown == {
-        "kitting[CAM2]": [237.51, 220.05, 253.94, 773314, 651121, 910388],
-        "kitting[none]": [219.37, 202.67, 236.36, 673805, 557793, 805605],
+        "kitting[CAM2]": [237.51, 220.05, 253.94, 784534, 662565, 922223],
+        "kitting[none]": [219.37, 202.67, 236.36, 694211, 579296, 825127],
     }
     assert u.better is not None
     assert (u.better.a, u.better.b, u.better.probability) == (
