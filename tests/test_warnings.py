@@ -17,6 +17,7 @@ from collabassess.diagnostics import Diagnostic, Severity
 from collabassess.engine.check import load_spec, load_spec_data, semantics_gaps
 from collabassess.engine.concurrent import EvaluationOptions, solve_variant
 from collabassess.engine.evaluate import evaluate_spec
+from collabassess.exception import ChainError
 from collabassess.markov.montecarlo import TimedNetwork
 from tests.conftest import SPECS, run_cli
 
@@ -274,10 +275,13 @@ def test_semantics_gap_with_one_deterministic_action_simulates_the_others_as_gam
     message = finding.message
     thesis = float(evaluate_spec(load_spec_data(data)).plans[0].apr[0])
     assert f"{thesis:.6g}" == str(FIG34_THESIS)
-    assert "a Monte Carlo of the concurrent semantics (40,000 attempts)" in message
+    # The gap is clear at once: the pilot's whole interval lies beyond 2 %.
+    assert "a Monte Carlo of the concurrent semantics (4,000 attempts)" in message
     assert f"APR {FIG34_THESIS} 1/s" in message
-    simulated = float(message.split("attempts) ")[1].split(" ")[0])
-    assert simulated == pytest.approx(FIG34_CONCURRENT, rel=0.01)
+    simulated, half = map(float, message.split("attempts) ")[1].split(" 1/s")[0].split(" ± "))
+    # The exact chain (exponential times; A1's distribution cannot matter) is the oracle.
+    assert abs(simulated - FIG34_CONCURRENT) <= 1.5 * half  # 95 % half-width, shown to 2 digits
+    assert 0 < half < 0.02 * FIG34_CONCURRENT  # exponential times: about 1 % at 4,000
     change = float(message.split("1/s (")[1].split(" %")[0])
     assert change == pytest.approx(100 * (simulated - FIG34_THESIS) / FIG34_THESIS, abs=0.05)
     assert change == pytest.approx(-16.8, abs=0.5)
@@ -416,12 +420,40 @@ def test_the_pilot_settles_clear_variants_and_the_full_run_decides_the_rest(
 
     monkeypatch.setattr(check, "_simulated", recorded)
     assert semantics_gaps(spec) == []
-    pilots = [r for r in runs if r[0] == check.GAP_PILOT_EPISODES]
     # RD-T1 and RD-T2: two structures each (SA), with SB, SC touching their actions:
     # off, SB, SC, both = 4 variants per structure, 16 in all, each piloted first.
-    assert len(pilots) == 16 and {r[0] for r in runs} <= {4_000, 40_000}
-    full = len(runs) - len(pilots)
-    assert 0 < full < 16  # only the variants the pilot could not settle ran 40,000 attempts
+    # With the checks averaged out (cv 0.03) every pilot is narrow enough to settle.
+    assert [r[0] for r in runs] == [check.GAP_PILOT_EPISODES] * 16
+    assert all(0 < half < 1e-3 * apr for _, apr, half in runs)
+
+
+@pytest.mark.parametrize(
+    ("pilot", "episodes"),
+    [
+        ((0.995, 0.001), [4_000]),  # wholly within 2 %: no gap
+        ((0.900, 0.010), [4_000]),  # wholly beyond 2 %: a gap
+        ((1.060, 0.030), [4_000]),  # beyond 2 % above the thesis APR too
+        ((0.982, 0.004), [4_000, 40_000]),  # straddles 0.98: the full run decides
+        ((1.019, 0.002), [4_000, 40_000]),  # straddles 1.02
+    ],
+)
+def test_the_pilot_settles_only_an_interval_on_one_side_of_the_line(
+    monkeypatch: pytest.MonkeyPatch, pilot: tuple[float, float], episodes: list[int]
+) -> None:
+    asked: list[int] = []
+
+    def simulated(net: object, count: int) -> tuple[float, float, str]:
+        asked.append(count)
+        return (*pilot, "simulated") if count == check.GAP_PILOT_EPISODES else (0.5, 0.0, "full")
+
+    def no_exact_chain(net: object, max_states: int) -> float:
+        raise ChainError("too many phases")
+
+    monkeypatch.setattr(check, "_simulated", simulated)
+    monkeypatch.setattr("collabassess.engine.concurrent.exact_concurrent_apr", no_exact_chain)
+    answer = check._default_concurrent(object(), 1.0)  # type: ignore[arg-type]
+    assert asked == episodes
+    assert answer == ((*pilot, "simulated") if len(episodes) == 1 else (0.5, 0.0, "full"))
 
 
 def test_the_documented_gap_settings_are_the_code_s() -> None:

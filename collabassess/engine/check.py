@@ -10,9 +10,11 @@ and with all of those on (k + 2 variants for k such factors, identical
 information evaluated once); it reports the structure's largest gap, where it
 exceeds 2 % by more than the estimate's 95 % half-width.  The concurrent APR
 is exact where that chain has at most GAP_MAX_STATES states, else a seeded
-Monte Carlo (gamma times): a first GAP_PILOT_EPISODES attempts settle the
-variants whose interval lies within 2 % of the thesis APR, GAP_EPISODES decide
-the others.  At most GAP_BUDGET concurrent evaluations are spent per spec
+Monte Carlo (gamma times, the conditional estimator: each attempt's checks are
+averaged out given its drawn times, so only the times' spread is left in the
+interval): a first GAP_PILOT_EPISODES attempts settle the variants whose whole
+interval lies on one side of the 2 % line (within it: no gap; beyond it: a
+gap), GAP_EPISODES decide the others.  At most GAP_BUDGET concurrent evaluations are spent per spec
 (every structure with its information factors off first, then the other
 variants); a plan that the budget did not cover gets one
 ``semantics-gap-unchecked`` finding (info) saying how much was left out.
@@ -87,7 +89,7 @@ ConcurrentApr = Callable[["TimedNetwork"], tuple[float, float, str]]
 def _simulated(net: TimedNetwork, episodes: int) -> tuple[float, float, str]:
     from collabassess.markov.montecarlo import simulate_attempts
 
-    estimate = simulate_attempts(net, episodes, GAP_SEED, "gamma")
+    estimate = simulate_attempts(net, episodes, GAP_SEED, "gamma", estimator="conditional")
     how = f"a Monte Carlo of the concurrent semantics ({episodes:,} attempts)"
     return estimate.apr, (estimate.ci_high - estimate.ci_low) / 2, how
 
@@ -98,7 +100,9 @@ def exact_then_monte_carlo(
     """The concurrent APR: the exact chain up to GAP_MAX_STATES states, else a Monte Carlo.
 
     The Monte Carlo draws gamma times with each action's cv (an action of cv 0
-    takes its mean time), ``episodes`` attempts seeded by GAP_SEED.
+    takes its mean time), ``episodes`` attempts seeded by GAP_SEED, and
+    averages each attempt's checks out given its times (the conditional
+    estimator, unbiased like the crude one and with a narrower interval).
     """
     from collabassess.engine.concurrent import exact_concurrent_apr
 
@@ -113,6 +117,12 @@ def _within(thesis: float, concurrent: float, margin: float) -> bool:
     return thesis <= 0 or abs(concurrent - thesis) - margin <= GAP_THRESHOLD * thesis
 
 
+def _settled(thesis: float, concurrent: float, margin: float) -> bool:
+    """The whole interval ``concurrent`` ± ``margin`` lies on one side of the 2 % line."""
+    distance, line = abs(concurrent - thesis), GAP_THRESHOLD * thesis
+    return thesis <= 0 or distance + margin <= line or distance - margin > line
+
+
 def _default_concurrent(net: TimedNetwork, thesis: float) -> tuple[float, float, str]:
     """Exact, else a pilot simulation, else (when the pilot cannot tell) the full one."""
     from collabassess.engine.concurrent import exact_concurrent_apr
@@ -121,8 +131,8 @@ def _default_concurrent(net: TimedNetwork, thesis: float) -> tuple[float, float,
         return exact_concurrent_apr(net, GAP_MAX_STATES), 0.0, "the concurrent semantics"
     except ChainError:
         pilot = _simulated(net, GAP_PILOT_EPISODES)
-    if thesis > 0 and abs(pilot[0] - thesis) + pilot[1] <= GAP_THRESHOLD * thesis:
-        return pilot  # its whole interval lies within 2 % of the thesis APR: no gap
+    if _settled(thesis, pilot[0], pilot[1]):
+        return pilot  # clearly within 2 % of the thesis APR, or clearly beyond it
     return _simulated(net, GAP_EPISODES)
 
 
@@ -217,11 +227,13 @@ def _gap_finding(spec: Spec, item: _Structure) -> Diagnostic | None:
     words = variant_words(dict(zip(resolved.factors, map(bool, worst.row), strict=True)))
     where = f" in variant {words}" if words else ""
     change = 100 * (worst.concurrent - worst.thesis) / worst.thesis
+    spread = f" ± {worst.margin:.2g}" if worst.margin > 0 else ""  # a simulation's 95 % half-width
     finding = spec.diagnostic(
         ("task_plans", resolved.plan_id),
         "semantics-gap",
         f"task plan {resolved.plan_id!r}{where}: the thesis semantics gives APR "
-        f"{worst.thesis:.6g} 1/s, {worst.how} {worst.concurrent:.6g} 1/s ({change:+.1f} %) "
+        f"{worst.thesis:.6g} 1/s, {worst.how} {worst.concurrent:.6g}{spread} 1/s "
+        f"({change:+.1f} %) "
         "with the actions' time variability (cv): the thesis form takes parallel lanes at "
         "the critical path of mean times and lets absorbed checks fail late",
         "the thesis form is exact for deterministic times with every check ending its "
