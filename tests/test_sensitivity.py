@@ -500,6 +500,18 @@ def test_report_has_a_levers_section_file_and_plot(tmp_path) -> None:
     assert rows[0].startswith("task_plan,variant,rank,action,parameter")
     assert rows[1].startswith("kitting,kitting[CAM2],1,Inspect,time,")
     assert (out / "plots" / "levers_kitting.png").exists()
+    assert "`plots/levers_*.png` draws them" in markdown
+
+
+def test_a_report_without_plots_does_not_point_to_lever_plots(tmp_path) -> None:
+    from tests.conftest import run_cli
+
+    out = tmp_path / "report"
+    result = run_cli("report", str(SPECS / "kitting.yaml"), "-o", str(out), "-q", "--no-plots")
+    assert result.returncode == 0, result.stderr
+    markdown = (out / "report.md").read_text()
+    assert "## What to improve (levers)" in markdown and "`levers.csv` lists all)" in markdown
+    assert "png" not in markdown and not (out / "plots").exists()
 
 
 # --- kinks: deterministic lanes that tie -----------------------------------------------------

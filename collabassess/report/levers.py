@@ -219,15 +219,26 @@ def with_levers(text: str, output_format: str, found: Sequence[VariantSensitivit
     return text + levers_table(found)
 
 
-def levers_section(found: Sequence[VariantSensitivity], shown: int = SHOWN_LEVERS) -> list[str]:
-    """report.md's "What to improve" section: the levers of each configuration's best variant."""
+def levers_section(
+    found: Sequence[VariantSensitivity], shown: int = SHOWN_LEVERS, *, drawn: bool = False
+) -> list[str]:
+    """report.md's "What to improve" section: the levers of each configuration's best variant.
+
+    ``drawn``: the report folder holds their plots (``plots/levers_*.png``), so the
+    section points to them; without plots it names only ``levers.csv``.
+    """
     if not found:
         return []
+    where = (
+        "`levers.csv` lists all, `plots/levers_*.png` draws them"
+        if drawn
+        else ("`levers.csv` lists all")
+    )
     lines = [
         "## What to improve (levers)",
         "",
         "The exact sensitivities of each configuration's best variant, best lever first "
-        f"(the best {shown}; `levers.csv` lists all, `plots/levers_*.png` draws them).",
+        f"(the best {shown}; {where}).",
     ]
     for sensitivity in found:
         lines += ["", f"### {_title(sensitivity)}", ""]

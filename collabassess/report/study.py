@@ -363,7 +363,7 @@ def study_markdown(
         _whatif_section,
     ):
         lines += section(study)
-    lines += levers_section(study.levers)
+    lines += levers_section(study.levers, drawn=any(p.startswith("levers_") for p in plots))
     if plots:
         lines += ["## Plots", ""] + [f"![{p}](plots/{p})" for p in plots] + [""]
     lines += [f"Note: {n}" for n in [*study.notes, *notes]]
