@@ -78,10 +78,29 @@ def test_missing_pairs_are_refused_as_pairs() -> None:
         two_sample(np.array([1.0, math.nan, 3.0]), np.array([1.0, 2.0]))
 
 
-def test_an_undefined_statistic_says_so() -> None:
-    # Sizes of 10**15 with an sd of 1e-160: scipy's variance terms underflow to 0 / 0.
-    with pytest.raises(AnalysisError, match="the test statistic is undefined for these samples"):
-        from_stats(0.0, 1e-160, 10**15, 0.0, 1e-160, 10**15)
+@pytest.mark.parametrize("welch", [False, True])
+def test_tiny_sds_are_computed_in_a_larger_unit(welch: bool) -> None:
+    # Sizes of 10**15 with an sd of 1e-160: the variance terms s^2 / n underflow
+    # (scipy's to 0 / 0).  In a unit 2**531 times larger they are ordinary numbers.
+    unit = math.ldexp(1.0, 531)
+    tiny = from_stats(0.0, 1e-160, 10**15, 3e-168, 2e-160, 10**15, welch=welch)
+    big = (1e-160 * unit, 3e-168 * unit, 2e-160 * unit)
+    plain = from_stats(0.0, big[0], 10**15, big[1], big[2], 10**15, welch=welch)
+    assert (tiny.t, tiny.df, tiny.p, tiny.cohen_d) == (plain.t, plain.df, plain.p, plain.cohen_d)
+    assert tiny.ci == (plain.ci[0] / unit, plain.ci[1] / unit)
+    # By hand: se = sqrt((1 + 4) / 1e15) 1e-160, t = -3e-168 / se.
+    assert tiny.t == pytest.approx(-3e-8 / math.sqrt(5e-15), rel=1e-12)
+    equal = from_stats(0.0, 1e-160, 10**15, 0.0, 1e-160, 10**15, welch=welch)
+    assert (equal.t, equal.p, equal.significant) == (0.0, 1.0, False)
+
+
+@pytest.mark.parametrize("test", ["summary", "paired"])
+def test_an_unknown_alternative_is_refused_at_the_boundary(test: str) -> None:
+    with pytest.raises(AnalysisError, match="alternative must be 'two-sided', 'less' or 'greater'"):
+        if test == "summary":
+            from_stats(0.0, 1.0, 2, 1.0, 66.0, 3, alternative="bogus")  # type: ignore[arg-type]
+        else:
+            paired(np.array([1.0, 2.0, 3.0]), np.array([1.0, 3.0, 2.0]), alternative="up")  # type: ignore[arg-type]
 
 
 SUMMARY = st.tuples(

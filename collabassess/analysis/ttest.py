@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Literal
+from typing import Literal, get_args
 
 import numpy as np
 
@@ -35,9 +35,13 @@ PAIRS_EQUAL = "undefined: every pair has the same two values, so there is no var
 PAIRS_SHIFTED = "differs: every pair differs by the same amount"
 
 
-def _check_alpha(alpha: float) -> None:
+def _check_options(alpha: float, alternative: str) -> None:
     if not 0 < alpha < 1:
         raise AnalysisError(f"alpha must lie in (0, 1), got {alpha}")
+    if alternative not in get_args(Alternative):
+        raise AnalysisError(
+            f"alternative must be 'two-sided', 'less' or 'greater', got {alternative!r}"
+        )
 
 
 def _interval(
@@ -52,6 +56,15 @@ def _interval(
     if alternative == "less":
         return -math.inf, diff + crit
     return diff - crit, math.inf
+
+
+def _p_value(t: float, df: float, alternative: str) -> float:
+    """The p-value of t on df degrees of freedom under ``alternative``."""
+    from scipy import stats
+
+    if alternative == "two-sided":
+        return float(2 * stats.t.sf(abs(t), df))
+    return float(stats.t.cdf(t, df) if alternative == "less" else stats.t.sf(t, df))
 
 
 def _refuse_missing(values: np.ndarray, label: str, *, pairs: bool = False) -> None:
@@ -72,8 +85,6 @@ def _refuse_missing(values: np.ndarray, label: str, *, pairs: bool = False) -> N
 
 
 def _verdict(p: float, alpha: float) -> str:
-    if math.isnan(p):
-        raise AnalysisError("the test statistic is undefined for these samples")
     return DIFFERENT if p <= alpha else SAME
 
 
@@ -117,8 +128,10 @@ def _check_summary_sizes(*summary: float) -> None:
         raise AnalysisError(f"sample sizes must be at most {MAX_SUMMARY_SIZE:,}")
 
 
-#: Standard deviations above this are rescaled before the test (see :func:`_summary_test`).
+#: Standard deviations above the first or all below the second are rescaled before the
+#: test (see :func:`_summary_test`).
 UNSCALED_SD_MAX = 2.0**64
+UNSCALED_SD_MIN = 2.0**-64
 
 
 def _summary_test(
@@ -133,22 +146,21 @@ def _summary_test(
     ``summary`` is (mean, sd, n) of a, then of b.
 
     Welch's df squares the variances, (s^2/n)^2, which overflows for an sd
-    above about 1e77 (in ours and in scipy's).  t, df, p and d do not depend
-    on the unit, so larger sds are first divided by a power of two, which is
+    above about 1e77 and underflows into subnormals (losing digits) for one
+    below about 1e-77.  t, df, p and d do not depend on the unit, so larger sds
+    (and sds that are all small) are first divided by a power of two, which is
     exact, and the interval multiplied back: every figure is the one an
-    unscaled computation would give where that one does not overflow.
+    unscaled computation would give where that one neither overflows nor
+    underflows.
     """
-    from scipy import stats
-
     mean_a, sd_a, n_a, mean_b, sd_b, n_b = summary
     largest = max(sd_a, sd_b)
-    unit = math.ldexp(1.0, math.frexp(largest)[1]) if largest > UNSCALED_SD_MAX else 1.0
+    rescaled = largest > UNSCALED_SD_MAX or 0 < largest < UNSCALED_SD_MIN
+    unit = math.ldexp(1.0, math.frexp(largest)[1]) if rescaled else 1.0
     mean_a, sd_a, mean_b, sd_b = mean_a / unit, sd_a / unit, mean_b / unit, sd_b / unit
-    result = stats.ttest_ind_from_stats(
-        mean_a, sd_a, n_a, mean_b, sd_b, n_b, equal_var=not welch, alternative=alternative
-    )
-    # Products, not ** 2: C's pow need not round as a product does, and then a unit
-    # 2**k times smaller could move the last bit of df.
+    # t and p from this df, not from scipy's ttest_ind_from_stats, whose df squares
+    # with ** 2.  Products, not ** 2: C's pow need not round as a product does, and
+    # then a unit 2**k times smaller could move the last bit of df, and of p with it.
     va, vb = sd_a * sd_a / n_a, sd_b * sd_b / n_b
     pooled_df = n_a + n_b - 2
     pooled_sd = math.sqrt(((n_a - 1) * (sd_a * sd_a) + (n_b - 1) * (sd_b * sd_b)) / pooled_df)
@@ -160,11 +172,12 @@ def _summary_test(
         se = pooled_sd * math.sqrt(1 / n_a + 1 / n_b)
         df = pooled_df
     diff = mean_a - mean_b
-    # se = 0: a placeholder p, replaced by the constant-sample verdict.
-    p = 1.0 if se == 0 else float(result.pvalue)
+    # se = 0: a placeholder t and p, replaced by the constant-sample verdict.
+    t = diff / se if se > 0 else math.nan
+    p = 1.0 if se == 0 else _p_value(t, df, alternative)
     low, high = _interval(diff, se, df, alpha, alternative)
     cohen_d = diff / pooled_sd if pooled_sd > 0 else math.nan
-    return float(result.statistic), float(df), p, se * unit, (low * unit, high * unit), cohen_d
+    return t, float(df), p, se * unit, (low * unit, high * unit), cohen_d
 
 
 def from_stats(
@@ -229,7 +242,7 @@ def from_stats(
     >>> round(2 / (math.sqrt(2.5) * math.sqrt(2 / 3)), 6), round(2 / math.sqrt(2.5), 6)
     (1.549193, 1.264911)
     """
-    _check_alpha(alpha)
+    _check_options(alpha, alternative)
     if n_a < 2 or n_b < 2:
         raise AnalysisError(f"each sample needs n >= 2, got n = {n_a} and {n_b}")
     if not all(math.isfinite(v) for v in (mean_a, sd_a, mean_b, sd_b)):
@@ -394,7 +407,7 @@ def paired(
     """
     from scipy import stats
 
-    _check_alpha(alpha)
+    _check_options(alpha, alternative)
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
     if len(a) != len(b) or len(a) < 2:
