@@ -437,7 +437,10 @@ def test_throughput_is_zero_when_no_time_was_observed(series_spec: Spec, tmp_pat
     assert result.observed_time == 0.0 and result.good_products == 0
     assert result.throughput == 0.0
     _exact(result.subplans[1].time, F(17, 4))
-    assert result.unmeasured == ["A", "C", "U", "D", "E"]
+    # Setup S and troubleshooting T never ran either: they keep their nominal times too.
+    assert result.unmeasured == ["A", "C", "U", "D", "E", "S", "T"]
+    _exact(result.setup_time, F(2))  # the spec's S and T
+    _exact(result.troubleshooting_time, F(8))
 
 
 def test_cells_padded_with_spaces_read_as_written(series_spec: Spec, tmp_path: Path) -> None:

@@ -630,7 +630,7 @@ def _action_cvs(
     chosen = exp.chosen
     network = set(chosen.structure.actions())
     out = {}
-    for a in [*chosen.structure.actions(), chosen.resolved.setup, chosen.resolved.troubleshooting]:
+    for a in _every_action(chosen):
         seen = tally.observations.get(a, [])
         times = np.array([t for t, _ in seen])
         if options.cv is not None:
@@ -783,7 +783,7 @@ def _result(
         states=states,
         state_meanings=meanings,
         stationary=[float(p) for p in pi],
-        unmeasured=[a for a in chosen.structure.actions() if a not in attempts],
+        unmeasured=_unmeasured(chosen, attempts),
         good_products=good,
         observed_time=observed,
         success=math.prod(s.success for s in subplans),
@@ -795,6 +795,17 @@ def _result(
         semantics=options.semantics,
         action_cv=cvs,
     )
+
+
+def _every_action(chosen: VariantModel) -> list[str]:
+    """The variant's actions in plan order, then its setup and troubleshooting actions."""
+    every = [*chosen.structure.actions(), chosen.resolved.setup, chosen.resolved.troubleshooting]
+    return list(dict.fromkeys(every))
+
+
+def _unmeasured(chosen: VariantModel, attempts: dict[str, int]) -> list[str]:
+    """The variant's actions, setup and troubleshooting included, that no row measured."""
+    return [a for a in _every_action(chosen) if a not in attempts]
 
 
 def _segment_times(
