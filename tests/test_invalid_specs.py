@@ -199,6 +199,58 @@ def test_a_text_cut_at_a_comma_inside_braces_gets_the_quoting_hint(tmp_path: Pat
     assert finding.hint.startswith("put the text before it in quotes if it contains a comma")
 
 
+@pytest.mark.parametrize(
+    ("written", "number", "flow"),
+    [("3,2", "3.2", True), ("3,05", "3.05", True), ("12,250", "12.250", True), ("3,2", "", False)],
+)
+def test_a_decimal_comma_inside_braces_gets_the_decimal_point_hint(
+    tmp_path: Path, written: str, number: str, flow: bool
+) -> None:
+    """``{time: 3,2}``: YAML reads time 3 and a key 2 (or 05: as written, not 5)."""
+    path = tmp_path / "comma.yaml"
+    action = f"  a: {{time: {written}}}\n" if flow else f"  a:\n    time: {written}\n"
+    path.write_text(
+        "version: 1\ntask: {name: t}\nagents:\n  R: {type: robot}\nactions:\n"
+        "  s: {kind: setup, time: 1}\n  f: {kind: troubleshooting, time: 2}\n"
+        + action
+        + "task_plans:\n  P: {agent: R, sequence: [a]}\n"
+    )
+    [finding] = validate_files([path]).diagnostics
+    if not flow:  # a block value "3,2" is a string: the schema asks for a number
+        assert (finding.code, finding.line, finding.column) == ("wrong-type", 9, 11)
+        assert finding.hint == "write the number with a decimal point: 3.2"
+        return
+    digits = written.split(",")[1]
+    column = 13 + len(written) - len(digits)  # the key is the digits after the comma
+    assert (finding.code, finding.line, finding.column) == ("unknown-key", 8, column)
+    assert finding.hint == (
+        f"a decimal comma? Inside {{...}} YAML reads `time: {written}` as "
+        f"{written.split(',')[0]} and a key {digits}: write the number with a point ({number})"
+    )
+
+
+def test_a_backslash_in_double_quotes_gets_the_escape_hint(tmp_path: Path) -> None:
+    path = tmp_path / "path.yaml"
+    path.write_text('version: 1\ntask: {name: "C:\\data\\run"}\n')
+    [finding] = validate_files([path]).diagnostics
+    assert (finding.code, finding.line) == ("yaml-syntax", 2)
+    assert "unknown escape character" in finding.message
+    assert finding.hint.startswith("inside double quotes a backslash starts an escape")
+    path.write_text("version: 1\ntask: {name: 'C:\\data\\run'}\n")  # single quotes: no escape
+    assert all(d.code != "yaml-syntax" for d in validate_files([path]).diagnostics)
+
+
+def test_a_number_key_after_a_text_is_no_decimal_comma(tmp_path: Path) -> None:
+    path = tmp_path / "key.yaml"
+    path.write_text(
+        "version: 1\ntask: {name: t, goal: g, 2}\nagents:\n  R: {type: robot}\nactions:\n"
+        "  s: {kind: setup, time: 1}\n  f: {kind: troubleshooting, time: 2}\n  a: {time: 1}\n"
+        "task_plans:\n  P: {agent: R, sequence: [a]}\n"
+    )
+    [finding] = validate_files([path]).diagnostics
+    assert finding.code == "unknown-key" and "decimal comma" not in finding.hint
+
+
 def _two_robots(lanes: dict[str, list[str]], coordination: list[list[str]]) -> dict[str, Any]:
     return {
         "version": 1,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import difflib
+import re
 import types
 import typing
 from pathlib import Path
@@ -53,6 +54,13 @@ def _describe(value: Any) -> str:
     return f"{value!r}"
 
 
+def _holds(node: Any, part: Any) -> bool:
+    """``node[part]`` exists: a key of a mapping, or an index of a list."""
+    if isinstance(node, dict):
+        return part in node
+    return isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node)
+
+
 def _path_in_data(loc: tuple[Any, ...], data: Any) -> KeyPath:
     """Map a pydantic error location onto keys that exist in the document.
 
@@ -64,9 +72,7 @@ def _path_in_data(loc: tuple[Any, ...], data: Any) -> KeyPath:
         in_effect_list = len(path) >= 2 and path[-2] == "effects" and depth == len(path)
         if in_effect_list and part in EFFECT_KINDS and depth + 1 < len(loc):
             continue
-        in_dict = isinstance(node, dict) and part in node
-        in_list = isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node)
-        if in_dict or in_list:
+        if _holds(node, part):
             path.append(part)
             node = node[part]
         elif isinstance(node, dict) and part == "with_" and "with" in node:
@@ -147,6 +153,10 @@ def _field_names(model: type[BaseModel]) -> list[str]:
     return [f.alias or name for name, f in model.model_fields.items() if name not in hidden]
 
 
+#: A number written with a decimal comma (3,2): YAML reads it as text.
+_DECIMAL_COMMA = re.compile(r"[-+]?\d+,\d+")
+
+
 def _type_hint(kind: str, given: Any) -> str:
     expected = _TYPE_WORDS[kind]
     if kind == "bool_type":
@@ -155,6 +165,8 @@ def _type_hint(kind: str, given: Any) -> str:
         try:
             float(given)
         except ValueError:
+            if expected == "a number" and _DECIMAL_COMMA.fullmatch(given.strip()):
+                return f"write the number with a decimal point: {given.strip().replace(',', '.')}"
             return f"write {expected}, e.g. 2.5" if expected == "a number" else f"write {expected}"
         return "write the number without quotes"
     return f"write {expected}"
@@ -185,11 +197,45 @@ def _unknown_key(error: Any, doc: YamlDocument, loc: tuple[Any, ...], path: KeyP
     hint = (f"did you mean {close[0]!r}? " if close else "") + (
         f"allowed keys: {', '.join(allowed)}" if allowed else "remove it"
     )
-    if any(c.isspace() for c in key.strip()):
+    if (comma := _decimal_comma(doc, path)) is not None:
+        hint = comma
+    elif any(c.isspace() for c in key.strip()):
         # No key has a space: this is most likely the rest of a text cut at a comma
         # inside {...} (YAML ends a flow mapping's value there).
         hint = f"put the text before it in quotes if it contains a comma ({hint})"
     return doc.diagnostic(path, "unknown-key", f"unknown key {key!r}", hint)
+
+
+def _node_at(data: Any, path: KeyPath) -> Any:
+    """The value at ``path`` in the document's data; None where a step does not exist."""
+    node = data
+    for part in path:
+        if not _holds(node, part):
+            return None
+        node = node[part]
+    return node
+
+
+def _decimal_comma(doc: YamlDocument, path: KeyPath) -> str | None:
+    """The hint for ``time: 3,2`` inside ``{...}``: YAML reads a number 3 and a key 2.
+
+    A key of digits with no value, right after a key whose value is a whole
+    number, is most likely the decimals of a number written with a decimal comma.
+    """
+    mapping = _node_at(doc.data, path[:-1])
+    if not isinstance(mapping, dict) or not path or path[-1] not in mapping:
+        return None
+    keys = list(mapping)
+    at = keys.index(path[-1])
+    before = mapping[keys[at - 1]] if at > 0 else None
+    digits = doc.key_text(path) or str(path[-1])  # as written: 3,05 is not 3,5
+    whole = isinstance(before, int) and not isinstance(before, bool)
+    if mapping[path[-1]] is not None or not whole or not digits.isdigit():
+        return None
+    return (
+        f"a decimal comma? Inside {{...}} YAML reads `{keys[at - 1]}: {before},{digits}` "
+        f"as {before} and a key {digits}: write the number with a point ({before}.{digits})"
+    )
 
 
 def _hidden_range_key(

@@ -60,6 +60,10 @@ except AttributeError:  # pragma: no cover - libyaml missing
     _Parser = yaml.SafeLoader
 
 
+#: A plain key up to the ``:``, ``,`` or ``}`` that ends it.
+_PLAIN_KEY = re.compile(r"[^:,}\s]+")
+
+
 class YamlDocument:
     """A loaded document and the 1-based (line, column) of every value and key.
 
@@ -118,6 +122,21 @@ class YamlDocument:
                 return self.value_positions[probe]
             probe = probe[:-1]
         return self.value_positions.get((), (1, 1))
+
+    def key_text(self, path: KeyPath) -> str | None:
+        """A plain mapping key as the text writes it (``05``, where the data holds 5).
+
+        None when the key has no position or the text is not kept.
+        """
+        where = self.key_positions.get(tuple(path))
+        if where is None or self._text is None:
+            return None
+        lines = self._text.splitlines()
+        line, column = where
+        if line > len(lines):
+            return None
+        match = _PLAIN_KEY.match(lines[line - 1], column - 1)
+        return match.group(0) if match else None
 
     def value_position(self, path: KeyPath) -> tuple[int, int]:
         """Where the value at ``path`` stands; the nearest located ancestor if it has none."""
@@ -435,13 +454,14 @@ def _syntax_error(exc: yaml.YAMLError, text: str) -> _Unusable:
             f"the document nests too deeply ({problem})",
             "a spec needs only a few levels of nesting",
         )
-    return _Unusable(
-        line,
-        column,
-        "yaml-syntax",
-        f"not valid YAML: {problem}",
-        "check the indentation and quoting around this place",
-    )
+    hint = "check the indentation and quoting around this place"
+    if "unknown escape character" in problem:
+        # "C:\data" in double quotes: a backslash starts an escape there, not in single quotes.
+        hint = (
+            "inside double quotes a backslash starts an escape (\\n, \\t, \\\\): use "
+            "single quotes ('C:\\data'), forward slashes, or write each backslash twice"
+        )
+    return _Unusable(line, column, "yaml-syntax", f"not valid YAML: {problem}", hint)
 
 
 class _NotPlain(Exception):
@@ -539,7 +559,7 @@ def _located_document(text: str, file: str) -> YamlDocument:
         raise SpecUnusable(
             [Diagnostic(file, 1, 1, (), "yaml-too-deep", "the document nests too deeply", "")]
         ) from None
-    return YamlDocument(file, data, builder.value_positions, builder.key_positions)
+    return YamlDocument(file, data, builder.value_positions, builder.key_positions, text=text)
 
 
 def parse_yaml_text(text: str, file: str = "<string>") -> YamlDocument:
