@@ -231,9 +231,9 @@ def test_t_tests_refuse_samples_they_cannot_test() -> None:
     with pytest.raises(AnalysisError, match="at least 2 matched pairs, got 3"):
         paired(np.array([1.0, 2.0, 3.0]), np.array([2.0, 3.0]))
     for alpha in (0.0, 1.0):
-        with pytest.raises(AnalysisError, match="alpha must lie in"):
+        with pytest.raises(AnalysisError, match=r"alpha=.* must lie in \(0, 1\)"):
             paired(np.array([1.0, 2.0]), np.array([2.0, 3.0]), alpha=alpha)
-        with pytest.raises(AnalysisError, match="alpha must lie in"):
+        with pytest.raises(AnalysisError, match=r"alpha=.* must lie in \(0, 1\)"):
             from_stats(1.0, 0.5, 5, 2.0, 0.5, 5, alpha=alpha)
 
 
@@ -996,7 +996,7 @@ def test_anova_argument_checks() -> None:
     with pytest.raises(AnalysisError, match="name at least one factor"):
         factorial_anova(y, levels[:, :0], [])
     for alpha in (0.0, 1.0):
-        with pytest.raises(AnalysisError, match="alpha must lie in"):
+        with pytest.raises(AnalysisError, match=r"alpha=.* must lie in \(0, 1\)"):
             factorial_anova(y, levels, ["A", "B"], alpha=alpha)
 
 

@@ -97,6 +97,23 @@ def test_evaluate_refuses_a_bad_option_naming_its_flag(
     assert not list(tmp_path.iterdir())  # refused before any work
 
 
+@pytest.mark.parametrize("alpha", [0.0, 1.0, 2.0, float("nan")])
+def test_every_command_refuses_an_alpha_outside_0_1_naming_the_flag(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], alpha: float
+) -> None:
+    out = tmp_path / "report"
+    for run in (
+        lambda: run_report(ReportRequest(spec=SPECS / "pih.yaml", output=out, alpha=alpha)),
+        lambda: run_ttest(TtestRequest(stats=("10,2,12", "8.5,3,15"), alpha=alpha)),
+        lambda: run_anova(
+            AnovaRequest(csv=TOOTH, factors="supp,dose", response="len", alpha=alpha)
+        ),
+    ):
+        assert run() == 2
+        assert f"--alpha {alpha!r} must lie in (0, 1), e.g. 0.05" in capsys.readouterr().err
+    assert not out.exists()  # the report is refused before anything is written, data or not
+
+
 def test_ttest_called_directly_matches_r_and_scipy(tmp_path: Path) -> None:
     from scipy import stats
 

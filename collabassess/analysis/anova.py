@@ -24,6 +24,7 @@ from decimal import ROUND_HALF_UP, Decimal
 
 import numpy as np
 
+from collabassess.analysis.significance import check_alpha
 from collabassess.exception import AnalysisError
 from collabassess.results import (
     AnovaResult,
@@ -232,8 +233,7 @@ def factorial_anova(
     >>> round(float(stats.f.sf(110.25 / 6.25, 1, 1)), 6)
     0.148806
     """
-    if not 0 < alpha < 1:
-        raise AnalysisError(f"alpha must lie in (0, 1), got {alpha}")
+    check_alpha(alpha)
     y = np.asarray(y, dtype=float)
     levels = np.asarray(levels, dtype=bool)
     n = _replicates(y, levels, factors)

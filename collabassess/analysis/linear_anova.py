@@ -48,6 +48,7 @@ from collabassess.analysis.anova import (
 )
 from collabassess.analysis.design import CONTINUOUS, Design, natural_key
 from collabassess.analysis.posthoc import cell_table, posthoc_rows
+from collabassess.analysis.significance import check_alpha
 from collabassess.exception import AnalysisError
 from collabassess.results import (
     AnovaResult,
@@ -607,8 +608,7 @@ def least_squares_anova(
     """
     if ss_type not in (1, 2, 3):
         raise AnalysisError(f"ss_type={ss_type} must be 1, 2 or 3", parameter="ss_type")
-    if not 0 < alpha < 1:
-        raise AnalysisError(f"alpha must lie in (0, 1), got {alpha}")
+    check_alpha(alpha)
     if posthoc not in (None, "tukey", "dunnett"):
         raise AnalysisError(
             f"posthoc={posthoc!r}: the post-hoc tests are tukey and dunnett", parameter="posthoc"

@@ -18,6 +18,7 @@ from collabassess.analysis.anova import factorial_anova
 from collabassess.analysis.compare import compare_groups
 from collabassess.analysis.design import code_design
 from collabassess.analysis.linear_anova import analyse_design, balanced_two_level
+from collabassess.analysis.significance import check_alpha
 from collabassess.analysis.ttest import two_sample
 from collabassess.analysis.whatif import whatif
 from collabassess.analysis.whatif_concurrent import whatif_concurrent
@@ -292,6 +293,7 @@ def assess_study(
     >>> round(study.ranking[0].apr, 6), round(study.dominance.best["R2"].apr, 6)
     (0.103651, 0.103651)
     """
+    check_alpha(alpha)  # before any work, and with no data or test to use it too
     options = options or EvaluationOptions()
     variants = sum(p.selection.count for p in plan_sweep(spec))
     if variants > STUDY_VARIANT_LIMIT:

@@ -8,6 +8,7 @@ from typing import Literal, get_args
 
 import numpy as np
 
+from collabassess.analysis.significance import check_alpha
 from collabassess.exception import AnalysisError
 from collabassess.results import TTestResult
 
@@ -36,8 +37,7 @@ PAIRS_SHIFTED = "differs: every pair differs by the same amount"
 
 
 def _check_options(alpha: float, alternative: str) -> None:
-    if not 0 < alpha < 1:
-        raise AnalysisError(f"alpha must lie in (0, 1), got {alpha}")
+    check_alpha(alpha)
     if alternative not in get_args(Alternative):
         raise AnalysisError(
             f"alternative must be 'two-sided', 'less' or 'greater', got {alternative!r}"

@@ -99,6 +99,7 @@ FLAGS = {
     "whatifs": "--whatif",
     "success_new": "--success",
     "max_delta": "--max-delta",
+    "alpha": "--alpha",
 }
 
 
