@@ -340,3 +340,12 @@ def test_report_pdf_prints_the_page(tmp_path: Path) -> None:
     pdf = page.with_name("report.pdf").read_bytes()
     assert pdf.startswith(b"%PDF") and len(pdf) > 10_000
     assert os.path.getsize(page) > 0
+
+
+def test_the_variant_with_every_strategy_off_reads_none_as_in_report_md(tmp_path: Path) -> None:
+    page = _report(tmp_path, "kitting.yaml", "--no-plots").read_text(encoding="utf-8")
+    markdown = (tmp_path / "report" / "report.md").read_text(encoding="utf-8")
+    assert "<td>kitting</td><td>none</td>" in page  # the ranking and money tables
+    assert "<td>kitting</td><td>CAM2</td>" in page
+    assert "<td>kitting</td><td>-</td>" not in page
+    assert "| none |" in markdown or "[none]" in markdown

@@ -30,7 +30,7 @@ from collabassess.engine.ranking import RANK_WORDS
 from collabassess.engine.sensitivity import VariantSensitivity
 from collabassess.engine.verdict import Verdict
 from collabassess.fileio import write_atomic
-from collabassess.levels import strategies_on
+from collabassess.levels import strategies_label
 from collabassess.report.analysis import ANOVA_HEADER, anova_design_lines, anova_rows
 from collabassess.report.style import PAGE_CSS
 from collabassess.report.svg import Figure, diagram_figures, plot_figures
@@ -173,7 +173,7 @@ def _ranking_section(study: StudyAssessment, figures: Mapping[str, Figure]) -> s
         [
             str(r.rank),
             r.task_plan,
-            ", ".join(strategies_on(r.variant)) or "-",
+            strategies_label(r.variant, ", "),
             f"{r.apr:.5g}",
             f"{r.apr * SECONDS_PER_HOUR:.4g}",
             *([_num(r.npv, 7), _num(r.payback_periods)] if money else []),
@@ -209,7 +209,7 @@ def _economics_section(study: StudyAssessment) -> str:
         rows.append(
             [
                 v.task_plan,
-                ", ".join(strategies_on(v.variant)) or "-",
+                strategies_label(v.variant, ", "),
                 _num(e.get("cash_flow_per_second"), 6),
                 _num(e.get("present_value"), 6),
                 _num(e.get("net_present_value"), 6),
@@ -340,7 +340,7 @@ def _measured_table(study: StudyAssessment) -> str:
         [
             e.experiment,
             e.task_plan,
-            ", ".join(strategies_on(e.variant)) or "-",
+            strategies_label(e.variant, ", "),
             str(e.episodes),
             f"{e.total_time:.2f}",
             f"{100 * e.success:.1f}",
