@@ -114,3 +114,37 @@ def test_validating_a_spec_with_lanes_loads_no_scipy(spec: str) -> None:
         [sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, check=True
     )
     assert done.stdout.split() == []
+
+
+def _timed_from(lists: dict) -> TimedNetwork:
+    return TimedNetwork(
+        tuple(lists["actions"]),
+        tuple(lists["predecessors"]),
+        np.array(lists["time"], dtype=float),
+        np.array(lists["cv"], dtype=float),
+        np.array(lists["success"], dtype=float),
+        np.array(lists["detection"], dtype=bool),
+        lists["setup_time"],
+        lists["troubleshooting_time"],
+    )
+
+
+@settings(max_examples=80, deadline=None)
+@given(action_networks(), st.sampled_from(["auto", "exact"]), st.sampled_from([3, 40, 2_000]))
+def test_the_apr_alone_is_the_answers_apr(lists: dict, method: str, max_states: int) -> None:
+    """What a bootstrap or a what-if search solves many times: the same APR as the answer
+    (which assembles the chain, or cuts it into parts beyond max_states), or the same refusal."""
+    from collabassess.engine.methods import answer_variant, variant_apr
+    from collabassess.engine.options import EvaluationOptions
+    from collabassess.exception import ExactUnavailable
+
+    net = _timed_from(lists)
+    options = EvaluationOptions(semantics="concurrent", method=method, max_states=max_states)
+    try:
+        expected = answer_variant(net, options).apr
+    except ExactUnavailable as refused:
+        with pytest.raises(ExactUnavailable) as also:
+            variant_apr(net, options)
+        assert str(also.value) == str(refused)
+        return
+    assert variant_apr(net, options) == pytest.approx(expected, rel=1e-12, abs=1e-300)

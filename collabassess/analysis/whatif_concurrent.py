@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from collabassess.engine.methods import answer_variant, network_seed
+from collabassess.engine.methods import network_seed, variant_apr
 from collabassess.engine.options import EvaluationOptions
 from collabassess.engine.select import SelectedVariant
 from collabassess.exception import AnalysisError
@@ -80,7 +80,7 @@ class _ConcurrentWhatIf:
         time[self.target] = max(0.0, time[self.target] + dt)
         rate[self.target] = self.action_success(success)
         changed = dataclasses.replace(self.net, time=time, success=rate)
-        return answer_variant(changed, self.options, seed=self.seed).apr
+        return variant_apr(changed, self.options, seed=self.seed)
 
     def breakeven(self, success: float) -> float:
         from scipy.optimize import brentq

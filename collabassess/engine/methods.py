@@ -41,7 +41,13 @@ from numpy.typing import NDArray
 
 from collabassess.engine.concurrent import EvaluationOptions, most_phases, phase_network
 from collabassess.exception import ExactUnavailable, StateSpaceTooLarge
-from collabassess.markov.concurrent import build_chain, count_states, solve_chain
+from collabassess.markov.concurrent import (
+    ActionNetwork,
+    build_chain,
+    count_states,
+    renewal_apr,
+    solve_chain,
+)
 from collabassess.markov.montecarlo import TimedNetwork
 
 __all__ = [
@@ -53,6 +59,7 @@ __all__ = [
     "gap_solver",
     "network_seed",
     "time_model",
+    "variant_apr",
 ]
 
 #: Product chains up to this many states are solved whole, and list their states and pi.
@@ -155,16 +162,51 @@ def _check_phases(net: TimedNetwork) -> None:
         )
 
 
-def _phase_type(net: TimedNetwork, options: EvaluationOptions) -> ConcurrentAnswer:
-    """Exact under phase-type times: the whole chain when small, else by parts."""
+def _listed_network(
+    net: TimedNetwork, options: EvaluationOptions
+) -> tuple[ActionNetwork, list[str], bool]:
+    """The phase-type network, its notes, and whether its whole chain is solved (listed)."""
     _check_phases(net)
     network, notes = phase_network(net)
-    names, success = _detections(net)
     # An action of more phases than the listed chain's states rules that chain out uncounted
     # (counting would first copy every phase's rates).
     fits = max(network.phases, default=0) + 2 <= LISTED_STATES
     count = count_states(network, LISTED_STATES) if fits else LISTED_STATES + 1
-    if count <= min(LISTED_STATES, options.max_states):
+    return network, notes, count <= min(LISTED_STATES, options.max_states)
+
+
+def variant_apr(
+    net: TimedNetwork,
+    options: EvaluationOptions,
+    *,
+    where: str = "",
+    seed: np.random.SeedSequence | None = None,
+) -> float:
+    """The APR (1/s) that :func:`answer_variant` gives, computed for the APR alone.
+
+    A whole product chain (phase-type times, at most ``LISTED_STATES``
+    states) is not assembled: its renewal-reward APR comes straight from the
+    enumerated transitions (:func:`collabassess.markov.concurrent.renewal_apr`,
+    the same APR to about 1e-12, some ten times faster on chains of a hundred
+    states).  Every other case is :func:`answer_variant`'s (``where`` and
+    ``seed`` go to it).  For the many solves of a bootstrap or a what-if
+    search, where neither states, pi nor failure flows are read.
+    """
+    if options.method != "monte-carlo" and time_model(net, options.distribution) == "phase-type":
+        _check_phases(net)
+        network, _ = phase_network(net)
+        try:  # the chain is enumerated once, not counted first
+            return renewal_apr(network, min(LISTED_STATES, options.max_states))
+        except StateSpaceTooLarge:
+            pass  # solved by parts, as the answer is
+    return answer_variant(net, options, where=where, seed=seed).apr
+
+
+def _phase_type(net: TimedNetwork, options: EvaluationOptions) -> ConcurrentAnswer:
+    """Exact under phase-type times: the whole chain when small, else by parts."""
+    network, notes, listed = _listed_network(net, options)
+    names, success = _detections(net)
+    if listed:
         chain = build_chain(network, LISTED_STATES)
         solution = solve_chain(chain)
         return ConcurrentAnswer(

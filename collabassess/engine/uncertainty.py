@@ -38,7 +38,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from collabassess.engine.concurrent import EvaluationOptions, timed_network
-from collabassess.engine.methods import answer_variant
+from collabassess.engine.methods import variant_apr
 from collabassess.exception import AnalysisError
 from collabassess.markov.chain import apr_closed_form
 from collabassess.plan.reduce import Reduction, segment_information
@@ -163,7 +163,7 @@ def apr_draws(
             options.cv,
             cvs=cvs,
         )
-        out[k] = answer_variant(net, options).apr
+        out[k] = variant_apr(net, options)
     return out
 
 
