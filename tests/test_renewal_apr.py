@@ -23,6 +23,7 @@ from collabassess.markov.concurrent import (
     build_chain,
     network_from_lists,
     renewal_apr,
+    renewal_aprs,
     solve_chain,
     solve_chain_explicit,
 )
@@ -148,3 +149,49 @@ def test_the_apr_alone_is_the_answers_apr(lists: dict, method: str, max_states: 
         assert str(also.value) == str(refused)
         return
     assert variant_apr(net, options) == pytest.approx(expected, rel=1e-12, abs=1e-300)
+
+
+@st.composite
+def batches(draw: st.DrawFn) -> list[dict]:
+    """Networks of one structure (other times and success rates) and, now and then, another."""
+    base = draw(action_networks())
+    out = []
+    for _ in range(draw(st.integers(1, 5))):
+        other = dict(base)
+        scale = st.sampled_from([0.3, 0.9, 1.0, 2.2])
+        other["time"] = [t * draw(scale) for t in base["time"]]
+        other["success"] = [
+            r if r in (0.0, 1.0) else draw(st.sampled_from([0.05, 0.5, 0.97]))
+            for r in base["success"]
+        ]
+        other["setup_time"] = base["setup_time"] * draw(scale)
+        out.append(other)
+    if draw(st.booleans()):
+        out.insert(draw(st.integers(0, len(out))), draw(action_networks()))
+    return out
+
+
+@settings(max_examples=120, deadline=None)
+@given(batches())
+def test_networks_enumerated_together_have_each_their_own_apr(lists: list[dict]) -> None:
+    nets = [network_from_lists(**each) for each in lists]
+    together = renewal_aprs(nets)
+    for net, apr in zip(nets, together, strict=True):
+        assert apr == pytest.approx(renewal_apr(net), rel=1e-12, abs=1e-300)
+
+
+def test_a_batch_larger_than_one_chunk_keeps_its_order(monkeypatch: pytest.MonkeyPatch) -> None:
+    import collabassess.markov.concurrent as concurrent
+
+    monkeypatch.setattr(concurrent, "BATCH_NETWORKS", 2)
+    nets = [_timed_network_of(time) for time in (1.0, 2.0, 3.0, 4.0, 5.0)]
+    assert renewal_aprs(nets).tolist() == pytest.approx([renewal_apr(n) for n in nets], rel=1e-12)
+    with pytest.raises(StateSpaceTooLarge):
+        renewal_aprs(nets, max_states=3)
+
+
+def _timed_network_of(time: float):
+    return network_from_lists(
+        ["A", "B", "C"], [(), (), (0, 1)], [time, 3.0, 1.0], [1.0, 1.0, 0.95],
+        [False, False, True], [0.7, 1.0, 1.3], 1.0, 10.0,
+    )  # fmt: skip

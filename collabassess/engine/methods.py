@@ -45,7 +45,7 @@ from collabassess.markov.concurrent import (
     ActionNetwork,
     build_chain,
     count_states,
-    renewal_apr,
+    renewal_aprs,
     solve_chain,
 )
 from collabassess.markov.montecarlo import TimedNetwork
@@ -60,6 +60,7 @@ __all__ = [
     "network_seed",
     "time_model",
     "variant_apr",
+    "variant_aprs",
 ]
 
 #: Product chains up to this many states are solved whole, and list their states and pi.
@@ -184,22 +185,48 @@ def variant_apr(
 ) -> float:
     """The APR (1/s) that :func:`answer_variant` gives, computed for the APR alone.
 
+    See :func:`variant_aprs`; ``where`` and ``seed`` go to :func:`answer_variant`.
+    """
+    return float(variant_aprs([net], options, where=where, seed=seed)[0])
+
+
+def variant_aprs(
+    nets: Sequence[TimedNetwork],
+    options: EvaluationOptions,
+    *,
+    where: str = "",
+    seed: np.random.SeedSequence | None = None,
+) -> NDArray[np.float64]:
+    """The APR (1/s) of each network as :func:`answer_variant` gives it, for the APR alone.
+
     A whole product chain (phase-type times, at most ``LISTED_STATES``
     states) is not assembled: its renewal-reward APR comes straight from the
-    enumerated transitions (:func:`collabassess.markov.concurrent.renewal_apr`,
-    the same APR to about 1e-12, some ten times faster on chains of a hundred
-    states).  Every other case is :func:`answer_variant`'s (``where`` and
-    ``seed`` go to it).  For the many solves of a bootstrap or a what-if
-    search, where neither states, pi nor failure flows are read.
+    enumerated transitions, and networks of one structure (a bootstrap's
+    draws, a what-if's changes) are enumerated once, together
+    (:func:`collabassess.markov.concurrent.renewal_aprs`; the same APR as
+    the answer to about 1e-12, which a property test holds).  Every other
+    case, and every network once one of them has too many states, is
+    :func:`answer_variant`'s (``where`` and ``seed`` go to it).  For the
+    many solves of a bootstrap or a what-if search, where neither states, pi
+    nor failure flows are read.
     """
-    if options.method != "monte-carlo" and time_model(net, options.distribution) == "phase-type":
-        _check_phases(net)
-        network, _ = phase_network(net)
-        try:  # the chain is enumerated once, not counted first
-            return renewal_apr(network, min(LISTED_STATES, options.max_states))
-        except StateSpaceTooLarge:
-            pass  # solved by parts, as the answer is
-    return answer_variant(net, options, where=where, seed=seed).apr
+    out = np.empty(len(nets))
+    whole = [
+        k
+        for k, net in enumerate(nets)
+        if options.method != "monte-carlo" and time_model(net, options.distribution) == "phase-type"
+    ]
+    rest: Sequence[int] = sorted(set(range(len(nets))) - set(whole))
+    try:
+        for k in whole:
+            _check_phases(nets[k])
+        networks = [phase_network(nets[k])[0] for k in whole]
+        out[whole] = renewal_aprs(networks, min(LISTED_STATES, options.max_states))
+    except StateSpaceTooLarge:  # solved by parts (or refused), as the answer is
+        rest = range(len(nets))
+    for k in rest:
+        out[k] = answer_variant(nets[k], options, where=where, seed=seed).apr
+    return out
 
 
 def _phase_type(net: TimedNetwork, options: EvaluationOptions) -> ConcurrentAnswer:

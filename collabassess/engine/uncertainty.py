@@ -38,7 +38,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from collabassess.engine.concurrent import EvaluationOptions, timed_network
-from collabassess.engine.methods import variant_apr
+from collabassess.engine.methods import variant_aprs
 from collabassess.exception import AnalysisError
 from collabassess.markov.chain import apr_closed_form
 from collabassess.plan.reduce import Reduction, segment_information
@@ -151,9 +151,8 @@ def apr_draws(
     if options.semantics != "concurrent":
         tau, r = segment_information(reduction, times, successes)
         return np.asarray(apr_closed_form(tau, r, times[setup], times[troubleshooting]), float)
-    out = np.empty(draws)
-    for k in range(draws):
-        net = timed_network(
+    nets = [
+        timed_network(
             model,
             reduction,
             {a: float(v[k]) for a, v in times.items()},
@@ -163,8 +162,9 @@ def apr_draws(
             options.cv,
             cvs=cvs,
         )
-        out[k] = variant_apr(net, options)
-    return out
+        for k in range(draws)
+    ]
+    return variant_aprs(nets, options)
 
 
 def interval_problem(*, level: float | None = None, draws: int | None = None) -> str | None:

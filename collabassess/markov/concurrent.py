@@ -36,7 +36,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, overload
+from typing import TYPE_CHECKING, Any, overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -50,6 +50,7 @@ if TYPE_CHECKING:  # scipy is imported where a chain is built (0.3 s the thesis 
     from scipy import sparse
 
 __all__ = [
+    "BATCH_NETWORKS",
     "DEFAULT_MAX_STATES",
     "ActionNetwork",
     "AttemptStatistics",
@@ -60,6 +61,7 @@ __all__ = [
     "count_states",
     "network_from_lists",
     "renewal_apr",
+    "renewal_aprs",
     "running_actions",
     "solve_chain",
     "solve_chain_explicit",
@@ -186,9 +188,16 @@ Outcome = tuple[float, State | None, int, int]
 
 
 class _Builder:
-    """Breadth-first enumeration of the reachable running states."""
+    """Breadth-first enumeration of the reachable running states.
 
-    def __init__(self, net: ActionNetwork, max_states: int):
+    With ``batch`` (networks of one structure, :func:`_structure`), every rate
+    and probability is an array over the batch: the states and transitions
+    are found once, their values for every network at once.
+    """
+
+    def __init__(
+        self, net: ActionNetwork, max_states: int, batch: Sequence[ActionNetwork] = ()
+    ) -> None:
         self.net = net
         self.max_states = max_states
         self.n = len(net.actions)
@@ -196,17 +205,65 @@ class _Builder:
         self.pred_mask = [sum(1 << p for p in preds) for preds in net.predecessors]
         self.instant = [bool(t == 0) for t in net.time]
         #: Per action and phase: the exit rate lambda_j, and its split into going on / completing.
-        self.rate = [fit.rates.tolist() for fit in net.phase_types]
-        self.advance = [fit.advance_rates().tolist() for fit in net.phase_types]
-        self.finish = [fit.completion_rates().tolist() for fit in net.phase_types]
+        self.rate: list[list[Any]] = self._rate(net)
+        self.advance: list[list[Any]] = self._advance(net)
+        self.finish: list[list[Any]] = self._finish(net)
         self.phase_count = [fit.phase_count for fit in net.phase_types]
+        #: What the enumeration branches on (the same for every network of a batch).
+        self.can_advance = [[v > 0 for v in row] for row in self.advance]
+        self.can_finish = [[v > 0 for v in row] for row in self.finish]
         self.detection_index = {
             a: d for d, a in enumerate(i for i in range(self.n) if net.detection[i])
         }
+        #: An action's success (1 for an action that is no check), and the branches it opens.
+        self.success: list[Any] = [
+            float(r) if d else 1.0 for r, d in zip(net.success, net.detection, strict=True)
+        ]
+        self.can_fail = [r < 1 for r in self.success]
+        self.can_pass = [r > 0 for r in self.success]
+        self.setup_rate: Any = 1.0 / net.setup_time
+        self.troubleshooting_rate: Any = 1.0 / net.troubleshooting_time
+        self.recovery_time: Any = net.troubleshooting_time + net.setup_time
+        self.total: Any = math.fsum
+        if batch:
+            self._take_values(batch)
         self.index: dict[State, int] = {}
         self.order: list[State] = []
         self._closures: dict[tuple[int, tuple[tuple[int, int], ...]], list[Outcome]] = {}
         self._enabled: dict[int, list[int]] = {}
+
+    def _take_values(self, batch: Sequence[ActionNetwork]) -> None:
+        """Rates, successes and recovery rates as arrays over the batch (one structure)."""
+
+        def stacked(table: str) -> list[list[NDArray[np.float64]]]:
+            rows = [getattr(self, "_" + table)(other) for other in batch]
+            return [
+                [np.array([row[i][j] for row in rows]) for j in range(len(rows[0][i]))]
+                for i in range(self.n)
+            ]
+
+        self.rate, self.advance, self.finish = (stacked(t) for t in ("rate", "advance", "finish"))
+        self.success = [
+            np.array([float(o.success[i]) for o in batch]) if self.net.detection[i] else 1.0
+            for i in range(self.n)
+        ]
+        setup = np.array([o.setup_time for o in batch])
+        troubleshooting = np.array([o.troubleshooting_time for o in batch])
+        self.setup_rate, self.troubleshooting_rate = 1.0 / setup, 1.0 / troubleshooting
+        self.recovery_time = troubleshooting + setup
+        self.total = _array_sum
+
+    @staticmethod
+    def _rate(net: ActionNetwork) -> list[list[float]]:
+        return [fit.rates.tolist() for fit in net.phase_types]
+
+    @staticmethod
+    def _advance(net: ActionNetwork) -> list[list[float]]:
+        return [fit.advance_rates().tolist() for fit in net.phase_types]
+
+    @staticmethod
+    def _finish(net: ActionNetwork) -> list[list[float]]:
+        return [fit.completion_rates().tolist() for fit in net.phase_types]
 
     def enabled(self, done: int) -> list[int]:
         found = self._enabled.get(done)
@@ -251,10 +308,10 @@ class _Builder:
     ) -> list[Outcome]:
         """Action ``action`` finishes (with ``probability``): branch on its success."""
         out: list[Outcome] = []
-        r = float(self.net.success[action]) if self.net.detection[action] else 1.0
-        if r < 1:
+        r = self.success[action]
+        if self.can_fail[action]:
             out.append((probability * (1 - r), None, 0, self.detection_index[action]))
-        if r > 0:
+        if self.can_pass[action]:
             after = done | 1 << action
             if after == self.all_done:
                 out += [
@@ -280,20 +337,20 @@ class _Builder:
         running = dict(zip(self.enabled(done), phase_values, strict=True))
         events: list[tuple[float, Outcome]] = []
         for i, phase in running.items():
-            if phase + 1 < self.phase_count[i] and self.advance[i][phase] > 0:
+            if phase + 1 < self.phase_count[i] and self.can_advance[i][phase]:
                 advanced = dict(running)
                 advanced[i] = phase + 1
                 target = (done, tuple(advanced[j] for j in sorted(advanced)))
                 events.append((self.advance[i][phase], (1.0, target, 0, -1)))
-            rate = self.finish[i][phase]
-            if rate > 0:
+            if self.can_finish[i][phase]:
+                rate = self.finish[i][phase]
                 events += [(rate, outcome) for outcome in self.complete(done, running, i, 1.0)]
         return events
 
-    def exit_rate(self, state: State) -> float:
+    def exit_rate(self, state: State) -> Any:
         """The total rate out of a running state: sum of lambda_j over the running actions."""
         done, phase_values = state
-        return math.fsum(
+        return self.total(
             self.rate[i][phase] for i, phase in zip(self.enabled(done), phase_values, strict=True)
         )
 
@@ -450,14 +507,19 @@ def build_chain(net: ActionNetwork, max_states: int = DEFAULT_MAX_STATES) -> Con
     return _assemble(net, builder, edges, exit_rates)
 
 
-def _enumerate(net: ActionNetwork, max_states: int) -> tuple[_Builder, _Edges, NDArray[np.float64]]:
-    """Every reachable state and transition, in discovery order, and each state's exit rate."""
+def _enumerate(
+    net: ActionNetwork, max_states: int, batch: Sequence[ActionNetwork] = ()
+) -> tuple[_Builder, _Edges, NDArray[np.float64]]:
+    """Every reachable state and transition, in discovery order, and each state's exit rate.
+
+    With ``batch`` (networks of ``net``'s structure) every value is an array over it.
+    """
     expected = count_states(net, max_states)
     if expected > max_states:
         raise StateSpaceTooLarge(
             f"the concurrent chain would have more than {max_states:,} states", _ADVICE
         )
-    builder = _Builder(net, max_states)
+    builder = _Builder(net, max_states, batch)
     offset = 2
     edges = _Edges(_Triplets(), _Triplets(), {}, {}, _Triplets(), {})
 
@@ -466,14 +528,14 @@ def _enumerate(net: ActionNetwork, max_states: int) -> tuple[_Builder, _Edges, N
 
     for outcome in builder.start():
         probability, target, _, failed = outcome
-        _record(edges, 0, 1.0 / net.setup_time, outcome, column(target))
+        _record(edges, 0, builder.setup_rate, outcome, column(target))
         if target is None:
             edges.start_failure[failed] = edges.start_failure.get(failed, 0.0) + probability
         else:
             key = column(target)
             edges.start[key] = edges.start.get(key, 0.0) + probability
-    edges.generator.add(1, 0, 1.0 / net.troubleshooting_time)
-    exit_rates = [1.0 / net.setup_time, 1.0 / net.troubleshooting_time]
+    edges.generator.add(1, 0, builder.troubleshooting_rate)
+    exit_rates = [builder.setup_rate, builder.troubleshooting_rate]
     k = 0
     while k < len(builder.order):
         state = builder.order[k]
@@ -519,7 +581,91 @@ def renewal_apr(net: ActionNetwork, max_states: int = DEFAULT_MAX_STATES) -> flo
     success = math.fsum(dwell[state] * value for state, value in edges.completion.items())
     failed = np.asarray(edges.failures.rows, dtype=np.int64)
     failure = float(dwell[failed] @ np.asarray(edges.failures.values, dtype=float))
-    return success / _cycle(dwell, failure, passed, net.troubleshooting_time + net.setup_time)
+    return float(success / _cycle(dwell, failure, passed, builder.recovery_time))
+
+
+#: Networks whose APRs :func:`renewal_aprs` computes together (bounds its arrays' memory).
+BATCH_NETWORKS = 512
+
+
+def _array_sum(values: Any) -> NDArray[np.float64]:
+    """The sum of arrays over a batch (the exit rate of a state in every network)."""
+    total: NDArray[np.float64] = np.sum(list(values), axis=0)
+    return total
+
+
+def _structure(net: ActionNetwork) -> tuple[Any, ...]:
+    """What the enumeration depends on: networks that agree here have the same states.
+
+    The DAG, which actions take no time, every action's phases and which of
+    their rates are positive, and which checks can fail and which can pass.
+    """
+    return (
+        net.actions,
+        net.predecessors,
+        tuple(bool(t == 0) for t in net.time),
+        tuple(
+            (tuple(fit.advance_rates() > 0), tuple(fit.completion_rates() > 0))
+            for fit in net.phase_types
+        ),
+        tuple(
+            (bool(d and r < 1), bool(not d or r > 0))
+            for r, d in zip(net.success, net.detection, strict=True)
+        ),
+    )
+
+
+def renewal_aprs(
+    nets: Sequence[ActionNetwork], max_states: int = DEFAULT_MAX_STATES
+) -> NDArray[np.float64]:
+    """:func:`renewal_apr` of many networks, each structure enumerated once.
+
+    Networks of one :func:`_structure` (a bootstrap's draws: the same plan
+    with other times and success rates) share their states and transitions;
+    only the values differ, so the states are found once and the visits of
+    up to BATCH_NETWORKS networks are passed on together, one column each.
+    A test holds every APR to :func:`renewal_apr` of its network alone.
+
+    Raises
+    ------
+    StateSpaceTooLarge
+        A network whose chain has more than ``max_states`` states.
+    """
+    out = np.empty(len(nets))
+    groups: dict[tuple[Any, ...], list[int]] = {}
+    for k, net in enumerate(nets):
+        groups.setdefault(_structure(net), []).append(k)
+    for members in groups.values():
+        for first in range(0, len(members), BATCH_NETWORKS):
+            chunk = members[first : first + BATCH_NETWORKS]
+            if len(chunk) == 1:  # alone: the scalar solve, without the arrays' overhead
+                out[chunk] = renewal_apr(nets[chunk[0]], max_states)
+            else:
+                out[chunk] = _batch_apr([nets[k] for k in chunk], max_states)
+    return out
+
+
+def _batch_apr(nets: Sequence[ActionNetwork], max_states: int) -> NDArray[np.float64]:
+    """The APR of each network of one structure, from one enumeration (see renewal_apr)."""
+    builder, edges, exit_rates = _enumerate(nets[0], max_states, nets)
+    visits = np.zeros((len(builder.order) + 2, len(nets)))
+    for state, value in edges.start.items():
+        visits[state] += value
+    passed = visits[2:].sum(axis=0)
+    produces = passed > 0  # else every start fails: the cell only recovers
+    passed = np.where(produces, passed, 1.0)
+    visits /= passed
+    _pass_visits_on(visits, builder, edges.forward, exit_rates)
+    dwell = visits / exit_rates
+    dwell[:2] = 0.0
+    success = _array_sum(dwell[state] * value for state, value in edges.completion.items())
+    failed = np.asarray(edges.failures.rows, dtype=np.int64)
+    flows = np.asarray(edges.failures.values, dtype=float).reshape(len(failed), len(nets))
+    failure = (dwell[failed] * flows).sum(axis=0)
+    cycle = _cycle(dwell, failure, passed, builder.recovery_time)
+    aprs: NDArray[np.float64] = np.zeros(len(nets))
+    np.divide(success, cycle, out=aprs, where=produces)
+    return aprs
 
 
 def _pass_visits_on(
@@ -539,7 +685,8 @@ def _pass_visits_on(
     level[2:] = _levels(builder)
     source = np.asarray(forward.rows, dtype=np.int64)
     target = np.asarray(forward.cols, dtype=np.int64)
-    probability = np.asarray(forward.values, dtype=float) / exit_rates[source]
+    exits = exit_rates[source]
+    probability = np.asarray(forward.values, dtype=float).reshape(exits.shape) / exits
     by_level = np.argsort(level[source], kind="stable")
     source, target, probability = source[by_level], target[by_level], probability[by_level]
     bounds = np.flatnonzero(np.diff(level[source])) + 1
@@ -552,7 +699,7 @@ def _levels(builder: _Builder) -> NDArray[np.int64]:
     return np.array([builder.level(state) for state in builder.order], dtype=np.int64)
 
 
-def _cycle(dwell: NDArray[np.float64], failure: float, passed: float, recovery: float) -> float:
+def _cycle(dwell: NDArray[np.float64], failure: Any, passed: Any, recovery: Any) -> Any:
     """The mean renewal cycle E = sum_s v_s / lambda_s + F (tR + t0) / s0.
 
     ``dwell`` holds v_s / lambda_s (zero for setup and troubleshooting),
@@ -560,7 +707,7 @@ def _cycle(dwell: NDArray[np.float64], failure: float, passed: float, recovery: 
     ``recovery`` tR + t0: each failure costs a recovery and 1 / s0 tries of
     the start on average.
     """
-    return float(dwell.sum()) + failure / passed * recovery
+    return dwell.sum(axis=0) + failure / passed * recovery  # a column per network of a batch
 
 
 def _level_order(builder: _Builder) -> NDArray[np.int64]:
