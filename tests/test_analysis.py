@@ -6,6 +6,7 @@ import dataclasses
 import itertools
 import json
 import math
+import warnings
 from fractions import Fraction
 from pathlib import Path
 
@@ -256,7 +257,9 @@ def test_constant_samples_have_no_t(
     a: list[float], b: list[float], verdict: str, significant: bool
 ) -> None:
     for welch in (False, True):
-        result = two_sample(np.array(a), np.array(b), welch=welch)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # no numpy or scipy warning reaches the caller
+            result = two_sample(np.array(a), np.array(b), welch=welch)
         assert math.isnan(result.t) and math.isnan(result.p)
         assert (result.verdict, result.significant) == (verdict, significant)
         assert math.isnan(result.df) if welch else result.df == 3
@@ -270,7 +273,9 @@ def test_constant_samples_have_no_t(
 def test_constant_differences_have_no_t(
     b: list[float], verdict: str, significant: bool, shift: float
 ) -> None:
-    result = paired(np.array([1.0, 2.0, 4.0]), np.array(b))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # scipy warns on no variation: it is not asked
+        result = paired(np.array([1.0, 2.0, 4.0]), np.array(b))
     assert math.isnan(result.t) and math.isnan(result.p) and math.isnan(result.cohen_d)
     assert (result.verdict, result.significant) == (verdict, significant)
     assert result.ci == (shift, shift) and result.df == 2

@@ -92,6 +92,23 @@ def test_tiny_sds_are_computed_in_a_larger_unit(welch: bool) -> None:
     assert tiny.t == pytest.approx(-3e-8 / math.sqrt(5e-15), rel=1e-12)
     equal = from_stats(0.0, 1e-160, 10**15, 0.0, 1e-160, 10**15, welch=welch)
     assert (equal.t, equal.p, equal.significant) == (0.0, 1.0, False)
+    # Means of 1e100 over sds of 1e-300: t is beyond any float (inf, p = 0), and the
+    # interval, in the unit given, is the difference itself (the scaled one overflowed).
+    big = 1e100 * (1 - 1e-16)
+    apart = from_stats(1e100, 1e-300, 10, big, 1e-300, 10, welch=welch)
+    assert (apart.t, apart.p, apart.cohen_d, apart.significant) == (math.inf, 0.0, math.inf, True)
+    assert apart.ci == (1e100 - big, 1e100 - big)
+
+
+def test_sds_inside_the_plain_range_are_not_rescaled() -> None:
+    """Rescaling by a power of two is exact for normal numbers, not for a mean pushed into
+    the subnormals: an sd of 2**40 is used as it is, so Cohen's d of a mean near the
+    smallest normal number is the one correctly rounded quotient (a rescaled mean would
+    round first, 2 * (m / 2**41) here differing from m / 2**40)."""
+    mean, sd = 3.200240435553088e-308, 2.0**40
+    assert mean / sd != 2 * (mean / 2**41)  # the case tells the two apart
+    result = from_stats(mean, sd, 10, 0.0, sd, 10)
+    assert result.cohen_d == mean / sd
 
 
 @pytest.mark.parametrize("test", ["summary", "paired"])

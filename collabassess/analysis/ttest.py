@@ -149,15 +149,20 @@ def _summary_test(
     above about 1e77 and underflows into subnormals (losing digits) for one
     below about 1e-77.  t, df, p and d do not depend on the unit, so larger sds
     (and sds that are all small) are first divided by a power of two, which is
-    exact, and the interval multiplied back: every figure is the one an
-    unscaled computation would give where that one neither overflows nor
-    underflows.
+    exact, and so is the difference of the means (taken first: the means
+    themselves could overflow once divided by a tiny unit); the interval is
+    computed in the unit given.  Every figure is the one an unscaled
+    computation would give where that one neither overflows nor underflows.
     """
     mean_a, sd_a, n_a, mean_b, sd_b, n_b = summary
     largest = max(sd_a, sd_b)
     rescaled = largest > UNSCALED_SD_MAX or 0 < largest < UNSCALED_SD_MIN
     unit = math.ldexp(1.0, math.frexp(largest)[1]) if rescaled else 1.0
-    mean_a, sd_a, mean_b, sd_b = mean_a / unit, sd_a / unit, mean_b / unit, sd_b / unit
+    sd_a, sd_b = sd_a / unit, sd_b / unit
+    # The difference is taken before it is scaled: scaled means could overflow (a mean
+    # of 1e100 over sds of 1e-300) and their difference be inf - inf.
+    difference = mean_a - mean_b
+    diff = difference / unit
     # t and p from this df, not from scipy's ttest_ind_from_stats, whose df squares
     # with ** 2.  Products, not ** 2: C's pow need not round as a product does, and
     # then a unit 2**k times smaller could move the last bit of df, and of p with it.
@@ -171,13 +176,13 @@ def _summary_test(
     else:
         se = pooled_sd * math.sqrt(1 / n_a + 1 / n_b)
         df = pooled_df
-    diff = mean_a - mean_b
     # se = 0: a placeholder t and p, replaced by the constant-sample verdict.
     t = diff / se if se > 0 else math.nan
     p = 1.0 if se == 0 else _p_value(t, df, alternative)
-    low, high = _interval(diff, se, df, alpha, alternative)
+    # The interval in the unit given (where the scaled one could overflow; exact alike).
+    low, high = _interval(difference, se * unit, df, alpha, alternative)
     cohen_d = diff / pooled_sd if pooled_sd > 0 else math.nan
-    return t, float(df), p, se * unit, (low * unit, high * unit), cohen_d
+    return t, float(df), p, se * unit, (low, high), cohen_d
 
 
 def from_stats(
