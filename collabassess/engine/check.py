@@ -328,8 +328,8 @@ def check_spec(spec: Spec, warnings: bool = True) -> list[Diagnostic]:
     """Findings about the plans of a spec that passed :func:`read_spec`, in file order.
 
     Errors first decide; only an error-free spec is searched for warnings, and
-    only when ``warnings`` (the semantics-gap search solves chains: 0.3 s on the
-    peg-in-hole spec, which a simulation that never shows warnings skips).
+    only when ``warnings`` (the semantics-gap search solves or simulates
+    concurrent chains, which a simulation that never shows warnings skips).
     """
     shapes: PlanShapes = []  # built and reduced once, for the errors and both warnings
     errors = plan_findings(spec, shapes)

@@ -187,6 +187,16 @@ State = tuple[int, tuple[int, ...]]
 Outcome = tuple[float, State | None, int, int]
 
 
+def _predecessor_masks(net: ActionNetwork) -> list[int]:
+    """Per action, the bit set of the actions it waits for."""
+    return [sum(1 << p for p in preds) for preds in net.predecessors]
+
+
+def _enabled_after(done: int, pred_mask: list[int]) -> list[int]:
+    """The actions not in the done set ``done`` whose predecessors all are (they run)."""
+    return [i for i, mask in enumerate(pred_mask) if not done >> i & 1 and mask & done == mask]
+
+
 class _Builder:
     """Breadth-first enumeration of the reachable running states.
 
@@ -202,7 +212,7 @@ class _Builder:
         self.max_states = max_states
         self.n = len(net.actions)
         self.all_done = (1 << self.n) - 1
-        self.pred_mask = [sum(1 << p for p in preds) for preds in net.predecessors]
+        self.pred_mask = _predecessor_masks(net)
         self.instant = [bool(t == 0) for t in net.time]
         #: Per action and phase: the exit rate lambda_j, and its split into going on / completing.
         self.rate: list[list[Any]] = self._rate(net)
@@ -269,11 +279,7 @@ class _Builder:
         found = self._enabled.get(done)
         if found is not None:
             return found
-        found = self._enabled[done] = [
-            i
-            for i in range(self.n)
-            if not done >> i & 1 and self.pred_mask[i] & done == self.pred_mask[i]
-        ]
+        found = self._enabled[done] = _enabled_after(done, self.pred_mask)
         return found
 
     def state_id(self, state: State) -> int:
@@ -471,19 +477,22 @@ def count_states(net: ActionNetwork, limit: int = DEFAULT_MAX_STATES) -> int:
     followed, as the builder does; following every order would visit all
     2^n subsets of n parallel zero-time actions, counting none of them.
     """
-    builder = _Builder(net, limit)
+    # The DAG alone: no builder, whose rate tables cost more than the count (1,000-phase fits).
+    all_done = (1 << len(net.actions)) - 1
+    pred_mask = _predecessor_masks(net)
+    phases = [int(k) for k in net.phases]
     seen = {0}
     frontier = [0]
     total = 2
     while frontier and total <= limit:
         done = frontier.pop()
-        enabled = builder.enabled(done)
-        instant = next((i for i in enabled if builder.instant[i]), None)
+        enabled = _enabled_after(done, pred_mask)
+        instant = next((i for i in enabled if net.time[i] == 0), None)
         if instant is None:
-            total += math.prod(int(net.phases[i]) for i in enabled)
+            total += math.prod(phases[i] for i in enabled)
         for i in enabled if instant is None else [instant]:
             after = done | 1 << i
-            if after != builder.all_done and after not in seen:
+            if after != all_done and after not in seen:
                 seen.add(after)
                 frontier.append(after)
     return total
