@@ -199,15 +199,9 @@ def test_a_text_cut_at_a_comma_inside_braces_gets_the_quoting_hint(tmp_path: Pat
     assert finding.hint.startswith("put the text before it in quotes if it contains a comma")
 
 
-@pytest.mark.parametrize(
-    ("written", "number", "flow"),
-    [("3,2", "3.2", True), ("3,05", "3.05", True), ("12,250", "12.250", True), ("3,2", "", False)],
-)
-def test_a_decimal_comma_inside_braces_gets_the_decimal_point_hint(
-    tmp_path: Path, written: str, number: str, flow: bool
-) -> None:
-    """``{time: 3,2}``: YAML reads time 3 and a key 2 (or 05: as written, not 5)."""
-    path = tmp_path / "comma.yaml"
+def _one_action_time(folder: Path, written: str, flow: bool) -> Path:
+    """A spec whose one action's time is ``written`` as typed, in {...} or as a block."""
+    path = folder / "comma.yaml"
     action = f"  a: {{time: {written}}}\n" if flow else f"  a:\n    time: {written}\n"
     path.write_text(
         "version: 1\ntask: {name: t}\nagents:\n  R: {type: robot}\nactions:\n"
@@ -215,7 +209,18 @@ def test_a_decimal_comma_inside_braces_gets_the_decimal_point_hint(
         + action
         + "task_plans:\n  P: {agent: R, sequence: [a]}\n"
     )
-    [finding] = validate_files([path]).diagnostics
+    return path
+
+
+@pytest.mark.parametrize(
+    ("written", "number", "flow"),
+    [("3,2", "3.2", True), ("3,05", "3.05", True), ("12,5", "12.5", True), ("3,2", "", False)],
+)
+def test_a_decimal_comma_inside_braces_gets_the_decimal_point_hint(
+    tmp_path: Path, written: str, number: str, flow: bool
+) -> None:
+    """``{time: 3,2}``: YAML reads time 3 and a key 2 (or 05: as written, not 5)."""
+    [finding] = validate_files([_one_action_time(tmp_path, written, flow)]).diagnostics
     if not flow:  # a block value "3,2" is a string: the schema asks for a number
         assert (finding.code, finding.line, finding.column) == ("wrong-type", 9, 11)
         assert finding.hint == "write the number with a decimal point: 3.2"
@@ -238,6 +243,30 @@ def test_a_backslash_in_double_quotes_gets_the_escape_hint(tmp_path: Path) -> No
     assert finding.hint.startswith("inside double quotes a backslash starts an escape")
     path.write_text("version: 1\ntask: {name: 'C:\\data\\run'}\n")  # single quotes: no escape
     assert all(d.code != "yaml-syntax" for d in validate_files([path]).diagnostics)
+
+
+@pytest.mark.parametrize("flow", [True, False])
+def test_three_digits_after_a_comma_may_separate_thousands(tmp_path: Path, flow: bool) -> None:
+    [finding] = validate_files([_one_action_time(tmp_path, "1,000", flow)]).diagnostics
+    assert finding.hint.endswith(
+        "(1.000), or without the comma if it separates thousands (1000)"
+        if flow
+        else "1.000, or without the comma if it separates thousands (1000)"
+    )
+
+
+@pytest.mark.parametrize(
+    ("name", "problem"),
+    [("C:\\Users\\me", "expected hexdecimal number"), ("C:\\data", "unknown escape character")],
+)
+def test_a_windows_path_in_double_quotes_gets_the_escape_hint(
+    tmp_path: Path, name: str, problem: str
+) -> None:
+    path = tmp_path / "windows.yaml"
+    path.write_text(f'version: 1\ntask: {{name: "{name}"}}\n')
+    [finding] = validate_files([path]).diagnostics
+    assert finding.code == "yaml-syntax" and problem in finding.message
+    assert finding.hint.startswith("inside double quotes a backslash starts an escape")
 
 
 def test_a_number_key_after_a_text_is_no_decimal_comma(tmp_path: Path) -> None:

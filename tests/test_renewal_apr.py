@@ -18,7 +18,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from collabassess.engine.concurrent import exact_concurrent_apr, solve_variant
-from collabassess.exception import StateSpaceTooLarge
+from collabassess.exception import ChainError, StateSpaceTooLarge
 from collabassess.markov.concurrent import (
     build_chain,
     network_from_lists,
@@ -188,6 +188,24 @@ def test_a_batch_larger_than_one_chunk_keeps_its_order(monkeypatch: pytest.Monke
     assert renewal_aprs(nets).tolist() == pytest.approx([renewal_apr(n) for n in nets], rel=1e-12)
     with pytest.raises(StateSpaceTooLarge):
         renewal_aprs(nets, max_states=3)
+
+
+def test_a_check_that_never_fails_and_an_action_are_not_one_structure() -> None:
+    """B is a check of success 1 in one network and an action given 0.5 in the other: the
+    action's success is never read, so the two must not share their values."""
+    check = network_from_lists(
+        ["A", "B"], [(), (0,)], [1.0, 2.0], [1.0, 1.0], [False, True], [1.0, 0.5], 1.0, 5.0
+    )
+    action = network_from_lists(
+        ["A", "B"], [(), (0,)], [1.0, 2.0], [1.0, 0.5], [False, False], [1.0, 0.5], 1.0, 5.0
+    )
+    for nets in ([check, action], [action, check]):
+        assert renewal_aprs(nets).tolist() == [pytest.approx(1 / 3, rel=1e-12)] * 2
+
+
+def test_a_success_rate_that_is_not_a_number_is_refused() -> None:
+    with pytest.raises(ChainError, match=r"every success rate must lie in \[0, 1\]"):
+        network_from_lists(["A"], [()], [1.0], [float("nan")], [True], [1.0], 1.0, 5.0)
 
 
 def _timed_network_of(time: float):

@@ -100,6 +100,22 @@ def test_tiny_sds_are_computed_in_a_larger_unit(welch: bool) -> None:
     assert apart.ci == (1e100 - big, 1e100 - big)
 
 
+def test_samples_with_tiny_sds_are_not_called_constant() -> None:
+    """sds of 5e-324 over 10**15 values: the se underflows in the unit given, not in the
+    scaled one, so the test is made (t = (1e-300 / 5e-324) / sqrt(2e-15), about 4.5e30)."""
+    result = from_stats(1e-300, 5e-324, 10**15, 0.0, 5e-324, 10**15)
+    assert result.t == pytest.approx((1e-300 / 5e-324) / math.sqrt(2e-15), rel=1e-12)
+    assert (result.p, result.significant) == (0.0, True)
+    assert "constant" not in result.verdict
+
+
+def test_paired_values_too_large_to_square_are_refused() -> None:
+    with pytest.raises(AnalysisError, match=r"paired values must be at most 1e\+100 in size"):
+        paired(np.array([1e308, 1e308, 9e307]), np.array([-1e308, -1e308, -9e307]))
+    limit = paired(np.array([1e100, 5e99, 2e99]), np.array([0.0, 1e99, 0.0]))
+    assert math.isfinite(limit.t) and math.isfinite(limit.p)
+
+
 def test_sds_inside_the_plain_range_are_not_rescaled() -> None:
     """Rescaling by a power of two is exact for normal numbers, not for a mean pushed into
     the subnormals: an sd of 2**40 is used as it is, so Cohen's d of a mean near the

@@ -140,8 +140,8 @@ def _summary_test(
     welch: bool,
     alternative: str,
     alpha: float,
-) -> tuple[float, float, float, float, tuple[float, float], float]:
-    """t, df, p, se, the interval of the difference and Cohen's d of a checked summary.
+) -> tuple[float, float, float, bool, tuple[float, float], float]:
+    """t, df, p, whether both samples are constant, the interval and Cohen's d of a summary.
 
     ``summary`` is (mean, sd, n) of a, then of b.
 
@@ -182,7 +182,8 @@ def _summary_test(
     # The interval in the unit given (where the scaled one could overflow; exact alike).
     low, high = _interval(difference, se * unit, df, alpha, alternative)
     cohen_d = diff / pooled_sd if pooled_sd > 0 else math.nan
-    return t, float(df), p, se * unit, (low, high), cohen_d
+    # Constant samples: se is 0 in the scaled unit (where a tiny se cannot underflow).
+    return t, float(df), p, se == 0, (low, high), cohen_d
 
 
 def from_stats(
@@ -258,7 +259,7 @@ def from_stats(
     if sd_a < 0 or sd_b < 0:
         raise AnalysisError("standard deviations must be >= 0")
     _check_summary_sizes(mean_a, sd_a, n_a, mean_b, sd_b, n_b)
-    t, df, p, se, (low, high), cohen_d = _summary_test(
+    t, df, p, constant, (low, high), cohen_d = _summary_test(
         (mean_a, sd_a, n_a, mean_b, sd_b, n_b), welch=welch, alternative=alternative, alpha=alpha
     )
     diff = mean_a - mean_b
@@ -282,7 +283,7 @@ def from_stats(
         label_a=label_a,
         label_b=label_b,
     )
-    return _constant(out, diff) if se == 0 else out
+    return _constant(out, diff) if constant else out
 
 
 def two_sample(
@@ -395,7 +396,8 @@ def paired(
     Raises
     ------
     AnalysisError
-        Unequal lengths, fewer than 2 pairs, or a missing value.
+        Unequal lengths, fewer than 2 pairs, a missing value, or a value above
+        MAX_SUMMARY_VALUE in size.
 
     Examples
     --------
@@ -419,6 +421,12 @@ def paired(
         raise AnalysisError(f"a paired test needs at least 2 matched pairs, got {len(a)}")
     _refuse_missing(a, label_a, pairs=True)
     _refuse_missing(b, label_b, pairs=True)
+    if max(float(np.abs(a).max()), float(np.abs(b).max())) > MAX_SUMMARY_VALUE:
+        # Their differences' squares would overflow, and the test read "no evidence".
+        raise AnalysisError(
+            f"paired values must be at most {MAX_SUMMARY_VALUE:g} in size: express them in a "
+            "larger unit"
+        )
     d = a - b
     sd_d = float(d.std(ddof=1))
     se = sd_d / math.sqrt(len(d))

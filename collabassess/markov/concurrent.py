@@ -130,7 +130,7 @@ class ActionNetwork:
                 "at least one action must take time: a plan of zero-time actions "
                 "would make products at an infinite rate"
             )
-        if np.any((self.success < 0) | (self.success > 1)):
+        if not np.all((self.success >= 0) & (self.success <= 1)):  # NaN too
             raise ChainError("every success rate must lie in [0, 1]")
         for label, value in (
             ("setup time t0", self.setup_time),
@@ -607,7 +607,8 @@ def _structure(net: ActionNetwork) -> tuple[Any, ...]:
     """What the enumeration depends on: networks that agree here have the same states.
 
     The DAG, which actions take no time, every action's phases and which of
-    their rates are positive, and which checks can fail and which can pass.
+    their rates are positive, which actions are checks, and which checks can
+    fail and which can pass.
     """
     return (
         net.actions,
@@ -617,6 +618,7 @@ def _structure(net: ActionNetwork) -> tuple[Any, ...]:
             (tuple(fit.advance_rates() > 0), tuple(fit.completion_rates() > 0))
             for fit in net.phase_types
         ),
+        tuple(bool(d) for d in net.detection),  # which successes are read at all
         tuple(
             (bool(d and r < 1), bool(not d or r > 0))
             for r, d in zip(net.success, net.detection, strict=True)

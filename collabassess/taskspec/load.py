@@ -166,7 +166,10 @@ def _type_hint(kind: str, given: Any) -> str:
             float(given)
         except ValueError:
             if expected == "a number" and _DECIMAL_COMMA.fullmatch(given.strip()):
-                return f"write the number with a decimal point: {given.strip().replace(',', '.')}"
+                whole, digits = given.strip().split(",")
+                return f"write the number with a decimal point: {whole}.{digits}" + _or_thousands(
+                    whole, digits
+                )
             return f"write {expected}, e.g. 2.5" if expected == "a number" else f"write {expected}"
         return "write the number without quotes"
     return f"write {expected}"
@@ -232,9 +235,20 @@ def _decimal_comma(doc: YamlDocument, path: KeyPath) -> str | None:
     whole = isinstance(before, int) and not isinstance(before, bool)
     if mapping[path[-1]] is not None or not whole or not digits.isdigit():
         return None
+    written = f"`{keys[at - 1]}: {before},{digits}`"
     return (
-        f"a decimal comma? Inside {{...}} YAML reads `{keys[at - 1]}: {before},{digits}` "
-        f"as {before} and a key {digits}: write the number with a point ({before}.{digits})"
+        f"a decimal comma? Inside {{...}} YAML reads {written} as {before} and a key "
+        f"{digits}: write the number with a point ({before}.{digits})"
+        + _or_thousands(f"{before}", digits)
+    )
+
+
+def _or_thousands(whole: str, digits: str) -> str:
+    """Three digits after the comma may be a thousands separator: name both readings."""
+    return (
+        f", or without the comma if it separates thousands ({whole}{digits})"
+        if len(digits) == 3
+        else ""
     )
 
 

@@ -455,11 +455,12 @@ def _syntax_error(exc: yaml.YAMLError, text: str) -> _Unusable:
             "a spec needs only a few levels of nesting",
         )
     hint = "check the indentation and quoting around this place"
-    if "unknown escape character" in problem:
+    if "unknown escape character" in problem or "expected hexdecimal number" in problem:
         # "C:\data" in double quotes: a backslash starts an escape there, not in single quotes.
         hint = (
-            "inside double quotes a backslash starts an escape (\\n, \\t, \\\\): use "
-            "single quotes ('C:\\data'), forward slashes, or write each backslash twice"
+            "inside double quotes a backslash starts an escape (\\n, \\t, \\x, \\u): use "
+            "single quotes ('C:\\data'), forward slashes, or write each backslash twice "
+            '(an escape that exists, such as \\t in "C:\\temp", is read silently)'
         )
     return _Unusable(line, column, "yaml-syntax", f"not valid YAML: {problem}", hint)
 
