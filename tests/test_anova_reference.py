@@ -20,6 +20,7 @@ import itertools
 import math
 import re
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -50,6 +51,11 @@ def _pairs(result: AnovaResult, factor: str, **within: str) -> dict[tuple[str, s
     return {(p.a, p.b): p for p in result.posthoc if p.factor == factor and p.within == within}
 
 
+def _battery_anova(**options: Any) -> Any:
+    """Montgomery's Example 5.1: life by material and temperature, with ``options``."""
+    return anova_table(FIXTURES / "battery.csv", "life", ["material", "temperature"], **options)
+
+
 def _battery(tmp_path: Path, material: str = "{}", temperature: str = "{}") -> Path:
     """Example 5.1's data, the levels spelled as asked (M{} for words, say)."""
     rows = list(csv.reader((FIXTURES / "battery.csv").open()))
@@ -68,9 +74,7 @@ def _battery(tmp_path: Path, material: str = "{}", temperature: str = "{}") -> P
 
 
 def test_montgomery_5_1_with_numeric_levels_reads_both_factors_as_categorical() -> None:
-    result = _one(
-        anova_table(FIXTURES / "battery.csv", "life", ["material", "temperature"], posthoc="tukey")
-    )
+    result = _one(_battery_anova(posthoc="tukey"))
     terms = _terms(result)
     printed = {  # df, SS, MS, F0 and P as Table 5.5 prints them
         "material": (2, 10683.72, 5341.86, 7.91, 0.0020),
@@ -105,9 +109,7 @@ def test_montgomery_5_1_tukey_at_70_degrees_uses_the_full_models_error() -> None
     57.25, 119.75, 145.75, so 3 vs 1 (88.50) and 2 vs 1 (62.50) differ, 3 vs 2 (26.00) not."""
     from scipy.stats import studentized_range
 
-    result = _one(
-        anova_table(FIXTURES / "battery.csv", "life", ["material", "temperature"], posthoc="tukey")
-    )
+    result = _one(_battery_anova(posthoc="tukey"))
     at_70 = _pairs(result, "material", temperature="70")
     pairs = [("1", "2"), ("1", "3"), ("2", "3")]
     assert [round(at_70[k].mean_difference, 2) for k in pairs] == [62.50, 88.50, 26.00]
@@ -124,9 +126,7 @@ def test_montgomery_5_1_tukey_matches_statsmodels_on_the_models_error() -> None:
     """The oracle: statsmodels' Tukey-Kramer with the pooled variance and df given."""
     from statsmodels.sandbox.stats.multicomp import tukeyhsd
 
-    result = _one(
-        anova_table(FIXTURES / "battery.csv", "life", ["material", "temperature"], posthoc="tukey")
-    )
+    result = _one(_battery_anova(posthoc="tukey"))
     ms_error = result.error.mean_sq
     for factor in ("material", "temperature"):
         means = list(result.level_means[factor].values())
@@ -157,15 +157,7 @@ def test_words_beside_equally_spaced_numbers_change_nothing(
 
 def test_continuous_temperature_is_one_linear_column(tmp_path: Path) -> None:
     """--continuous temperature: SS from least squares with x = (t - 70) / 55, by hand."""
-    result = _one(
-        anova_table(
-            FIXTURES / "battery.csv",
-            "life",
-            ["material", "temperature"],
-            continuous=["temperature"],
-            ss_type=1,
-        )
-    )
+    result = _one(_battery_anova(continuous=["temperature"], ss_type=1))
     rows = list(csv.DictReader((FIXTURES / "battery.csv").open()))
     y = np.array([float(r["life"]) for r in rows])
     x = (np.array([float(r["temperature"]) for r in rows]) - 70) / 55
@@ -186,7 +178,7 @@ def test_continuous_temperature_is_one_linear_column(tmp_path: Path) -> None:
 
 def test_cells_carry_the_means_and_fitted_values() -> None:
     """Table 5.4's cell totals (539, 229, 230; 623, 479, 198; 576, 583, 342) over 4 runs."""
-    result = _one(anova_table(FIXTURES / "battery.csv", "life", ["material", "temperature"]))
+    result = _one(_battery_anova())
     totals = [539, 229, 230, 623, 479, 198, 576, 583, 342]
     assert [c.levels for c in result.cells[:3]] == [
         {"material": "1", "temperature": t} for t in ("15", "70", "125")
@@ -541,7 +533,7 @@ def test_a_level_written_nan_is_a_level_and_a_missing_response_is_refused(tmp_pa
 
 def test_the_error_row_is_split_only_where_there_is_lack_of_fit() -> None:
     """A full model's error is all pure error: no second row repeating it; a linear one splits."""
-    full = _one(anova_table(FIXTURES / "battery.csv", "life", ["material", "temperature"]))
+    full = _one(_battery_anova())
     assert full.pure_error is not None and full.pure_error.df == full.error.df == 27
     assert full.lack_of_fit is None  # what JSON gives: pure_error with lack_of_fit null
     lines = anova_text(full).splitlines()

@@ -28,10 +28,15 @@ from collections.abc import Mapping
 import numpy as np
 from numpy.typing import NDArray
 
-from collabassess.plan.reduce import Reduction
+from collabassess.plan.reduce import Reduction, Segment
 from collabassess.taskspec.models import SpecModel
 
-__all__ = ["first_failure_chances", "first_failure_derivative", "subplan_rework"]
+__all__ = [
+    "check_costs",
+    "first_failure_chances",
+    "first_failure_derivative",
+    "subplan_rework",
+]
 
 
 def first_failure_chances(rates: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -67,6 +72,14 @@ def first_failure_derivative(rates: NDArray[np.float64], a: int) -> NDArray[np.f
     return out
 
 
+def check_costs(
+    model: SpecModel, segment: Segment, cost: str
+) -> tuple[list[str], NDArray[np.float64]]:
+    """A sub-plan's detection actions in its order, and each one's ``cost`` field (EUR)."""
+    checks = [a for a in segment.actions if model.actions[a].detection]
+    return checks, np.array([float(getattr(model.actions[a], cost)) for a in checks])
+
+
 def subplan_rework(
     model: SpecModel,
     reduction: Reduction,
@@ -81,11 +94,9 @@ def subplan_rework(
     success rate per variant.  A sub-plan with at most one detection action
     takes that action's cost as it is (no rounding).
     """
-    actions = model.actions
     out = np.zeros((variants, len(reduction.segments)))
     for j, segment in enumerate(reduction.segments):
-        checks = [a for a in segment.actions if actions[a].detection]
-        costs = np.array([float(getattr(actions[a], cost)) for a in checks])
+        checks, costs = check_costs(model, segment, cost)
         if len(checks) <= 1 or not np.any(costs):
             out[:, j] = costs.sum()
             continue

@@ -51,7 +51,7 @@ from collabassess.economics.cashflow import EconomicInputs, present_value
 from collabassess.engine.concurrent import concurrent_economics, phase_network, timed_network
 from collabassess.engine.evaluate import Evaluation, PlanEvaluation, StructureGroup
 from collabassess.engine.methods import LISTED_STATES, answer_variant
-from collabassess.engine.rework import first_failure_derivative
+from collabassess.engine.rework import check_costs, first_failure_derivative
 from collabassess.exception import ChainError
 from collabassess.levels import variant_label
 from collabassess.markov.chain import ChainParameters, attempt_time
@@ -236,9 +236,8 @@ def _several_checks_term(
         attempt_time(params.tau, params.r, params.setup_time, params.troubleshooting_time)
     )
     for j, segment in enumerate(group.reduction.segments):
-        checks = [a for a in segment.actions if model.actions[a].detection]
-        per_second = np.array([model.actions[a].rework_cost_per_second for a in checks], float)
-        per_failure = np.array([model.actions[a].rework_cost_per_failure for a in checks], float)
+        checks, per_second = check_costs(model, segment, "rework_cost_per_second")
+        per_failure = check_costs(model, segment, "rework_cost_per_failure")[1]
         if len(checks) <= 1 or not (per_second.any() or per_failure.any()):
             continue
         rates = np.array([group.action_success[a][k] for a in checks], dtype=float)
