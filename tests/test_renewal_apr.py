@@ -213,3 +213,12 @@ def _timed_network_of(time: float):
         ["A", "B", "C"], [(), (), (0, 1)], [time, 3.0, 1.0], [1.0, 1.0, 0.95],
         [False, False, True], [0.7, 1.0, 1.3], 1.0, 10.0,
     )  # fmt: skip
+
+
+def test_the_documented_bootstrap_batch_is_the_codes() -> None:
+    import collabassess.markov.concurrent as concurrent
+
+    text = " ".join((ROOT / "docs" / "cross-analysis.md").read_text().split())
+    assert concurrent.BATCH_NETWORKS == 512
+    assert "every draw's values are carried as a column (512 at a time)" in text
+    assert "property tests hold the batch to each network solved alone" in text
