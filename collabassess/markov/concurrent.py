@@ -187,6 +187,19 @@ State = tuple[int, tuple[int, ...]]
 Outcome = tuple[float, State | None, int, int]
 
 
+PhaseTable = list[list[float]]
+
+
+def _phase_tables(net: ActionNetwork) -> tuple[PhaseTable, PhaseTable, PhaseTable]:
+    """Per action and phase: the exit rate lambda_j, and its split into going on / completing."""
+    fits = net.phase_types
+    return (
+        [fit.rates.tolist() for fit in fits],
+        [fit.advance_rates().tolist() for fit in fits],
+        [fit.completion_rates().tolist() for fit in fits],
+    )
+
+
 def _predecessor_masks(net: ActionNetwork) -> list[int]:
     """Per action, the bit set of the actions it waits for."""
     return [sum(1 << p for p in preds) for preds in net.predecessors]
@@ -214,10 +227,10 @@ class _Builder:
         self.all_done = (1 << self.n) - 1
         self.pred_mask = _predecessor_masks(net)
         self.instant = [bool(t == 0) for t in net.time]
-        #: Per action and phase: the exit rate lambda_j, and its split into going on / completing.
-        self.rate: list[list[Any]] = self._rate(net)
-        self.advance: list[list[Any]] = self._advance(net)
-        self.finish: list[list[Any]] = self._finish(net)
+        self.rate: list[list[Any]]
+        self.advance: list[list[Any]]
+        self.finish: list[list[Any]]
+        self.rate, self.advance, self.finish = _phase_tables(net)
         self.phase_count = [fit.phase_count for fit in net.phase_types]
         #: What the enumeration branches on (the same for every network of a batch).
         self.can_advance = [[v > 0 for v in row] for row in self.advance]
@@ -244,15 +257,17 @@ class _Builder:
 
     def _take_values(self, batch: Sequence[ActionNetwork]) -> None:
         """Rates, successes and recovery rates as arrays over the batch (one structure)."""
+        tables = [_phase_tables(other) for other in batch]
 
-        def stacked(table: str) -> list[list[NDArray[np.float64]]]:
-            rows = [getattr(self, "_" + table)(other) for other in batch]
+        def stacked(t: int) -> list[list[NDArray[np.float64]]]:
+            """Table t (rate, advance, finish): per action and phase, its values over the batch."""
+            first = tables[0][t]
             return [
-                [np.array([row[i][j] for row in rows]) for j in range(len(rows[0][i]))]
+                [np.array([table[t][i][j] for table in tables]) for j in range(len(first[i]))]
                 for i in range(self.n)
             ]
 
-        self.rate, self.advance, self.finish = (stacked(t) for t in ("rate", "advance", "finish"))
+        self.rate, self.advance, self.finish = stacked(0), stacked(1), stacked(2)
         self.success = [
             np.array([float(o.success[i]) for o in batch]) if self.net.detection[i] else 1.0
             for i in range(self.n)
@@ -262,18 +277,6 @@ class _Builder:
         self.setup_rate, self.troubleshooting_rate = 1.0 / setup, 1.0 / troubleshooting
         self.recovery_time = troubleshooting + setup
         self.total = _array_sum
-
-    @staticmethod
-    def _rate(net: ActionNetwork) -> list[list[float]]:
-        return [fit.rates.tolist() for fit in net.phase_types]
-
-    @staticmethod
-    def _advance(net: ActionNetwork) -> list[list[float]]:
-        return [fit.advance_rates().tolist() for fit in net.phase_types]
-
-    @staticmethod
-    def _finish(net: ActionNetwork) -> list[list[float]]:
-        return [fit.completion_rates().tolist() for fit in net.phase_types]
 
     def enabled(self, done: int) -> list[int]:
         found = self._enabled.get(done)
