@@ -39,7 +39,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from collabassess.engine.concurrent import EvaluationOptions, most_phases, phase_network
+from collabassess.engine.concurrent import (
+    EvaluationOptions,
+    action_network,
+    most_phases,
+    phase_network,
+)
 from collabassess.exception import ExactUnavailable, StateSpaceTooLarge
 from collabassess.markov.concurrent import (
     ActionNetwork,
@@ -220,7 +225,7 @@ def variant_aprs(
     try:
         for k in whole:
             _check_phases(nets[k])
-        networks = [phase_network(nets[k])[0] for k in whole]
+        networks = [action_network(nets[k]) for k in whole]  # no notes: only the APR is read
         out[whole] = renewal_aprs(networks, min(LISTED_STATES, options.max_states))
     except StateSpaceTooLarge:  # solved by parts (or refused), as the answer is
         rest = range(len(nets))
