@@ -27,6 +27,12 @@ CASES = [
      "the row has 2 fields, the header 1", "the file is separated by semicolons"),
     ("series", HEADER, ['e1,1,A,"1,5",1,P'], "not-a-number", 2, "time", "'1,5' is not a number",
      "write a point as the decimal separator: 1.5"),
+    # Unquoted, the decimal comma splits the number: the pair under 'time' is named.
+    ("series", HEADER, ["e1,1,A,1,5,1,P"], "csv-syntax", 2, None,
+     "the row has 7 fields, the header 6",
+     "a decimal comma? 1,5 is read as two fields: write 1.5, or put the number in quotes"),
+    ("series", HEADER, ["e1,1,A,1.5,1,P,extra"], "csv-syntax", 2, None,
+     "the row has 7 fields, the header 6", "every row needs as many fields as the header"),
     ("series", HEADER, [GOOD, " ,1,A,1.0,1,P"], "empty-cell", 3, "experiment",
      "the experiment name is empty", "name every row's experiment"),
     ("series", HEADER, [GOOD, "e1,1,Z9,1.0,1,P"], "unknown-action", 3, "action",

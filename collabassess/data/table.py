@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -103,7 +104,7 @@ def _records(name: str, stream: Iterable[str]) -> _Records:
                     "csv-syntax",
                     f"not valid CSV: the row has {len(record)} fields, the header "
                     f"{len(found.header)}",
-                    _field_count_hint(found.header),
+                    _field_count_hint(found.header, record),
                 )
             found.rows.append(record + [""] * (len(found.header) - len(record)))
             found.lines.append(start)
@@ -119,15 +120,36 @@ def _records(name: str, stream: Iterable[str]) -> _Records:
     return found
 
 
-def _field_count_hint(header: list[str]) -> str:
-    """The fix for a row longer than the header; a header of one field holding ``;`` says why."""
+def _field_count_hint(header: list[str], record: list[str]) -> str:
+    """The fix for a row longer than the header: a semicolon export, a decimal comma, or else.
+
+    A header of one field holding ``;`` is a semicolon-separated file; a row of
+    one field too many with two neighbouring whole numbers is most likely a
+    number written with a decimal comma (``2,876`` read as 2 and 876).
+    """
     if len(header) == 1 and ";" in header[0]:
         return (
             "the header is one field with ';' in it: the file is separated by semicolons "
             "(a spreadsheet's export with decimal commas); save it as comma-separated, "
             "with a point as the decimal separator"
         )
+    cells = [cell.strip() for cell in record]
+    split = [
+        i for i in range(len(cells) - 1) if _WHOLE.fullmatch(cells[i]) and cells[i + 1].isdigit()
+    ]
+    if len(record) == len(header) + 1 and split:
+        # Where several pairs could be one number, the one under a 'time' column first.
+        at = next((i for i in split if header[i].strip().lower() == "time"), split[0])
+        whole, decimals = cells[at], cells[at + 1]
+        return (
+            f"a decimal comma? {whole},{decimals} is read as two fields: write "
+            f"{whole}.{decimals}, or put the number in quotes"
+        )
     return "every row needs as many fields as the header"
+
+
+#: A whole number, as the part of a number before a decimal comma.
+_WHOLE = re.compile(r"[-+]?\d+")
 
 
 def _duplicate_header(name: str, records: _Records) -> None:
