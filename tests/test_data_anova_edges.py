@@ -128,3 +128,22 @@ def test_the_rounding_said_is_carried() -> None:
     assert factorial_anova(y, levels, ["A", "B"], rounded_to=3).rounded_to == 3
     # Within-cell squares: 4.5 + 8 + 0.5 + 0.5 = 13.5 on 4 df.
     assert math.isclose(factorial_anova(y, levels, ["A", "B"]).error.mean_sq, 13.5 / 4)
+
+
+def test_one_run_per_level_of_one_factor_is_refused_not_printed_empty(tmp_path: Path) -> None:
+    """2 runs of a 2^1 design: the one effect is all the variation (1 df), so no term is
+    left to test and no error to test it with; Lenth's method needs several effects."""
+    from collabassess.exception import AnalysisError
+    from tests.conftest import run_cli
+
+    y, levels = np.array([0.0666, 0.0622]), np.array([[False], [True]])
+    with pytest.raises(AnalysisError, match="leaves nothing to test"):
+        factorial_anova(y, levels, ["JIG"])
+    table = factorial_anova(
+        np.array([1.0, 2.0, 1.5, 2.5]), np.array([[0], [1], [0], [1]], bool), ["JIG"]
+    )
+    assert [t.term for t in table.terms] == ["JIG"] and table.error.df == 2  # replicated: tested
+    csv = tmp_path / "results.csv"
+    csv.write_text("experiment,JIG,apr\nE1,off,0.0666\nE2,on,0.0622\n")
+    done = run_cli("anova", str(csv), "--factors", "JIG", "--response", "apr")
+    assert done.returncode == 2 and "replicate the runs (two or more per level)" in done.stderr

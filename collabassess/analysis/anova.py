@@ -320,12 +320,18 @@ def _zero_error(ss_error: float, ss_total: float, notes: list[str]) -> bool:
 def _model(
     every: list[tuple[str, ...]], n: int, terms: Sequence[tuple[str, ...]] | None
 ) -> list[tuple[str, ...]]:
-    """The model's terms; an unreplicated model of every term is refused.
+    """The model's terms; an unreplicated model of every term, or of none, is refused.
 
     By default every term when replicated, all but the k-way interaction when
-    not (it is the error).
+    not (it is the error), which leaves no term at all for one factor.
     """
     model = (every if n > 1 else every[:-1]) if terms is None else list(terms)
+    if not model:  # 2^1 with one run per level: the one effect is all the variation
+        raise AnalysisError(
+            "one run per level of a single factor leaves nothing to test: its one effect "
+            "is all the variation there is, with no error to test it against; replicate "
+            "the runs (two or more per level)"
+        )
     if n == 1 and len(model) >= len(every):
         raise AnalysisError(
             "an unreplicated design has no degrees of freedom left for error "
