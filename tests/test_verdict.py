@@ -417,3 +417,28 @@ def test_an_extra_investment_the_first_period_repays_says_so() -> None:
     assert verdict.extra_payback_periods == 0
     text = "\n".join(verdict_lines(verdict))
     assert "pays back in 0 periods (the cash flow of the first period repays it)" in text
+
+
+def test_a_report_says_whether_the_measurements_pick_the_models_best(tmp_path: Path) -> None:
+    """The model ranks the jig first (+6.3 %); 30 episodes each measure E1 (no jig) above E2
+    by 7 %, with intervals that overlap: the report says the two disagree, and that the
+    data cannot tell yet (P(best) 0.71, not a contradiction)."""
+    from tests.conftest import FIXTURES, run_cli
+
+    spec = FIXTURES / "specs" / "arm-and-person.yaml"
+    runs = FIXTURES / "trials" / "arm-and-person-runs.csv"
+    study = assess_study(load_spec(spec), runs)
+    assert study.verdict is not None and study.measured_verdict is not None
+    assert study.verdict.best.variant == {"JIG": True}
+    assert study.measured_verdict.best.experiment == "E1"
+    assert study.measured_verdict.separated is False
+    out = tmp_path / "report"
+    done = run_cli("report", str(spec), "--data", str(runs), "-o", str(out), "-q", "--no-plots")
+    assert done.returncode == 0, done.stderr
+    markdown = (out / "report.md").read_text()
+    assert (
+        "- **against the model**: the model ranks cell[JIG] first, the measurements E1 "
+        "(cell[none]); their intervals overlap, so the data do not contradict the model yet"
+    ) in markdown
+    assert "## Strategy on vs off in the measured experiments (mean APR, % change)" in markdown
+    assert "| E1 | cell | none | 30 |" in markdown

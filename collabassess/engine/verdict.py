@@ -67,6 +67,7 @@ __all__ = [
     "Margin",
     "Verdict",
     "affects",
+    "agreement",
     "decide",
     "experiment_chances",
     "locate_variant",
@@ -314,6 +315,50 @@ def experiment_chances(study: MeasuredStudy) -> dict[str, float]:
     if not all(e.apr_draws is not None for e in study.experiments):
         return {}
     return probability_best({e.experiment: np.asarray(e.apr_draws) for e in study.experiments})
+
+
+def agreement(nominal: Verdict | None, measured: Verdict | None) -> str | None:
+    """Whether the measured experiments pick the model's best, in words (None without both).
+
+    The two verdicts rank different things (the spec's variants on its
+    nominal information, the experiments on theirs), so a reader meets two
+    "best" answers; this says whether they agree, and when they do not,
+    whether the measurements can tell (their APR intervals separate) or
+    could flip with more episodes.
+
+    Examples
+    --------
+    >>> def verdict(source, jig, experiment=None, separated=None):
+    ...     label = "cell[JIG]" if jig else "cell[none]"
+    ...     best = Contender(1, "cell", {"JIG": jig}, label, 0.06, experiment=experiment)
+    ...     return Verdict(source, "thesis", "apr", 2, best, None, None, "exact", None,
+    ...                    separated, "EUR", None, None, ())
+    >>> print(agreement(verdict("nominal", True), verdict("measured", True, "E2")))
+    the measured best is the model's best too, cell[JIG]
+    >>> said = agreement(verdict("nominal", True), verdict("measured", False, "E1", False))
+    >>> for part in said.split("; "):
+    ...     print(part)
+    the model ranks cell[JIG] first, the measurements E1 (cell[none])
+    their intervals overlap, so the data do not contradict the model yet: more episodes would tell
+    >>> "contradict the model;" in agreement(
+    ...     verdict("nominal", True), verdict("measured", False, "E1", True))
+    True
+    """
+    if nominal is None or measured is None:
+        return None
+    model, data = nominal.best, measured.best
+    if (model.task_plan, model.variant) == (data.task_plan, data.variant):
+        return f"the measured best is the model's best too, {model.label}"
+    said = f"the model ranks {model.label} first, the measurements {data.experiment} ({data.label})"
+    if measured.separated:
+        return (
+            f"{said}, and their intervals do not overlap: the data contradict the model; "
+            "compare the spec's times and success rates with the measured ones"
+        )
+    return (
+        f"{said}; their intervals overlap, so the data do not contradict the model yet: "
+        "more episodes would tell"
+    )
 
 
 def _experiment_contender(e: ExperimentResult, rank: int, p_best: float | None) -> Contender:

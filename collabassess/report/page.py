@@ -28,7 +28,7 @@ from collabassess.analysis.study import StudyAssessment
 from collabassess.engine.materialise import evaluation_results
 from collabassess.engine.ranking import RANK_WORDS
 from collabassess.engine.sensitivity import VariantSensitivity
-from collabassess.engine.verdict import Verdict
+from collabassess.engine.verdict import Verdict, agreement
 from collabassess.fileio import write_atomic
 from collabassess.levels import strategies_label
 from collabassess.report.analysis import ANOVA_HEADER, anova_design_lines, anova_rows
@@ -125,6 +125,9 @@ def _summary_section(study: StudyAssessment, title: str) -> str:
     """The decision summary: one verdict per source of information, the measured one first."""
     verdicts = [v for v in (study.measured_verdict, study.verdict) if v is not None]
     blocks = [_verdict_block(v) for v in verdicts] or [_para("Nothing was evaluated.")]
+    said = agreement(study.verdict, study.measured_verdict)
+    if said is not None:
+        blocks.append(_para(f"Against the model: {said}."))
     return (
         f'<section id="summary" class="summary">\n<h1>{_e(title)}</h1>\n'
         '<p class="kicker">Decision summary</p>\n' + "\n".join(blocks) + "\n</section>"
@@ -389,7 +392,7 @@ def _anova_parts(study: StudyAssessment) -> list[str]:
         parts += [table, _items(lines)]
     parts += [_para(f"{key}: no ANOVA: {why}.") for key, why in study.anova_skipped.items()]
     if study.strategy_effects:
-        parts.append("<h3>Strategy on vs off (mean APR, % change)</h3>")
+        parts.append("<h3>Strategy on vs off in the measured experiments (mean APR, % change)</h3>")
         parts.append(
             _items(
                 f"{key}: " + ", ".join(f"{f} {v:+.2f} %" for f, v in effects.items())

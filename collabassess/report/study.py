@@ -14,9 +14,10 @@ from collabassess.analysis.study import StudyAssessment
 from collabassess.diagnostics import Severity
 from collabassess.engine.materialise import evaluation_results
 from collabassess.engine.ranking import RANK_WORDS
+from collabassess.engine.verdict import agreement
 from collabassess.export.variant import export_selected
 from collabassess.fileio import prepare_folder, write_atomic
-from collabassess.levels import strategies_on
+from collabassess.levels import strategies_label
 from collabassess.report.analysis import anova_markdown
 from collabassess.report.decision import markdown_table, shares_tables
 from collabassess.report.documents import study_document
@@ -87,6 +88,9 @@ def _verdict_section(study: StudyAssessment) -> list[str]:
     lines = verdict_markdown(study.verdict) if study.verdict is not None else []
     if study.measured_verdict is not None:
         lines += verdict_markdown(study.measured_verdict, "### From the measured experiments")
+    said = agreement(study.verdict, study.measured_verdict)
+    if said is not None:
+        lines += [f"- **against the model**: {said}", ""]
     return lines
 
 
@@ -169,7 +173,7 @@ def _ranking_section(study: StudyAssessment) -> list[str]:
         "|---:|---|---|---:|---:|" + ("---:|" if npv else ""),
     ]
     for r in study.ranking:
-        on = ", ".join(strategies_on(r.variant)) or "-"
+        on = strategies_label(r.variant, ", ")
         lines.append(
             f"| {r.rank} | {r.task_plan} | {on} | {r.apr:.5g} | {r.apr * SECONDS_PER_HOUR:.4g} |"
             + (f" {_fmt(r.npv, 7)} |" if npv else "")
@@ -203,7 +207,7 @@ def _economics_section(study: StudyAssessment) -> list[str]:
     ]
     for v in evaluation_results(study.evaluation, explicit=False):
         e = v.economics or {}
-        on = ", ".join(strategies_on(v.variant)) or "-"
+        on = strategies_label(v.variant, ", ")
         irr = e.get("internal_rate_of_return")
         lines.append(
             f"| {v.task_plan} | {on} | {_fmt(e.get('cash_flow_per_second'), 6)} | "
@@ -244,7 +248,7 @@ def _measured_section(study: StudyAssessment) -> list[str]:
         "|---|---|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for e in study.measured.experiments:
-        on = ", ".join(strategies_on(e.variant)) or "-"
+        on = strategies_label(e.variant, ", ")
         interval = f"[{e.apr_ci[0]:.4f}, {e.apr_ci[1]:.4f}]" if e.apr_ci else "-"
         chance = f"{chances[e.experiment]:.3f}" if e.experiment in chances else "-"
         lines.append(
@@ -281,7 +285,7 @@ def _strategy_sections(study: StudyAssessment) -> list[str]:
         for key, why in study.anova_skipped.items():
             lines += [f"### {key}", "", f"No ANOVA: {why}.", ""]
     if study.strategy_effects:
-        lines += ["## Strategy on vs off (mean APR, % change)", ""]
+        lines += ["## Strategy on vs off in the measured experiments (mean APR, % change)", ""]
         for key, effects in study.strategy_effects.items():
             lines.append(f"- {key}: " + ", ".join(f"{f} {v:+.2f} %" for f, v in effects.items()))
         lines.append("")
