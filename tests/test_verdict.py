@@ -442,3 +442,36 @@ def test_a_report_says_whether_the_measurements_pick_the_models_best(tmp_path: P
     ) in markdown
     assert "## Strategy on vs off in the measured experiments (mean APR, % change)" in markdown
     assert "| E1 | cell | none | 30 |" in markdown
+
+
+def test_a_report_gives_the_best_variants_parts_in_a_horizon(tmp_path: Path) -> None:
+    """report --horizon 8h --target 1700: the table is evaluate --horizon's figures, variant
+    by variant; a lonely --target, the concurrent semantics and a bad duration are refused
+    before anything is written."""
+    from tests.conftest import FIXTURES, run_cli
+
+    spec = str(FIXTURES / "specs" / "arm-and-person.yaml")
+    out = tmp_path / "report"
+    flags = ("--horizon", "8h", "--target", "1700")
+    done = run_cli("report", spec, "-o", str(out), "-q", "--no-plots", "--html", *flags)
+    assert done.returncode == 0, done.stderr
+    markdown = (out / "report.md").read_text()
+    evaluated = json.loads(run_cli("evaluate", spec, "-f", "json", "-q", *flags).stdout)
+    for result in evaluated["results"]:
+        h = result["horizon"]
+        label = "cell[JIG]" if result["variant"]["JIG"] else "cell[none]"
+        row = (
+            f"| {label} | {h['expected']:.2f} | {h['sd']:.2f} | {h['p_at_least']['p']:.4f} | "
+            f"{h['first_product_time']:.4g} |"
+        )
+        assert row in markdown, row
+    assert "### Parts in 8 h from cold" in markdown
+    assert "<caption>Parts in 8 h from cold</caption>" in (out / "report.html").read_text()
+    for bad, says in (
+        (("--target", "5"), "--target needs --horizon"),
+        (("--horizon", "8h", "--semantics", "concurrent"), "computed under the thesis semantics"),
+        (("--horizon", "8x"), "'8x' is not a duration"),
+    ):
+        refused = run_cli("report", spec, "-o", str(tmp_path / "no"), "-q", *bad)
+        assert refused.returncode == 2 and says in refused.stderr
+        assert not (tmp_path / "no").exists()

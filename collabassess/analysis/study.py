@@ -217,8 +217,8 @@ STUDY_VARIANT_LIMIT = 10_000
 LOSS_VARIANTS = 10
 
 
-def _decision(study: StudyAssessment) -> None:
-    """The verdicts, the experiments' P(best) and the loss breakdown of the best variants."""
+def _decision(study: StudyAssessment, horizon: DecisionRequest | None = None) -> None:
+    """The verdicts, the experiments' P(best), the best variants' losses (and horizon)."""
     study.verdict = decide(study.evaluation)
     measured = study.measured
     if measured is not None and measured.experiments:
@@ -226,11 +226,12 @@ def _decision(study: StudyAssessment) -> None:
         study.probability_best = experiment_chances(measured)
     if study.options.semantics != "thesis":
         return  # the shares are the thesis chain's
+    request = DecisionRequest(shares=True)
+    if horizon is not None:
+        request = dataclasses.replace(horizon, shares=True)
     for ranked in study.ranking[:LOSS_VARIANTS]:
         plan, row = locate_variant(study.evaluation, ranked.task_plan, ranked.variant)
-        study.losses.append(
-            variant_decision(study.spec.model, plan, row, DecisionRequest(shares=True))
-        )
+        study.losses.append(variant_decision(study.spec.model, plan, row, request))
 
 
 def assess_study(
@@ -245,6 +246,7 @@ def assess_study(
     progress: Callable[[int, int, str], None] | None = None,
     options: EvaluationOptions | None = None,
     rank_by: str = "apr",
+    horizon: DecisionRequest | None = None,
 ) -> StudyAssessment:
     """Evaluate every plan and variant; with data, add the cross-analysis of step 5.
 
@@ -270,6 +272,9 @@ def assess_study(
         The semantics of every chain (nominal, measured, what-if).
     rank_by : str, default "apr"
         What the ranking orders by (see :mod:`collabassess.engine.ranking`).
+    horizon : DecisionRequest or None
+        Its horizon, start and target: the parts in that horizon of the best
+        variants, beside where their time goes (thesis semantics).
 
     Returns
     -------
@@ -332,7 +337,7 @@ def assess_study(
         values = [e.apr for e in study.measured.experiments]
     if len({row["task_plan"] for row in rows}) > 1:
         study.configuration = compare_groups(rows, values, "task_plan", "apr")
-    _decision(study)
+    _decision(study, horizon)
     return study
 
 

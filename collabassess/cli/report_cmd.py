@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import typer
 
+from collabassess.cli.decision_options import DecisionFlags, StartOption, TargetOption
 from collabassess.cli.errors import EXIT_OK, UsageProblem, run_command
 from collabassess.cli.options import (
     MAX_STATES,
@@ -32,9 +33,21 @@ from collabassess.cli.options import (
 )
 
 if TYPE_CHECKING:
+    from collabassess.engine.decision import DecisionRequest
     from collabassess.engine.options import EvaluationOptions
 
-__all__ = ["ReportRequest", "register", "report", "run_report"]
+__all__ = ["ReportHorizonOption", "ReportRequest", "register", "report", "run_report"]
+
+ReportHorizonOption = Annotated[
+    str | None,
+    typer.Option(
+        "--horizon",
+        metavar="DURATION",
+        help="Also give the best variants' good products N(T) in this horizon (8h, 90min, "
+        "3600s) beside where their time goes: E[N], sd, P(N >= --target) and E[time to the "
+        "first product]. Thesis semantics.",
+    ),
+]
 
 
 def report(
@@ -103,6 +116,9 @@ def report(
     precision: PrecisionOption = 1e-3,
     ignore: IgnoreOption = None,
     rank_by: RankByOption = RankBy.apr,
+    horizon: ReportHorizonOption = None,
+    start: StartOption = None,
+    target: TargetOption = None,
 ) -> None:
     """Evaluate, cross-analyse and write report.md, JSON/CSV results and plots to a folder.
 
@@ -129,6 +145,7 @@ def report(
         precision=precision,
         ignore=tuple(ignore or ()),
         rank_by=rank_by.value,
+        decision=DecisionFlags(horizon=horizon, start=start, target=target),
     )
     raise typer.Exit(run_report(request))
 
@@ -152,6 +169,7 @@ class ReportRequest(ModelFlags):
     quiet: bool = False
     ignore: tuple[str, ...] = ()
     rank_by: str = "apr"
+    decision: DecisionFlags = field(default_factory=DecisionFlags)
 
 
 def run_report(request: ReportRequest) -> int:
@@ -168,6 +186,17 @@ def run_report(request: ReportRequest) -> int:
         0 on success, 2 for unusable input.
     """
     return run_command(lambda: _report(request))
+
+
+def _horizon(request: ReportRequest) -> DecisionRequest | None:
+    """The horizon of the best variants' parts (None without --horizon), checked."""
+    asked = request.decision.request(request.semantics.value, None, "markdown")
+    if asked is not None and request.semantics.value != "thesis":
+        raise UsageProblem(
+            "--horizon in a report is computed under the thesis semantics (where the time goes "
+            "is too); use evaluate --semantics concurrent --horizon for the concurrent one"
+        )
+    return asked
 
 
 def _refusals(request: ReportRequest) -> EvaluationOptions:
@@ -191,6 +220,7 @@ def _report(request: ReportRequest) -> int:
     from collabassess.report.study import write_study
 
     options = _refusals(request)
+    horizon = _horizon(request)
     output, plots = request.output, not request.no_plots
     check_folder(output, force=request.force)
     if request.pdf:
@@ -213,6 +243,7 @@ def _report(request: ReportRequest) -> int:
             progress=update,
             options=options,
             rank_by=request.rank_by,
+            horizon=horizon,
         )
     written = write_study(study, output, force=request.force, plots=plots)
     if request.html or request.pdf:

@@ -32,6 +32,7 @@ __all__ = [
     "decision_json",
     "decision_markdown",
     "decision_table",
+    "horizon_table",
     "markdown_table",
     "render_decision",
     "shares_tables",
@@ -159,7 +160,8 @@ class DecisionTable:
     note: str = ""
 
 
-def _horizon_table(decisions: list[VariantDecision]) -> DecisionTable:
+def horizon_table(decisions: list[VariantDecision]) -> DecisionTable:
+    """The parts in the horizon of each variant: E[N], sd, P(N >= target), first product."""
     h = decisions[0].horizon
     assert h is not None
     header = ["variant", "E[N]", "sd"]
@@ -218,7 +220,7 @@ def _tables(decisions: list[VariantDecision], semantics: str) -> list[DecisionTa
     first = decisions[0] if decisions else None
     tables = []
     if first is not None and first.horizon is not None:
-        tables.append(_horizon_table(decisions))
+        tables.append(horizon_table(decisions))
     if first is not None and first.time_shares is not None:
         tables += shares_tables(decisions, semantics)
     return tables

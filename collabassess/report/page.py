@@ -32,6 +32,7 @@ from collabassess.engine.verdict import Verdict, agreement
 from collabassess.fileio import write_atomic
 from collabassess.levels import strategies_label
 from collabassess.report.analysis import ANOVA_HEADER, anova_design_lines, anova_rows
+from collabassess.report.decision import horizon_table
 from collabassess.report.style import PAGE_CSS
 from collabassess.report.svg import Figure, diagram_figures, plot_figures
 from collabassess.report.verdict import verdict_items, verdict_title
@@ -291,10 +292,19 @@ def _loss_section(study: StudyAssessment) -> str:
         "ideal rate 1 / Σ τ (availability × performance × quality)."
     )
     table = _table(headers, rows, numeric=set(range(1, 8)))
+    shift = horizon_table(decisions) if best.horizon is not None else None
+    parts = (
+        _table(
+            shift.header, shift.rows, numeric=set(range(1, len(shift.header))), caption=shift.title
+        )
+        + _para(shift.note)
+        if shift is not None
+        else ""
+    )
     return _section(
         "losses",
         "Where the time goes (loss breakdown)",
-        intro,
+        parts + intro,
         table,
         _shares_chart(decisions),
         busy,

@@ -19,7 +19,7 @@ from collabassess.export.variant import export_selected
 from collabassess.fileio import prepare_folder, write_atomic
 from collabassess.levels import strategies_label
 from collabassess.report.analysis import anova_markdown
-from collabassess.report.decision import markdown_table, shares_tables
+from collabassess.report.decision import horizon_table, markdown_table, shares_tables
 from collabassess.report.documents import study_document
 from collabassess.report.evaluation import render_csv
 from collabassess.report.jsonout import json_document
@@ -151,11 +151,18 @@ def _losses_section(study: StudyAssessment) -> list[str]:
     shown = len(study.losses)
     lines += [
         f"The {'best ' + str(shown) + ' variants' if shown > 1 else 'variant'} of the ranking: "
-        "the long-run share of time in setup, troubleshooting, work on attempts that end in "
+        + (
+            "the good products in the horizon asked for (`--horizon`); "
+            if study.losses[0].horizon
+            else ""
+        )
+        + "the long-run share of time in setup, troubleshooting, work on attempts that end in "
         "a good product and work on attempts that fail; the OEE split; and each agent's busy "
         "and idle share.",
         "",
     ]
+    if study.losses[0].horizon is not None:
+        lines += [*markdown_table(horizon_table(study.losses), "###"), ""]
     for table in shares_tables(study.losses):
         lines += [*markdown_table(table, "###"), ""]
     return lines
