@@ -376,3 +376,20 @@ def test_a_typo_in_a_strategy_effect_gets_did_you_mean(
         14,
     )
     assert finding.hint.startswith(f"did you mean {meant!r}? allowed keys: {allowed}")
+
+
+def test_a_coordinated_action_no_lane_holds_gets_the_closest_lane_action(tmp_path: Path) -> None:
+    path = tmp_path / "coordination.yaml"
+    path.write_text(
+        "version: 1\ntask: {name: t}\nagents:\n  R: {type: robot}\n  H: {type: human}\n"
+        "actions:\n  s: {kind: setup, time: 1}\n  f: {kind: troubleshooting, time: 2}\n"
+        "  R_Check: {time: 1, success: 0.9, detection: true}\n"
+        "  H_Inspect: {time: 1, success: 0.9, detection: true}\n  H_Stack: {time: 1}\n"
+        "task_plans:\n  P:\n    agents: [R, H]\n"
+        "    lanes: {R: [R_Check], H: [H_Inspect, H_Stack]}\n"
+        "    coordination: [[R_Check, H_Inspct]]\n"
+    )
+    [finding] = validate_files([path]).diagnostics
+    assert (finding.code, finding.line) == ("ref-action", 16)
+    assert finding.message == "'H_Inspct' is not in any lane of this plan"
+    assert finding.hint == "did you mean 'H_Inspect'? coordinate actions that the lanes contain"

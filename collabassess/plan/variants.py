@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import difflib
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -70,6 +72,13 @@ class ResolvedPlan:
     def agent_ids(self) -> list[str]:
         """The plan's agents, as listed."""
         return [self.plan.agent] if self.plan.agent else list(self.plan.agents or [])
+
+
+def _lane_action_hint(member: str, lane_actions: Iterable[str]) -> str:
+    """The fix for a coordinated action no lane holds: the closest one that a lane does."""
+    close = difflib.get_close_matches(member, list(lane_actions), n=1)
+    fix = "coordinate actions that the lanes contain"
+    return f"did you mean {close[0]!r}? {fix}" if close else fix
 
 
 def _plan_path(plan_id: str, *rest: str | int) -> KeyPath:
@@ -325,7 +334,7 @@ def _check_coordination(plan_id: str, structure: PlanStructure) -> None:
                     path,
                     "ref-action",
                     f"{member!r} is not in any lane of this plan",
-                    "coordinate actions that the lanes contain",
+                    _lane_action_hint(member, structure.actions()),
                 )
             if member in used:
                 raise StructureError(
