@@ -6,7 +6,15 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from enum import StrEnum
 
-__all__ = ["Diagnostic", "KeyPath", "Severity", "format_path", "quoted", "undefined_action_hint"]
+__all__ = [
+    "Diagnostic",
+    "KeyPath",
+    "Severity",
+    "closest_name",
+    "format_path",
+    "quoted",
+    "undefined_action_hint",
+]
 
 KeyPath = tuple[str | int, ...]
 
@@ -95,6 +103,20 @@ def quoted(value: object) -> str:
     return f"'{text}'" if text.isprintable() and "'" not in text else repr(text)
 
 
+def closest_name(name: str, names: Iterable[object]) -> str | None:
+    """The one of ``names`` closest to ``name`` (a likely typo), or None.
+
+    Examples
+    --------
+    >>> closest_name("H_Inspct", ["R_Check", "H_Inspect"]), closest_name("Weld", ["Pick"])
+    ('H_Inspect', None)
+    """
+    import difflib
+
+    found = difflib.get_close_matches(name, [str(n) for n in names], n=1)
+    return found[0] if found else None
+
+
 def undefined_action_hint(name: str, actions: Iterable[object]) -> str:
     """The hint for an undefined action: the closest defined one, else where to define it.
 
@@ -105,7 +127,5 @@ def undefined_action_hint(name: str, actions: Iterable[object]) -> str:
     >>> undefined_action_hint("Weld", ["Pick", "Place"])
     'define it under actions'
     """
-    import difflib
-
-    found = difflib.get_close_matches(name, [str(a) for a in actions], n=1)
-    return f"did you mean {found[0]!r}?" if found else "define it under actions"
+    found = closest_name(name, actions)
+    return f"did you mean {found!r}?" if found else "define it under actions"

@@ -37,6 +37,9 @@ CASES = [
      "the experiment name is empty", "name every row's experiment"),
     ("series", HEADER, [GOOD, "e1,1,Z9,1.0,1,P"], "unknown-action", 3, "action",
      "action 'Z9' is not in the spec", "use the spec's action ids"),
+    # A typo of an id the spec has: the closest one is named.
+    ("series", HEADER, [GOOD, "e1,1,AA,1.0,1,P"], "unknown-action", 3, "action",
+     "action 'AA' is not in the spec", "did you mean 'A'? use the spec's action ids"),
     ("series", HEADER, [GOOD, "e1,1,A,1.0,yes,P"], "bad-success", 3, "success",
      "success must be 0 or 1, got 'yes'", "write 1 when the action succeeded, 0 when it failed"),
     ("series", HEADER, ["e1,1,A,1.0,1,Z"], "unknown-task-plan", 2, "task_plan",

@@ -34,7 +34,7 @@ from collabassess.data.table import (
     read_table,
     source_of,
 )
-from collabassess.diagnostics import quoted
+from collabassess.diagnostics import closest_name, quoted
 from collabassess.engine.concurrent import (
     EvaluationOptions,
     action_cv,
@@ -207,6 +207,16 @@ def measure_experiments(
     return MeasuredStudy(str(file), meta_columns, experiments, episode_times)
 
 
+def _action_id_hint(action: str, actions: Any) -> str:
+    """Use the spec's action ids: the closest one first, where the id looks like a typo."""
+    close = closest_name(action, actions)
+    return (
+        f"did you mean {quoted(close)}? use the spec's action ids"
+        if close
+        else ("use the spec's action ids")
+    )
+
+
 def _rows_by_experiment(
     rows: list[dict[str, Any]], actions: Any, file: CsvSource
 ) -> dict[str, list[int]]:
@@ -235,7 +245,7 @@ def _rows_by_experiment(
                 "action",
                 "unknown-action",
                 f"action {quoted(action)} is not in the spec",
-                "use the spec's action ids",
+                _action_id_hint(action, actions),
             )
         success = str(row["success"]).strip()
         if success not in {"0", "1", "0.0", "1.0", "true", "false", "True", "False"}:

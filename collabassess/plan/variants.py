@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from collabassess.diagnostics import KeyPath, undefined_action_hint
+from collabassess.diagnostics import KeyPath, closest_name, undefined_action_hint
 from collabassess.exception import LimitError, StructureError
 from collabassess.plan.structure import (
     PlanStructure,
@@ -76,9 +75,9 @@ class ResolvedPlan:
 
 def _lane_action_hint(member: str, lane_actions: Iterable[str]) -> str:
     """The fix for a coordinated action no lane holds: the closest one that a lane does."""
-    close = difflib.get_close_matches(member, list(lane_actions), n=1)
+    close = closest_name(member, lane_actions)
     fix = "coordinate actions that the lanes contain"
-    return f"did you mean {close[0]!r}? {fix}" if close else fix
+    return f"did you mean {close!r}? {fix}" if close else fix
 
 
 def _plan_path(plan_id: str, *rest: str | int) -> KeyPath:
