@@ -137,6 +137,21 @@ def test_every_refusal_says_where_what_and_the_fix(
     assert hint in d.hint
 
 
+@pytest.mark.parametrize(
+    ("action", "hint"),
+    [("Z9", "use the spec's action ids"), ("AA", "did you mean 'A'? use the spec's action ids")],
+)
+def test_an_unknown_action_names_a_close_id_only_when_there_is_one(
+    specs: dict[str, object], tmp_path: Path, action: str, hint: str
+) -> None:
+    path = tmp_path / "runs.csv"
+    path.write_text(f"{HEADER}\n{GOOD}\ne1,1,{action},1.0,1,P\n")
+    with pytest.raises(DataError) as info:
+        measure_experiments(specs["series"], path, uncertainty=Uncertainty(draws=100))  # type: ignore[arg-type]
+    (d,) = info.value.diagnostics
+    assert (d.code, d.hint) == ("unknown-action", hint)
+
+
 def test_a_level_may_be_spelled_differently_on_the_rows_of_one_experiment(
     specs: dict[str, object], tmp_path: Path
 ) -> None:
