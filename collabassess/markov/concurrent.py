@@ -200,6 +200,30 @@ def _phase_tables(net: ActionNetwork) -> tuple[PhaseTable, PhaseTable, PhaseTabl
     )
 
 
+def _checked_success(net: ActionNetwork) -> list[float]:
+    """Each action's success rate as the enumeration reads it: 1 for an action that is no check."""
+    return [float(r) if d else 1.0 for r, d in zip(net.success, net.detection, strict=True)]
+
+
+def _branches(net: ActionNetwork, tables: tuple[PhaseTable, PhaseTable, PhaseTable]) -> Any:
+    """What the enumeration branches on, per action (``tables``: :func:`_phase_tables`).
+
+    Which actions take no time, which phase rates of going on and of completing
+    are positive, and which actions can fail and which can pass.  Networks that
+    agree here (and on the DAG and the checks) have the same states and
+    transitions: it is both the builder's and :func:`_structure`'s.
+    """
+    _, advance, finish = tables
+    success = _checked_success(net)
+    return (
+        tuple(bool(t == 0) for t in net.time),
+        tuple(tuple(v > 0 for v in row) for row in advance),
+        tuple(tuple(v > 0 for v in row) for row in finish),
+        tuple(r < 1 for r in success),
+        tuple(r > 0 for r in success),
+    )
+
+
 def _predecessor_masks(net: ActionNetwork) -> list[int]:
     """Per action, the bit set of the actions it waits for."""
     return [sum(1 << p for p in preds) for preds in net.predecessors]
@@ -226,24 +250,21 @@ class _Builder:
         self.n = len(net.actions)
         self.all_done = (1 << self.n) - 1
         self.pred_mask = _predecessor_masks(net)
-        self.instant = [bool(t == 0) for t in net.time]
+        tables = _phase_tables(net)
         self.rate: list[list[Any]]
         self.advance: list[list[Any]]
         self.finish: list[list[Any]]
-        self.rate, self.advance, self.finish = _phase_tables(net)
+        self.rate, self.advance, self.finish = tables
         self.phase_count = [fit.phase_count for fit in net.phase_types]
         #: What the enumeration branches on (the same for every network of a batch).
-        self.can_advance = [[v > 0 for v in row] for row in self.advance]
-        self.can_finish = [[v > 0 for v in row] for row in self.finish]
+        self.instant, self.can_advance, self.can_finish, self.can_fail, self.can_pass = _branches(
+            net, tables
+        )
         self.detection_index = {
             a: d for d, a in enumerate(i for i in range(self.n) if net.detection[i])
         }
-        #: An action's success (1 for an action that is no check), and the branches it opens.
-        self.success: list[Any] = [
-            float(r) if d else 1.0 for r, d in zip(net.success, net.detection, strict=True)
-        ]
-        self.can_fail = [r < 1 for r in self.success]
-        self.can_pass = [r > 0 for r in self.success]
+        #: An action's success (1 for an action that is no check); arrays over a batch.
+        self.success: list[Any] = _checked_success(net)
         self.setup_rate: Any = 1.0 / net.setup_time
         self.troubleshooting_rate: Any = 1.0 / net.troubleshooting_time
         self.recovery_time: Any = net.troubleshooting_time + net.setup_time
@@ -609,23 +630,14 @@ def _array_sum(values: Any) -> NDArray[np.float64]:
 def _structure(net: ActionNetwork) -> tuple[Any, ...]:
     """What the enumeration depends on: networks that agree here have the same states.
 
-    The DAG, which actions take no time, every action's phases and which of
-    their rates are positive, which actions are checks, and which checks can
-    fail and which can pass.
+    The DAG, which actions are checks (whose successes are read at all), and
+    what the builder branches on (:func:`_branches`).
     """
     return (
         net.actions,
         net.predecessors,
-        tuple(bool(t == 0) for t in net.time),
-        tuple(
-            (tuple(fit.advance_rates() > 0), tuple(fit.completion_rates() > 0))
-            for fit in net.phase_types
-        ),
-        tuple(bool(d) for d in net.detection),  # which successes are read at all
-        tuple(
-            (bool(d and r < 1), bool(not d or r > 0))
-            for r, d in zip(net.success, net.detection, strict=True)
-        ),
+        tuple(bool(d) for d in net.detection),
+        _branches(net, _phase_tables(net)),
     )
 
 
