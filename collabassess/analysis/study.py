@@ -226,9 +226,7 @@ def _decision(study: StudyAssessment, horizon: DecisionRequest | None = None) ->
         study.probability_best = experiment_chances(measured)
     if study.options.semantics != "thesis":
         return  # the shares are the thesis chain's
-    request = DecisionRequest(shares=True)
-    if horizon is not None:
-        request = dataclasses.replace(horizon, shares=True)
+    request = dataclasses.replace(horizon or DecisionRequest(), shares=True)
     for ranked in study.ranking[:LOSS_VARIANTS]:
         plan, row = locate_variant(study.evaluation, ranked.task_plan, ranked.variant)
         study.losses.append(variant_decision(study.spec.model, plan, row, request))

@@ -150,6 +150,8 @@ def _field_count_hint(header: list[str], record: list[str]) -> str:
 
 #: A whole number, as the part of a number before a decimal comma.
 _WHOLE = re.compile(r"[-+]?\d+")
+#: A cell holding a number written with a decimal comma (``5,29``).
+_DECIMAL_COMMA = re.compile(r"\s*[-+]?\d+,\d+\s*")
 
 
 def _duplicate_header(name: str, records: _Records) -> None:
@@ -305,9 +307,7 @@ def _same(cell: str, value: str) -> bool:
 
 def _number_hint(cell: str) -> str:
     """The fix for a cell that is no number; a decimal comma (``5,29``) is named."""
-    import re
-
-    if re.fullmatch(r"\s*[-+]?\d+,\d+\s*", cell):
+    if _DECIMAL_COMMA.fullmatch(cell):
         return f"write a point as the decimal separator: {cell.strip().replace(',', '.')}"
     return "write a plain number"
 

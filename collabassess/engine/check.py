@@ -14,9 +14,9 @@ Monte Carlo (gamma times, the conditional estimator: each attempt's checks are
 averaged out given its drawn times, so only the times' spread is left in the
 interval): a first GAP_PILOT_EPISODES attempts settle the variants whose whole
 interval lies on one side of the 2 % line (within it: no gap; beyond it: a
-gap), GAP_EPISODES decide the others.  At most GAP_BUDGET concurrent evaluations are spent per spec
-(every structure with its information factors off first, then the other
-variants); a plan that the budget did not cover gets one
+gap), GAP_EPISODES decide the others.  At most GAP_BUDGET concurrent
+evaluations are spent per spec (every structure with its information factors
+off first, then the other variants); a plan that the budget did not cover gets one
 ``semantics-gap-unchecked`` finding (info) saying how much was left out.
 """
 
@@ -118,9 +118,12 @@ def _within(thesis: float, concurrent: float, margin: float) -> bool:
 
 
 def _settled(thesis: float, concurrent: float, margin: float) -> bool:
-    """The whole interval ``concurrent`` ± ``margin`` lies on one side of the 2 % line."""
-    distance, line = abs(concurrent - thesis), GAP_THRESHOLD * thesis
-    return thesis <= 0 or distance + margin <= line or distance - margin > line
+    """The whole interval ``concurrent`` ± ``margin`` lies on one side of the 2 % line.
+
+    :func:`_within` at either end of the interval: within even at its farthest
+    point (no gap), or beyond even at its nearest (a gap).
+    """
+    return _within(thesis, concurrent, -margin) or not _within(thesis, concurrent, margin)
 
 
 def _default_concurrent(net: TimedNetwork, thesis: float) -> tuple[float, float, str]:

@@ -47,7 +47,6 @@ from collabassess.engine.concurrent import (
 )
 from collabassess.exception import ExactUnavailable, StateSpaceTooLarge
 from collabassess.markov.concurrent import (
-    ActionNetwork,
     build_chain,
     count_states,
     renewal_aprs,
@@ -168,19 +167,6 @@ def _check_phases(net: TimedNetwork) -> None:
         )
 
 
-def _listed_network(
-    net: TimedNetwork, options: EvaluationOptions
-) -> tuple[ActionNetwork, list[str], bool]:
-    """The phase-type network, its notes, and whether its whole chain is solved (listed)."""
-    _check_phases(net)
-    network, notes = phase_network(net)
-    # An action of more phases than the listed chain's states rules that chain out uncounted
-    # (counting would first copy every phase's rates).
-    fits = max(network.phases, default=0) + 2 <= LISTED_STATES
-    count = count_states(network, LISTED_STATES) if fits else LISTED_STATES + 1
-    return network, notes, count <= min(LISTED_STATES, options.max_states)
-
-
 def variant_apr(
     net: TimedNetwork,
     options: EvaluationOptions,
@@ -236,9 +222,14 @@ def variant_aprs(
 
 def _phase_type(net: TimedNetwork, options: EvaluationOptions) -> ConcurrentAnswer:
     """Exact under phase-type times: the whole chain when small, else by parts."""
-    network, notes, listed = _listed_network(net, options)
+    _check_phases(net)
+    network, notes = phase_network(net)
     names, success = _detections(net)
-    if listed:
+    # An action of more phases than the listed chain's states rules that chain out uncounted
+    # (counting would first copy every phase's rates).
+    fits = max(network.phases, default=0) + 2 <= LISTED_STATES
+    count = count_states(network, LISTED_STATES) if fits else LISTED_STATES + 1
+    if count <= min(LISTED_STATES, options.max_states):
         chain = build_chain(network, LISTED_STATES)
         solution = solve_chain(chain)
         return ConcurrentAnswer(

@@ -292,19 +292,15 @@ def _loss_section(study: StudyAssessment) -> str:
         "ideal rate 1 / Σ τ (availability × performance × quality)."
     )
     table = _table(headers, rows, numeric=set(range(1, 8)))
-    shift = horizon_table(decisions) if best.horizon is not None else None
-    parts = (
-        _table(
-            shift.header, shift.rows, numeric=set(range(1, len(shift.header))), caption=shift.title
-        )
-        + _para(shift.note)
-        if shift is not None
-        else ""
-    )
+    shift = ""  # the parts in the horizon asked for, first
+    if best.horizon is not None:
+        h = horizon_table(decisions)
+        numeric = set(range(1, len(h.header)))
+        shift = _table(h.header, h.rows, numeric=numeric, caption=h.title) + _para(h.note)
     return _section(
         "losses",
         "Where the time goes (loss breakdown)",
-        parts + intro,
+        shift + intro,
         table,
         _shares_chart(decisions),
         busy,
