@@ -103,16 +103,21 @@ def test_a_csv_sweep_loads_no_json_layer_uncertainty_engine_or_arrow_compute(
     assert commands == ["collabassess.cli.evaluate_cmd"]
 
 
+#: ``collabassess validate specs/non-collaboration.yaml`` run by ``main`` in a probe process.
+VALIDATE_BY_MAIN = (
+    "import sys\n"
+    "from collabassess.cli.app import main\n"
+    "sys.argv = ['collabassess', 'validate', 'specs/non-collaboration.yaml']\n"
+    "try:\n"
+    "    main()\n"
+    "except SystemExit:\n"
+    "    pass\n"
+)
+
+
 def _blas_threads_after_validating(environment: dict[str, str]) -> list[int]:
     probe = (
-        "import sys\n"
-        "from collabassess.cli.app import main\n"
-        "sys.argv = ['collabassess', 'validate', 'specs/non-collaboration.yaml']\n"
-        "try:\n"
-        "    main()\n"
-        "except SystemExit:\n"
-        "    pass\n"
-        "import threadpoolctl\n"
+        VALIDATE_BY_MAIN + "import threadpoolctl\n"
         "pools = threadpoolctl.threadpool_info()\n"
         "print(*[p['num_threads'] for p in pools if p['internal_api'] == 'openblas'])\n"
     )
@@ -138,3 +143,42 @@ def test_a_command_runs_blas_on_one_thread_unless_the_user_set_a_count() -> None
     assert threads and set(threads) == {1}  # numpy's OpenBLAS, scipy's if loaded
     for variable in BLAS_THREAD_VARIABLES:
         assert set(_blas_threads_after_validating({**plain, variable: "2"})) == {2}, variable
+
+
+def _pydantic_plugin_calls(tmp_path: Path, environment: dict[str, str]) -> int:
+    """How many spec-model validators a pydantic plugin saw while ``validate`` ran."""
+    (tmp_path / "probe_plugin.py").write_text(
+        "from pathlib import Path\n"
+        "class _Probe:\n"
+        "    def new_schema_validator(self, *args, **kwargs):\n"
+        f"        with open({str(tmp_path / 'calls')!r}, 'a') as calls:\n"
+        "            calls.write('x')\n"
+        "        return None, None, None\n"
+        "plugin = _Probe()\n"
+    )
+    metadata = tmp_path / "probe_plugin-0.dist-info"
+    metadata.mkdir(exist_ok=True)
+    (metadata / "METADATA").write_text("Metadata-Version: 2.1\nName: probe-plugin\nVersion: 0\n")
+    (metadata / "entry_points.txt").write_text("[pydantic]\nprobe = probe_plugin:plugin\n")
+    (tmp_path / "calls").write_text("")
+    subprocess.run(
+        [sys.executable, "-c", VALIDATE_BY_MAIN],
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
+        env={**environment, "PYTHONPATH": str(tmp_path)},
+    )
+    return len((tmp_path / "calls").read_text())
+
+
+def test_a_command_validates_specs_without_third_party_pydantic_plugins(tmp_path: Path) -> None:
+    """A plugin installed for another program neither wraps nor slows the spec models.
+
+    The same probe plugin is seen when the user opts in (an empty
+    ``PYDANTIC_DISABLE_PLUGINS``), so the first count is not zero by accident.
+    """
+    import os
+
+    plain = {k: v for k, v in os.environ.items() if k != "PYDANTIC_DISABLE_PLUGINS"}
+    assert _pydantic_plugin_calls(tmp_path, plain) == 0
+    assert _pydantic_plugin_calls(tmp_path, {**plain, "PYDANTIC_DISABLE_PLUGINS": ""}) > 0

@@ -166,6 +166,7 @@ def main() -> None:
     ``_COLLABASSESS_COMPLETE`` however the tool was started.
     """
     _one_blas_thread()
+    _no_pydantic_plugins()
     app(prog_name="collabassess")
 
 
@@ -185,6 +186,18 @@ def _one_blas_thread() -> None:
     if "numpy" in sys.modules or any(name in os.environ for name in BLAS_THREAD_VARIABLES):
         return
     os.environ["OPENBLAS_NUM_THREADS"] = "1"
+
+
+def _no_pydantic_plugins() -> None:
+    """Validate specs with the models as written: no third-party pydantic plugin.
+
+    A plugin installed in the same environment for another program (pydantic
+    finds them through package entry points) would wrap every spec model's
+    validator; finding none still costs a scan of every installed package's
+    metadata at start-up.  A user who sets ``PYDANTIC_DISABLE_PLUGINS`` keeps
+    their own choice.
+    """
+    os.environ.setdefault("PYDANTIC_DISABLE_PLUGINS", "__all__")
 
 
 def command_names() -> list[str]:
@@ -256,6 +269,10 @@ _TERMINAL = """\
   machine (`benchmarks/bench_explicit_solve.py` prints both), and the tool's own
   parallelism on one machine is its worker processes (`--jobs`), which inherit the
   setting. Dask workers (`--scheduler`) run in their own environment.
+- Pydantic plugins: the spec models validate without third-party pydantic plugins, as if
+  `PYDANTIC_DISABLE_PLUGINS=__all__` were set, so that a plugin installed for another
+  program neither changes nor slows the check of a spec; a `PYDANTIC_DISABLE_PLUGINS` you
+  set wins (set it empty to let every plugin load).
 """
 
 

@@ -95,7 +95,14 @@ Pattern = Literal["non-collaboration", "rrc-internal", "rrc-external", "hrc-dire
 
 class _Strict(BaseModel):
     model_config = ConfigDict(
-        extra="forbid", strict=True, allow_inf_nan=False, frozen=True, populate_by_name=True
+        extra="forbid",
+        strict=True,
+        allow_inf_nan=False,
+        frozen=True,
+        populate_by_name=True,
+        # Built on first use: a spec is validated through SpecModel, which then
+        # builds its nested models inline instead of each one at import.
+        defer_build=True,
     )
 
 
