@@ -39,6 +39,7 @@ or ``TypeError`` subclass them too, so ``except ValueError`` keeps working.
 
     CollabassessWarning (UserWarning)
     +-- NumericalWarning      a result computed, but at the edge of floating point
+    +-- DataWarning           a located finding in a data file that did not stop the reading
 
 Every error pickles with its attributes (a worker process's error reaches
 the parent whole), whatever its ``__init__`` takes.
@@ -58,6 +59,7 @@ __all__ = [
     "CollabassessError",
     "CollabassessWarning",
     "DataError",
+    "DataWarning",
     "DesignError",
     "ExactUnavailable",
     "ExportError",
@@ -318,3 +320,12 @@ class CollabassessWarning(UserWarning):
 
 class NumericalWarning(CollabassessWarning):
     """A result was computed, but floating point limits its meaning (said in plain words)."""
+
+
+class DataWarning(CollabassessWarning):
+    """A data file was read, but a part of it looks wrong.
+
+    Its text is the located finding as written (``file:line:col: column:
+    warning[code]: message`` and the hint on the next line), so a warning
+    raised again in another process stays whole.
+    """

@@ -18,7 +18,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from collabassess.cli.errors import EXIT_INTERNAL, EXIT_UNUSABLE, FLAGS, run_command
+from collabassess.cli.errors import (
+    EXIT_FINDINGS,
+    EXIT_INTERNAL,
+    EXIT_UNUSABLE,
+    FLAGS,
+    run_command,
+)
 from collabassess.exception import InternalError, NumericalWarning
 from tests.conftest import SPECS, run_cli
 
@@ -161,11 +167,18 @@ def test_a_warning_is_one_line_without_a_source_path() -> None:
 
 
 def test_warnings_as_errors_still_stop_a_command() -> None:
-    # run_command only changes how a warning is shown, never the filters.
+    """run_command only changes how a warning is shown, never the filters.
+
+    One of the library's warnings made an error is a finding (exit 1, its
+    text); any other (numpy's, say) escaping a command is still a bug.
+    """
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        code, stderr = _through_cli(lambda: warnings.warn("x", NumericalWarning, stacklevel=1))
-    assert code == EXIT_INTERNAL and "NumericalWarning" in stderr
+        code, stderr = _through_cli(lambda: warnings.warn("x y", NumericalWarning, stacklevel=1))
+        assert code == EXIT_FINDINGS
+        assert "collabassess: error (a warning made an error): x y" in stderr
+        code, stderr = _through_cli(lambda: warnings.warn("z", RuntimeWarning, stacklevel=1))
+    assert code == EXIT_INTERNAL and "RuntimeWarning" in stderr
 
 
 ZERO_TIME_LANES = """

@@ -18,6 +18,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import warnings
 from fractions import Fraction as F
 from pathlib import Path
 
@@ -25,7 +26,7 @@ import pytest
 
 from collabassess.data.experiments import measure_experiments
 from collabassess.engine.check import load_spec, load_spec_text
-from collabassess.exception import DataError
+from collabassess.exception import DataError, DataWarning
 from collabassess.results import MeasuredStudy
 from collabassess.taskspec.spec import Spec
 from tests.conftest import SPECS, run_cli
@@ -193,6 +194,83 @@ def test_truncated_episode_is_not_a_product(series_spec: Spec, tmp_path: Path) -
     _exact(result.action_times["B"], F(5, 2))
     # D was attempted once, and succeeded.
     _exact(result.action_success["D"], F(1))
+
+
+def test_an_episode_cut_off_in_the_middle_is_counted_and_warned(
+    series_spec: Spec, tmp_path: Path
+) -> None:
+    """Episode 2 stops after C with no failure, and episode 3 follows: a lost row, likely.
+
+    It is counted as the last episode of an experiment is (an attempt that
+    yielded nothing), and the warning names its last row (line 9: header,
+    six rows of episode 1, then A and C) and the action it stopped before.
+    """
+    cut = [("2", "A", "1.0", "1"), ("2", "C", "0.5", "1")]
+    third = [("3", "A", "1.0", "1"), ("3", "C", "0.5", "0"), ("3", "T", "8.0", "1")]
+    with pytest.warns(DataWarning) as caught:
+        study = _measure(series_spec, tmp_path, _csv([*THREE_EPISODES[:6], *cut, *third]))
+    (warning,) = caught
+    text = str(warning.message)
+    assert text.startswith(f"{tmp_path / 'runs.csv'}:9:3: action: warning[cut-off-episode]: ")
+    assert "episode '2' of 'e1' stops after 'C' before 'B' ran" in text
+    assert "\n    hint: if its last rows were lost, add them" in text
+    (result,) = study.experiments
+    assert result.episode_good == [1, 0, 0]
+    assert result.attempts["A"] == 3 and result.attempts["B"] == 1
+    # Counted as at the end: observed time 7.25 + (1 + 0.5) + (1 + 0.5 + 8).
+    _exact(result.observed_time, F(73, 4))
+
+
+def test_no_warning_where_a_stop_is_no_sign_of_a_lost_row(
+    series_spec: Spec, tmp_path: Path
+) -> None:
+    """The last episode cut off, every episode of plan Q stopping before the unmeasured U,
+    and a stop in a plan whose check D the data never shows (it may have failed there)."""
+    last_cut = [*THREE_EPISODES, ("4", "A", "1.0", "1"), ("4", "C", "0.5", "1")]
+    q_plan = _csv(THREE_EPISODES, plan="Q")
+    no_d = [r for r in THREE_EPISODES if r[1] not in {"D", "E"}]
+    no_d_cut = [*no_d[:3], *no_d[3:5], ("4", "A", "1.0", "1"), *no_d[5:]]
+    for text in (_csv(last_cut), q_plan, _csv(no_d_cut)):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", DataWarning)
+            _measure(series_spec, tmp_path, text)
+
+
+def test_the_cut_off_warning_reaches_the_command_line(tmp_path: Path) -> None:
+    """``evaluate --data`` shows the finding as the errors are shown, and still answers."""
+    (tmp_path / "two-checks.yaml").write_text(SERIES_SPEC)
+    cut = [("0", "A", "1.0", "1"), ("0", "C", "0.5", "1")]
+    (tmp_path / "runs.csv").write_text(_csv([*cut, *THREE_EPISODES]))
+    done = run_cli("evaluate", "two-checks.yaml", "--data", "runs.csv", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "runs.csv:3:3: action: warning[cut-off-episode]: episode '0'" in done.stderr
+    assert "    hint: if its last rows were lost" in done.stderr
+    assert "Traceback" not in done.stderr
+    # The verdict counts it, located in the data (not sent to ``validate`` on the CSV).
+    assert "warnings   1 warning(s) affect these experiments" in done.stdout
+    assert "warning[cut-off-episode] runs.csv:3: episode '0'" in done.stdout
+    assert "validate runs.csv" not in done.stdout
+
+
+def test_the_cut_off_warning_made_an_error_is_a_finding_not_a_crash(tmp_path: Path) -> None:
+    """``-W error`` makes the library's warning an error: exit 1, the finding, no bug report."""
+    import subprocess
+    import sys
+
+    (tmp_path / "two-checks.yaml").write_text(SERIES_SPEC)
+    cut = [("0", "A", "1.0", "1"), ("0", "C", "0.5", "1")]
+    (tmp_path / "runs.csv").write_text(_csv([*cut, *THREE_EPISODES]))
+    command = ["evaluate", "two-checks.yaml", "--data", "runs.csv"]
+    done = subprocess.run(
+        [sys.executable, "-W", "error::UserWarning", "-m", "collabassess", *command],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 1, done.stderr
+    assert "error (a warning made an error): runs.csv:3:3" in done.stderr
+    assert "internal error" not in done.stderr and "Traceback" not in done.stderr
 
 
 def test_unmeasured_action_keeps_its_nominal_values(series_spec: Spec, tmp_path: Path) -> None:

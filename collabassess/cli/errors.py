@@ -21,7 +21,9 @@ from collabassess.cli.terminal import diagnostic_line, paint
 from collabassess.diagnostics import Diagnostic
 from collabassess.exception import (
     CollabassessError,
+    CollabassessWarning,
     DataError,
+    DataWarning,
     ExactUnavailable,
     InputError,
     InternalError,
@@ -228,9 +230,14 @@ def show_warning(
 
     The source file and line of the code that warned mean nothing to a user
     of the command line, so they are left out; so is the category, which the
-    message says in words.
+    message says in words.  A :class:`DataWarning` is a located finding and
+    keeps its own form (``file:line:col: column: warning[code]: ...`` and its
+    hint).
     """
     stream = sys.stderr if file is None else file
+    if issubclass(category, DataWarning):  # a located finding, written as the errors are
+        print(paint(str(message), "yellow", stream), file=stream)
+        return
     text = as_flags(" ".join(str(message).split()))
     print(paint(f"warning: {text}", "yellow", stream), file=stream)
 
@@ -247,7 +254,8 @@ def run_command(body: Callable[[], int]) -> int:
     Findings in a spec that is otherwise readable give 1 for ``validate``; every
     other command cannot go on with an invalid spec, so those give 2.  Warnings
     raised meanwhile are shown by :func:`show_warning`; the filters stay as
-    they were (``-W error`` still turns a warning into an error).
+    they were (``-W error`` still turns a warning into an error: one of the
+    library's gives exit 1, as a finding does under ``validate --strict``).
     """
     with warnings.catch_warnings():
         warnings.showwarning = show_warning
@@ -278,10 +286,18 @@ def _mapped(body: Callable[[], int]) -> int:
     except BrokenPipeError:
         return EXIT_OK
     except Exception as exc:  # the one catch-all: internal errors never show a traceback
-        where = ""
-        tb = exc.__traceback__
-        while tb is not None and tb.tb_next is not None:
-            tb = tb.tb_next
-        if tb is not None:
-            where = f" at {tb.tb_frame.f_code.co_filename.rsplit('/', 1)[-1]}:{tb.tb_lineno}"
-        return _internal(f"({type(exc).__name__}{where}): {exc}")
+        return _unexpected(exc)
+
+
+def _unexpected(exc: Exception) -> int:
+    """A library warning that ``-W error`` made an error (exit 1), or else a bug (exit 3)."""
+    if isinstance(exc, CollabassessWarning):
+        _error(f"collabassess: error (a warning made an error): {as_flags(str(exc))}")
+        return EXIT_FINDINGS
+    where = ""
+    tb = exc.__traceback__
+    while tb is not None and tb.tb_next is not None:
+        tb = tb.tb_next
+    if tb is not None:
+        where = f" at {tb.tb_frame.f_code.co_filename.rsplit('/', 1)[-1]}:{tb.tb_lineno}"
+    return _internal(f"({type(exc).__name__}{where}): {exc}")

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,11 +31,12 @@ from collabassess.data.table import (
     CsvSource,
     CsvText,
     data_error,
+    data_finding,
     numeric_column,
     read_table,
     source_of,
 )
-from collabassess.diagnostics import closest_name, quoted
+from collabassess.diagnostics import Diagnostic, Severity, closest_name, quoted
 from collabassess.engine.concurrent import (
     EvaluationOptions,
     action_cv,
@@ -50,7 +52,7 @@ from collabassess.engine.uncertainty import (
     estimate_interval,
     experiment_generator,
 )
-from collabassess.exception import DataError, SelectionError
+from collabassess.exception import DataError, DataWarning, SelectionError
 from collabassess.levels import parse_level, variant_words
 from collabassess.markov.chain import (
     EXPLICIT_SOLVE_MAX_STATES,
@@ -160,6 +162,14 @@ def measure_experiments(
         Located (file, row, column) for missing columns, unknown actions, bad
         numbers, success not 0/1, varying metadata, actions outside the
         experiment's variant, an episode that goes on after a failed detection.
+
+    Warns
+    -----
+    DataWarning
+        An episode that stops with no failed check while later episodes of its
+        experiment follow: likely rows lost.  It counts as an attempt that
+        yielded nothing, as a cut-off last episode does; the finding is also in
+        the experiment's ``findings``.
     """
     frame = read_table(path, CORE_COLUMNS)
     file = source_of(frame)
@@ -202,6 +212,8 @@ def measure_experiments(
             progress(done + 1, len(tasks), result.experiment)
         if task_plans and result.task_plan not in task_plans:
             continue
+        for finding in result.findings:
+            warnings.warn(finding.render(), DataWarning, stacklevel=2)
         experiments.append(result)
         episode_times.extend(per_episode)
     return MeasuredStudy(str(file), meta_columns, experiments, episode_times)
@@ -409,8 +421,13 @@ def _walk_episode(
     members: list[int],
     tally: _Tally,
     needs: dict[str, set[str]],
-) -> None:
-    """Count one episode's rows; record its sub-plan times, its time and whether it yielded."""
+) -> str | None:
+    """Count one episode's rows; record its sub-plan times, its time and whether it yielded.
+
+    Returns the first measured action (one the experiment records somewhere)
+    that the episode stopped before, when no check is seen to fail, or may
+    have failed unrecorded: the episode was cut off.
+    """
     reduction = exp.chosen.reduction
     before = tally.observed
     tally.per_episode.append({})
@@ -465,6 +482,10 @@ def _walk_episode(
     tally.observed += manipulation
     tally.episode_good.append(int(good))
     tally.episode_time.append(tally.observed - before)
+    if failed:
+        return None
+    order = exp.chosen.reduction.graph.topological_order() or []
+    return next((a for a in order if a in needs and a not in ran), None)
 
 
 def _lost_row(
@@ -512,6 +533,27 @@ def _lost_row(
     return None
 
 
+def _cut_off(exp: _Experiment, replicate: str, members: list[int], cut_before: str) -> Diagnostic:
+    """The warning about an episode that stops with no failed check while later episodes follow.
+
+    At the end of an experiment that is a recording stopped; in the middle,
+    more likely its last rows were lost.  Either way it counts as an attempt
+    that yielded nothing, which lowers the measured throughput.
+    """
+    last = members[-1]
+    return data_finding(
+        exp.file,
+        exp.line(last),
+        "action",
+        "cut-off-episode",
+        f"episode {quoted(replicate)} of {quoted(exp.name)} stops after "
+        f"{quoted(exp.action(last))} before {quoted(cut_before)} ran, with no failed check, "
+        "though later episodes follow: it counts as an attempt that yielded nothing",
+        "if its last rows were lost, add them; if a check failed, add its row with success 0",
+        Severity.WARNING,
+    )
+
+
 def _waits_for(exp: _Experiment) -> dict[str, set[str]]:
     """For each action the experiment measures, the nearest measured actions upstream of it.
 
@@ -551,10 +593,15 @@ def _one_experiment(
     tally = _Tally()
     episodes = _episodes_of(spec, exp)
     needs = _waits_for(exp)
-    for replicate, members in episodes.items():
-        _walk_episode(spec, exp, replicate, members, tally, needs)
+    findings = []
+    for k, (replicate, members) in enumerate(episodes.items()):
+        cut_before = _walk_episode(spec, exp, replicate, members, tally, needs)
+        if cut_before is not None and k < len(episodes) - 1:
+            findings.append(_cut_off(exp, replicate, members, cut_before))
     cvs = _action_cvs(spec, exp, tally, options) if options.semantics == "concurrent" else {}
-    result = _result(spec, exp, tally, len(episodes), options, cvs)
+    result = dataclasses.replace(
+        _result(spec, exp, tally, len(episodes), options, cvs), findings=tuple(findings)
+    )
     return _with_interval(spec, exp, tally, result, options, uncertainty), tally.subplan_times
 
 

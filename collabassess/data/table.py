@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from collabassess.diagnostics import Diagnostic, quoted
+from collabassess.diagnostics import Diagnostic, Severity, quoted
 from collabassess.exception import DataError, ParameterTypeError
 
 if TYPE_CHECKING:
@@ -22,6 +22,7 @@ __all__ = [
     "DataError",
     "apply_where",
     "data_error",
+    "data_finding",
     "numeric_column",
     "read_table",
     "source_of",
@@ -60,9 +61,22 @@ def data_error(
     file: str | CsvSource, line: int, column: str | None, code: str, message: str, hint: str = ""
 ) -> DataError:
     """A located finding: file, line (1-based, 1 = header), column (1-based) and its name."""
+    return DataError([data_finding(file, line, column, code, message, hint)])
+
+
+def data_finding(
+    file: str | CsvSource,
+    line: int,
+    column: str | None,
+    code: str,
+    message: str,
+    hint: str = "",
+    severity: Severity = Severity.ERROR,
+) -> Diagnostic:
+    """The finding of :func:`data_error`, of any ``severity``."""
     path: tuple[str, ...] = (column,) if column else ()
     number = file.column_number(column) if isinstance(file, CsvSource) else 0
-    return DataError([Diagnostic(str(file), line, number, path, code, message, hint)])
+    return Diagnostic(str(file), line, number, path, code, message, hint, severity)
 
 
 @dataclass

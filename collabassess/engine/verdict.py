@@ -35,7 +35,9 @@ or a measured study (``--data``: one variant per experiment) and returns a
   whole file, or about something the two variants do not use (an unused
   action), is left out; so are, under the concurrent semantics, the findings
   about the thesis form only (:data:`THESIS_FORM_CODES`: an absorbed check, a
-  single sub-plan, the semantics gap), which that answer does not have.
+  single sub-plan, the semantics gap), which that answer does not have.  For
+  measured data, the findings about the two experiments' rows follow (an
+  episode cut off in the middle of an experiment).
 
 Plain text, Markdown and JSON renderings are in :mod:`collabassess.report.verdict`.
 """
@@ -416,7 +418,8 @@ def _decide_measured(
             warnings,
             [_experiment_scope(spec, experiments[i]) for i in order[:2]],
             experiments[0].semantics,
-        ),
+        )
+        + tuple(d for i in order[:2] for d in experiments[i].findings),
         top_lever=lever,
     )
 

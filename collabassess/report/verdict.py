@@ -180,8 +180,21 @@ def _title(v: Verdict) -> str:
 
 
 def _finding(d: Any) -> str:
-    where = f"{d.dotted_path}: " if d.path else ""
+    """A finding in one line: a spec's by its key path, a data file's by its file and line."""
+    if _about_data(d):
+        where = f"{d.file}:{d.line}: " if d.line else f"{d.file}: "
+    else:
+        where = f"{d.dotted_path}: " if d.path else ""
     return f"{d.severity.value}[{d.code}] {where}{d.message}"
+
+
+def _about_data(d: Any) -> bool:
+    """Whether a verdict's finding is about a data file's rows (located by a column), not the spec.
+
+    The spec's findings a verdict keeps name what they are about by a key path
+    of at least two parts (``actions.C.success``; see ``affects``).
+    """
+    return len(d.path) < 2
 
 
 def verdict_lines(v: Verdict) -> list[str]:
@@ -287,7 +300,10 @@ def _finding_lines(v: Verdict, width: int) -> list[str]:
         text = textwrap.shorten(_finding(found[0]), FINDING_LINES * (width - 8), placeholder=" …")
         out += textwrap.wrap(text, width, initial_indent="    ", subsequent_indent="      ")
         if len(found) > 1:
-            keys = ", ".join(d.dotted_path or d.file for d in found[1:])
+            keys = ", ".join(
+                f"{d.file}:{d.line}" if _about_data(d) else d.dotted_path or d.file
+                for d in found[1:]
+            )
             more = f"and {len(found) - 1} more {code}: {keys}"
             out.append("      " + textwrap.shorten(more, width - 6, placeholder=" …"))
     return out
@@ -305,8 +321,9 @@ def verdict_text(v: Verdict, width: int = 100) -> str:
     column = max(len(label) for label, _ in items)
     out = textwrap.wrap(_title(v), width)
     for label, text in items:
-        if label == "warnings" and v.warnings:
-            text += f"; in full: collabassess validate {v.warnings[0].file}"
+        about_spec = [d for d in v.warnings if not _about_data(d)]
+        if label == "warnings" and about_spec:
+            text += f"; in full: collabassess validate {about_spec[0].file}"
         out += textwrap.wrap(
             f"  {label:<{column}}  {text}",
             width,

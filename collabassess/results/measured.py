@@ -5,6 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from collabassess.diagnostics import Diagnostic
+
 __all__ = [
     "ActionCv",
     "EpisodeSubPlanTime",
@@ -82,6 +84,9 @@ class ExperimentResult:
     semantics: str = "thesis"
     #: Under the concurrent semantics, the cv each action's time had (empty under the thesis).
     action_cv: dict[str, ActionCv] = field(default_factory=dict)
+    #: Located warnings about the experiment's rows that did not stop the reading
+    #: (an episode cut off in the middle of the experiment).
+    findings: tuple[Diagnostic, ...] = ()
 
 
 @dataclass(frozen=True)
