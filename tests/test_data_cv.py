@@ -229,6 +229,34 @@ def test_json_and_csv_report_the_cv_of_each_action(tmp_path: Path) -> None:
     assert "_cv" not in plain.stdout.splitlines()[0]
 
 
+def test_text_and_markdown_show_the_cvs_and_what_the_sub_plan_columns_are(
+    tmp_path: Path,
+) -> None:
+    """The cvs the concurrent APR used, worked out here with :mod:`statistics`, in both forms.
+
+    The thesis semantics shows neither (it uses no cv).
+    """
+    rows = _rows(SPREAD)
+    path = _write(tmp_path / "r.csv", rows)
+    args = ["evaluate", str(SPEC), "--data", str(path), "--semantics", "concurrent"]
+    args += ["--draws", "100"]
+    text = run_cli(*args).stdout
+    flat = " ".join(text.split())
+    a4 = [t for _, x, t in rows if x == "A4"]
+    a4_cv = statistics.stdev(a4) / statistics.mean(a4)
+    assert f"e1: A1 {SPREAD['A1']:.3g}, A2 {SPREAD['A2']:.3g}," in flat
+    assert f"A4 {a4_cv:.3g}," in flat and "A0 1 (spec), A11 1 (spec)" in flat
+    assert "note: sum t and prod r are the thesis structure's" in flat
+    added = "  note:" + text.split("  note:")[1].split("\n\n")[0]
+    assert max(len(line) for line in added.splitlines()) <= 100
+    markdown = run_cli(*args, "-f", "markdown").stdout
+    assert f"| e1 | A4 | {a4_cv:.3g} | measured | 3 |" in markdown
+    assert "| e1 | A11 | 1 | spec | 0 |" in markdown
+    assert "The table's Σt and Πr are the thesis structure's" in markdown
+    thesis = run_cli("evaluate", str(SPEC), "--data", str(path), "--draws", "100")
+    assert "cv (" not in thesis.stdout and "note: sum t" not in thesis.stdout
+
+
 def test_an_action_measured_at_zero_seconds_keeps_the_specs_cv(tmp_path: Path) -> None:
     # A mean time of 0 has no cv (sd / mean is 0 / 0): the spec's cv stands in.
     rows = [(rep, a, 0.0 if a == "A5" else t) for rep, a, t in _rows(SPREAD)]

@@ -12,7 +12,7 @@ from collabassess.levels import strategies_label
 from collabassess.report.jsonout import json_document
 from collabassess.report.serialize import experiment_dict
 from collabassess.report.verdict import verdict_dict, verdict_markdown, verdict_text
-from collabassess.results import ExperimentResult, MeasuredStudy
+from collabassess.results import ActionCv, ExperimentResult, MeasuredStudy
 
 __all__ = [
     "draws_csv",
@@ -137,8 +137,47 @@ def measured_table(study: MeasuredStudy, spec_file: str, verdict: Verdict | None
             f"{e.total_time:>10.3f} {100 * e.success:>9.1f} {e.apr:>11.5f} {_ci(e):>22}"
         )
     lines += _ci_legend(study)
+    lines += _concurrent_lines(study)
     tail = "\n" + verdict_text(verdict) if verdict is not None else ""
     return "\n".join(lines) + "\n" + tail
+
+
+#: What the table's sub-plan columns are under the concurrent semantics.
+_THESIS_COLUMNS = (
+    "sum t and prod r are the thesis structure's (equivalent sub-plans, parallel lanes at "
+    "the critical path of mean times), shown for comparison; the APR and its interval are "
+    "the concurrent chain's, with each action's time variability (cv) below"
+)
+
+
+def _cv_words(cv: ActionCv) -> str:
+    """``0.312`` for a measured cv, ``0.5 (spec)`` or ``0.2 (--cv)`` for one taken elsewhere."""
+    source = {"measured": "", "override": " (--cv)"}.get(cv.source, f" ({cv.source})")
+    return f"{cv.cv:.3g}{source}"
+
+
+def _concurrent_lines(study: MeasuredStudy, width: int = 100) -> list[str]:
+    """Under the concurrent semantics: what the sub-plan columns are, and each experiment's cvs."""
+    import textwrap
+
+    with_cvs = [e for e in study.experiments if e.action_cv]
+    if not with_cvs:
+        return []
+    lines = textwrap.wrap(
+        "  note: " + _THESIS_COLUMNS, width, subsequent_indent="    ", break_on_hyphens=False
+    )
+    lines += textwrap.wrap(
+        "  cv (sd / mean of the experiment's times of the action; spec: fewer than 2 times or "
+        "a mean of 0, the spec's cv):",
+        width,
+        subsequent_indent="    ",
+    )
+    for e in with_cvs:
+        text = ", ".join(f"{a} {_cv_words(cv)}" for a, cv in e.action_cv.items())
+        lines += textwrap.wrap(
+            f"    {e.experiment}: {text}", width, subsequent_indent="      ", break_on_hyphens=False
+        )
+    return lines
 
 
 def _ci_title(study: MeasuredStudy) -> str:
@@ -182,4 +221,17 @@ def measured_markdown(study: MeasuredStudy, spec_file: str, verdict: Verdict | N
         )
     legend = _ci_legend(study)
     lines += ["", legend[0].strip()[0].upper() + legend[0].strip()[1:] + "."] if legend else []
+    if any(e.action_cv for e in study.experiments):
+        lines += [
+            "",
+            "The table's " + _THESIS_COLUMNS.replace("sum t", "Σt").replace("prod r", "Πr") + ".",
+            "",
+            "| experiment | action | cv | from | times |",
+            "|---|---|---:|---|---:|",
+        ]
+        lines += [
+            f"| {e.experiment} | {a} | {cv.cv:.3g} | {cv.source} | {cv.observations} |"
+            for e in study.experiments
+            for a, cv in e.action_cv.items()
+        ]
     return "\n".join(lines) + "\n"
