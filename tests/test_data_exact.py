@@ -273,6 +273,78 @@ def test_the_cut_off_warning_made_an_error_is_a_finding_not_a_crash(tmp_path: Pa
     assert "internal error" not in done.stderr and "Traceback" not in done.stderr
 
 
+def test_where_the_time_goes_in_a_measured_experiment_by_hand(
+    series_spec: Spec, tmp_path: Path
+) -> None:
+    """Shares of the measured chain by the renewal argument; E[N(T)] / T tends to its APR.
+
+    Sub-plan j is worked on P_(<j) tau_j per cycle, and that work ends in a good
+    product with G_j = r_j ... r_m; setup and troubleshooting take
+    (1 - P_(<m)) t_0 and (1 - P_(<m)) t_R.
+    """
+    from collabassess.engine.decision import DecisionRequest, experiment_decision
+
+    (result,) = _measure(series_spec, tmp_path, _csv(THREE_EPISODES)).experiments
+    tau, r = [F(3, 2), F(23, 8), F(1, 2)], [F(2, 3), F(1, 2), F(1)]
+    t0, t_r = F(5, 2), F(7)
+    reach = [F(1), r[0], r[0] * r[1]]
+    ends_good = [r[0] * r[1], r[1], F(1)]
+    failed = 1 - reach[2]
+    cycle = sum(p * t for p, t in zip(reach, tau, strict=True)) + failed * (t0 + t_r)
+    work = [p * t / cycle for p, t in zip(reach, tau, strict=True)]
+    decision = experiment_decision(result, DecisionRequest(horizon=1e5, shares=True))
+    s = decision.time_shares
+    assert s is not None and decision.agents is None
+    _exact(s.setup, failed * t0 / cycle)
+    _exact(s.troubleshooting, failed * t_r / cycle)
+    _exact(s.productive, sum(w * g for w, g in zip(work, ends_good, strict=True)))
+    _exact(s.wasted, sum(w * (1 - g) for w, g in zip(work, ends_good, strict=True)))
+    assert decision.oee is not None
+    _exact(decision.oee.oee, _thesis_apr(tau, r, t0, t_r) * sum(tau))
+    assert decision.horizon is not None
+    assert decision.horizon.expected / 1e5 == pytest.approx(result.apr, rel=1e-3)
+    assert decision.label == "e1 (P)"
+
+
+def test_a_report_gives_where_the_time_goes_in_the_measured_experiments(tmp_path: Path) -> None:
+    """report.md and report.html carry the measured experiments' shares and parts in 8 h."""
+    from collabassess.engine.decision import DecisionRequest, experiment_decision
+    from tests.conftest import FIXTURES
+
+    spec = FIXTURES / "specs" / "arm-and-person.yaml"
+    runs = FIXTURES / "trials" / "arm-and-person-runs.csv"
+    out = tmp_path / "report"
+    flags = ("--horizon", "8h", "--target", "1700", "--html", "--no-plots", "-q")
+    done = run_cli("report", str(spec), "--data", str(runs), "-o", str(out), *flags)
+    assert done.returncode == 0, done.stderr
+    markdown = (out / "report.md").read_text()
+    assert "#### Parts in 8 h from cold, measured" in markdown
+    study = measure_experiments(load_spec(spec), runs)
+    request = DecisionRequest(horizon=8 * 3600.0, target=1700, shares=True)
+    for experiment in study.experiments:
+        d = experiment_decision(experiment, request)
+        assert d.horizon is not None and d.time_shares is not None
+        row = f"| {d.label} | {d.horizon.expected:.2f} | {d.horizon.sd:.2f} |"
+        assert row in markdown, row
+        shares = f"| {d.label} | {100 * d.time_shares.setup:.2f} |"
+        assert shares in markdown, shares
+    html = (out / "report.html").read_text()
+    assert "<caption>Where the time goes (long-run shares), measured</caption>" in html
+
+
+def test_measured_shares_refuse_the_concurrent_semantics(series_spec: Spec, tmp_path: Path) -> None:
+    from collabassess.engine.concurrent import EvaluationOptions
+    from collabassess.engine.decision import DecisionRequest, experiment_decision
+    from collabassess.exception import AnalysisError
+
+    path = tmp_path / "runs.csv"
+    path.write_text(_csv(THREE_EPISODES))
+    options = EvaluationOptions(semantics="concurrent")
+    (result,) = measure_experiments(series_spec, path, options=options).experiments
+    with pytest.raises(AnalysisError, match="thesis chain of their measured information"):
+        experiment_decision(result, DecisionRequest(shares=True))
+
+
 def test_unmeasured_action_keeps_its_nominal_values(series_spec: Spec, tmp_path: Path) -> None:
     """Plan Q has U, which the data never shows: U keeps its spec time of 4 s."""
     rows = [(rep, act, t, ok) for rep, act, t, ok in THREE_EPISODES]

@@ -24,7 +24,7 @@ from collabassess.analysis.whatif import whatif
 from collabassess.analysis.whatif_concurrent import whatif_concurrent
 from collabassess.data.experiments import measure_experiments
 from collabassess.data.table import CsvText
-from collabassess.engine.decision import DecisionRequest, variant_decision
+from collabassess.engine.decision import DecisionRequest, experiment_decision, variant_decision
 from collabassess.engine.evaluate import Evaluation, evaluate_spec
 from collabassess.engine.materialise import dominance, ranking
 from collabassess.engine.options import EvaluationOptions
@@ -169,6 +169,9 @@ class StudyAssessment:
     losses : list of VariantDecision
         Where the time goes in the first :data:`LOSS_VARIANTS` variants of the
         ranking (thesis semantics only).
+    measured_losses : list of VariantDecision
+        The same figures for each measured experiment, from its measured
+        information (thesis semantics only; no agent shares).
 
     Examples
     --------
@@ -198,6 +201,7 @@ class StudyAssessment:
     measured_verdict: Verdict | None = None
     probability_best: dict[str, float] = field(default_factory=dict)
     losses: list[VariantDecision] = field(default_factory=list)
+    measured_losses: list[VariantDecision] = field(default_factory=list)
 
 
 def _factor_columns(
@@ -230,6 +234,8 @@ def _decision(study: StudyAssessment, horizon: DecisionRequest | None = None) ->
     for ranked in study.ranking[:LOSS_VARIANTS]:
         plan, row = locate_variant(study.evaluation, ranked.task_plan, ranked.variant)
         study.losses.append(variant_decision(study.spec.model, plan, row, request))
+    if measured is not None:
+        study.measured_losses = [experiment_decision(e, request) for e in measured.experiments]
 
 
 def assess_study(

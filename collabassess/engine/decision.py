@@ -18,7 +18,7 @@ import numpy as np
 
 from collabassess.engine.concurrent import solve_variant, variant_seed
 from collabassess.engine.evaluate import Evaluation, PlanEvaluation, variant_network
-from collabassess.exception import ChainError, StateSpaceTooLarge
+from collabassess.exception import AnalysisError, ChainError, StateSpaceTooLarge
 from collabassess.levels import variant_label
 from collabassess.markov.chain import ChainParameters
 from collabassess.markov.montecarlo import DEFAULT_SHIFTS, TimedNetwork, simulate_shifts
@@ -38,10 +38,23 @@ from collabassess.markov.transient import (
     concurrent_counting_chain,
     parts_in_horizon,
 )
-from collabassess.results import AgentShare, OeeSplit, PartsInHorizon, TimeShares, VariantDecision
+from collabassess.results import (
+    AgentShare,
+    ExperimentResult,
+    OeeSplit,
+    PartsInHorizon,
+    TimeShares,
+    VariantDecision,
+)
 from collabassess.taskspec.models import SpecModel
 
-__all__ = ["DecisionRequest", "agent_shares", "evaluation_decisions", "variant_decision"]
+__all__ = [
+    "DecisionRequest",
+    "agent_shares",
+    "evaluation_decisions",
+    "experiment_decision",
+    "variant_decision",
+]
 
 
 @dataclass(frozen=True)
@@ -279,3 +292,61 @@ def evaluation_decisions(
     for plan in evaluation.plans:
         for row in range(len(plan.variants)):
             yield variant_decision(evaluation.spec.model, plan, row, request)
+
+
+def experiment_decision(experiment: ExperimentResult, request: DecisionRequest) -> VariantDecision:
+    """The horizon and/or the shares of a measured experiment, from its measured information.
+
+    The thesis chain of the experiment's equivalent sub-plans, with their
+    measured times tau_j and success rates r_j and the measured setup and
+    troubleshooting times: the same chain as its APR, so E[N(T)] / T tends to
+    that APR.  The figures are point estimates (the bootstrap interval is the
+    APR's only); no agent shares (``agents`` is None): the data give each
+    action's mean time, not who waited for whom.
+
+    Raises
+    ------
+    AnalysisError
+        The experiment was measured under the concurrent semantics (its
+        sub-plan columns are the thesis structure's, not its chain).
+    ChainError
+        A bad horizon, start or target.
+
+    Examples
+    --------
+    >>> from collabassess.api import load
+    >>> from collabassess.data.experiments import measure_experiments
+    >>> spec = load("tests/fixtures/trials/one-check.yaml")
+    >>> study = measure_experiments(spec, "tests/fixtures/trials/runs.csv")
+    >>> decision = experiment_decision(study.experiments[0], DecisionRequest(shares=True))
+    >>> s = decision.time_shares
+    >>> round(s.setup + s.troubleshooting + s.productive + s.wasted, 12), decision.agents
+    (1.0, None)
+    """
+    if experiment.semantics != "thesis":
+        raise AnalysisError(
+            f"experiment {experiment.experiment!r} was measured under the "
+            f"{experiment.semantics} semantics: parts in a horizon and time shares of measured "
+            "experiments come from the thesis chain of their measured information; use "
+            "semantics='thesis' for these figures",
+            parameter="semantics",
+        )
+    params = ChainParameters.of(
+        np.array([sp.time for sp in experiment.subplans]),
+        np.array([sp.success for sp in experiment.subplans]),
+        experiment.setup_time,
+        experiment.troubleshooting_time,
+    )
+    horizon = None
+    if request.horizon is not None:
+        horizon = parts_in_horizon(
+            params, request.horizon, request.start, request.target, eps=request.truncation
+        )
+    shares = oee = None
+    if request.shares:
+        shares = time_shares(params)
+        oee = oee_split(params, shares)
+    label = f"{experiment.experiment} ({variant_label(experiment.task_plan, experiment.variant)})"
+    return VariantDecision(
+        experiment.task_plan, experiment.variant, label, horizon, shares, oee, None
+    )

@@ -32,6 +32,7 @@ __all__ = [
     "decision_json",
     "decision_markdown",
     "decision_table",
+    "experiment_tables",
     "horizon_table",
     "markdown_table",
     "render_decision",
@@ -212,6 +213,22 @@ def shares_tables(
         DecisionTable(
             "Who is busy (long-run shares)", ["variant", "agent", "busy %", "idle %"], agents
         ),
+    ]
+
+
+def experiment_tables(decisions: list[VariantDecision]) -> list[DecisionTable]:
+    """The horizon (if asked for) and the time shares of measured experiments, titled so.
+
+    No agents' table: the rows give each action's mean time, not who waited.
+    """
+    import dataclasses
+
+    tables = shares_tables(decisions)[:1]
+    if decisions and decisions[0].horizon is not None:
+        tables.insert(0, horizon_table(decisions))
+    return [
+        dataclasses.replace(t, title=t.title + ", measured", header=["experiment", *t.header[1:]])
+        for t in tables
     ]
 
 

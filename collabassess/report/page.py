@@ -32,7 +32,7 @@ from collabassess.engine.verdict import Verdict, agreement
 from collabassess.fileio import write_atomic
 from collabassess.levels import strategies_label
 from collabassess.report.analysis import ANOVA_HEADER, anova_design_lines, anova_rows
-from collabassess.report.decision import horizon_table
+from collabassess.report.decision import experiment_tables, horizon_table
 from collabassess.report.style import PAGE_CSS
 from collabassess.report.svg import Figure, diagram_figures, plot_figures
 from collabassess.report.verdict import verdict_items, verdict_title
@@ -304,6 +304,22 @@ def _loss_section(study: StudyAssessment) -> str:
         table,
         _shares_chart(decisions),
         busy,
+        _measured_losses(study.measured_losses),
+    )
+
+
+def _measured_losses(decisions: list[VariantDecision]) -> str:
+    """The parts in the horizon and the shares of the measured experiments (no agents)."""
+    if not decisions:
+        return ""
+    intro = _para(
+        "In the measured experiments, from each one's measured information (sub-plan mean "
+        "times and success rates, setup and troubleshooting times) through the same chain as "
+        "its APR; point estimates."
+    )
+    return intro + "".join(
+        _table(t.header, t.rows, numeric=set(range(1, len(t.header))), caption=t.title)
+        for t in experiment_tables(decisions)
     )
 
 

@@ -19,13 +19,19 @@ from collabassess.export.variant import export_selected
 from collabassess.fileio import prepare_folder, write_atomic
 from collabassess.levels import strategies_label
 from collabassess.report.analysis import anova_markdown
-from collabassess.report.decision import horizon_table, markdown_table, shares_tables
+from collabassess.report.decision import (
+    experiment_tables,
+    horizon_table,
+    markdown_table,
+    shares_tables,
+)
 from collabassess.report.documents import study_document
 from collabassess.report.evaluation import render_csv
 from collabassess.report.jsonout import json_document
 from collabassess.report.levers import levers_csv, levers_section
 from collabassess.report.measured import measured_csv, subplan_times_csv
 from collabassess.report.verdict import verdict_markdown
+from collabassess.results import VariantDecision
 from collabassess.units import SECONDS_PER_HOUR
 
 __all__ = ["DIAGRAMS_FILE", "diagrams_markdown", "study_markdown", "write_study"]
@@ -165,6 +171,23 @@ def _losses_section(study: StudyAssessment) -> list[str]:
         lines += [*markdown_table(horizon_table(study.losses), "###"), ""]
     for table in shares_tables(study.losses):
         lines += [*markdown_table(table, "###"), ""]
+    return lines + _measured_losses(study.measured_losses)
+
+
+def _measured_losses(decisions: list[VariantDecision]) -> list[str]:
+    """The same figures for the measured experiments (no agents: the data do not say who waited)."""
+    if not decisions:
+        return []
+    lines = [
+        "### In the measured experiments",
+        "",
+        "From each experiment's measured information (its sub-plans' mean times and success "
+        "rates, its setup and troubleshooting times), through the same chain as its APR; "
+        "point estimates.",
+        "",
+    ]
+    for table in experiment_tables(decisions):
+        lines += [*markdown_table(table, "####"), ""]
     return lines
 
 
