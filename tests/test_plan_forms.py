@@ -217,6 +217,91 @@ def test_a_check_after_a_lane_ends_is_a_checkpoint() -> None:
     )
 
 
+@st.composite
+def idle_lanes(draw: st.DrawFn) -> tuple[_Plan, _Plan]:
+    """A lane that idles until, and between, the joint actions it shares with a busy lane.
+
+    The busy lane ``M`` runs private actions (some checks) and joint actions
+    with lane ``W``, which does nothing else until its last joint action and
+    may go on after it with a tail of its own.  The second form has ``W`` join
+    every action of ``M`` up to that joint action instead (the same process:
+    a joint action is one action, so ``W`` waits either way).
+    """
+    plan = _Plan()
+    busy: list[str] = []
+    joints: list[str] = []
+    for _ in range(draw(st.integers(1, 6))):
+        if draw(st.booleans()):
+            joint = plan.new_action(draw, draw(st.booleans()))
+            busy.append(joint)
+            joints.append(joint)
+        else:
+            busy.append(plan.new_action(draw, draw(st.booleans())))
+    if not joints:
+        joints.append(plan.new_action(draw, draw(st.booleans())))
+        busy.append(joints[-1])
+    last = busy.index(joints[-1])
+    tail = [plan.new_action(draw, draw(st.booleans())) for _ in range(draw(st.integers(0, 2)))]
+    busy.append(plan.new_action(draw, False))  # no lane ends with a check
+    if tail or plan.actions[joints[-1]].get("detection"):
+        tail.append(plan.new_action(draw, False))
+    plan.lanes = {"M": busy, "W": [*joints, *tail]}
+    joined = copy.deepcopy(plan)
+    joined.lanes["W"] = [*busy[: last + 1], *tail]
+    return plan, joined
+
+
+@FORMS
+@given(idle_lanes())
+def test_a_lane_idle_until_or_between_joint_actions_equals_joining_them(
+    forms: tuple[_Plan, _Plan],
+) -> None:
+    """The checks of the busy lane are checkpoints either way: nothing runs beside them.
+
+    (Before, the idle lane's edges from the start, or between two joint actions,
+    jumped over them, and they were absorbed into one sub-plan.)
+    """
+    idle, joined = forms
+    assert math.isclose(_thesis_apr(idle), _thesis_apr(joined), rel_tol=1e-12)
+    if _checks_are_checkpoint_actions(idle):  # and the concurrent semantics, by another road
+        assert math.isclose(_deterministic_apr(idle), _thesis_apr(idle), rel_tol=1e-12)
+
+
+LATE_START = {
+    "version": 1,
+    "task": {"name": "late-start"},
+    "agents": {"R": {"type": "robot", "manipulators": ["arm"]}, "P": {"type": "human"}},
+    "actions": {
+        "setup": {"kind": "setup", "time": 1},
+        "fix": {"kind": "troubleshooting", "time": 10},
+        "a1": {"time": 3},
+        "a2": {"time": 1, "success": 0.8, "detection": True},
+        "j": {"time": 2},
+        "b1": {"time": 1, "success": 0.9, "detection": True},
+        "b2": {"time": 1},
+    },
+    "task_plans": {
+        "late": {"agents": ["R", "P"], "lanes": {"R": ["a1", "a2", "j"], "P": ["j", "b1", "b2"]}}
+    },
+}
+
+
+def test_a_check_before_a_lane_starts_is_a_checkpoint() -> None:
+    """P starts at the joint action j: before it only R works, so a2 ends a sub-plan.
+
+    SP1 = a1 a2 (4 s, r 0.8), SP2 = j b1 (3 s, r 0.9), SP3 = b2 (1 s); a failure
+    before SP3 costs 10 s troubleshooting and 1 s setup: E = 4 + 0.8 * 3 + 0.72 * 1
+    + 0.28 * 11 = 10.2 s and APR = 0.72 / 10.2.  No warning: the thesis form is
+    exact here (fixed times, every check ending its sub-plan).
+    """
+    spec = from_dict(LATE_START)
+    plan = evaluate_spec(spec).plans[0]
+    assert math.isclose(float(plan.apr[0]), 0.72 / 10.2, rel_tol=1e-14)
+    segments = plan.groups[0].reduction.segments
+    assert [s.actions for s in segments] == [("a1", "a2"), ("j", "b1"), ("b2",)]
+    assert [d.code for d in spec.warnings if d.severity.value == "warning"] == []
+
+
 def _checks_are_checkpoint_actions(plan: _Plan) -> bool:
     """Every check is itself an action on every path (not a member of a product)."""
     spec = spec_from_data(_spec(plan))
@@ -224,6 +309,15 @@ def _checks_are_checkpoint_actions(plan: _Plan) -> bool:
     closers = {seg.closing for seg in reduction.segments}
     checks = [a for a, entry in plan.actions.items() if entry.get("detection")]
     return all((check,) in closers for check in checks)
+
+
+def _deterministic_apr(plan: _Plan) -> float:
+    spec = spec_from_data(_spec(plan))
+    options = EvaluationOptions(semantics="concurrent", distribution="deterministic")
+    concurrent = evaluate_spec(spec, options=options).plans[0]
+    assert concurrent.concurrent is not None
+    assert concurrent.concurrent[0].solver == "deterministic"
+    return float(concurrent.apr[0])
 
 
 @FORMS
@@ -234,9 +328,4 @@ def test_deterministic_concurrent_equals_the_thesis_where_the_thesis_is_exact(
     # With fixed times and every check on a checkpoint, an attempt aborts exactly where
     # its sub-plan ends: the two semantics are the same process.
     assume(_checks_are_checkpoint_actions(plan))
-    spec = spec_from_data(_spec(plan))
-    options = EvaluationOptions(semantics="concurrent", distribution="deterministic")
-    concurrent = evaluate_spec(spec, options=options).plans[0]
-    assert concurrent.concurrent is not None
-    assert concurrent.concurrent[0].solver == "deterministic"
-    assert math.isclose(float(concurrent.apr[0]), _thesis_apr(plan), rel_tol=1e-12)
+    assert math.isclose(_deterministic_apr(plan), _thesis_apr(plan), rel_tol=1e-12)

@@ -94,10 +94,15 @@ def as_networkx(graph: Dag[str]) -> nx.DiGraph:
 
 
 def brute_force(lanes, coordination, times, successes, detection):
-    """Oracle: cut points by path enumeration, segment time as max over all paths."""
+    """Oracle: cut points by path enumeration, segment time as max over all paths.
+
+    The cut points are the nodes on every start-to-end path of networkx's
+    transitive reduction: an edge a longer path implies (a lane that starts
+    at, or idles between, joint actions) runs beside nothing.
+    """
     s = structure(lanes, coordination)
     graph = as_networkx(build_graph(s))
-    paths = list(nx.all_simple_paths(graph, START, END))
+    paths = list(nx.all_simple_paths(nx.transitive_reduction(graph), START, END))
     common = set.intersection(*(set(p) for p in paths))
     order = list(nx.topological_sort(graph))
     cuts = []

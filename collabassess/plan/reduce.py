@@ -3,8 +3,10 @@
 The variant is a DAG of action instances: edges follow each lane, a joint
 action (one id in several lanes) is one node, and a coordination product is a
 barrier node that every member's successor waits for.  A *checkpoint* is a
-node on every start-to-end path that is, or holds, a detection action; the
-actions between consecutive checkpoints form one equivalent sub-plan with
+node that every other node precedes or follows (nothing runs beside it: on
+every start-to-end path once edges that a longer path implies are set aside)
+and that is, or holds, a detection action; the actions between consecutive
+checkpoints form one equivalent sub-plan with
 
     t = length of the critical (longest) path through that part, each action once,
     r = product of r over its actions, each action once.
@@ -207,15 +209,21 @@ def reduce_structure(structure: PlanStructure, is_detection: Callable[[str], boo
             cover[b] -= 1
     on_every_path = np.cumsum(cover)[: len(order)] == 0
 
-    def closes(node: str, i: int) -> bool:
-        if not on_every_path[i]:
-            return False
+    def can_close(node: str) -> bool:
         kind = graph.nodes[node]["kind"]
         if kind == "action":
             return is_detection(node)
         if kind == "barrier":
             return any(is_detection(m) for m in graph.nodes[node]["members"])
         return bool(kind == "end")
+
+    # An edge that some path also covers (a lane that starts at, or idles between,
+    # actions it shares with another lane) jumps over checks nothing runs beside.
+    jumped = [i for i, node in enumerate(order) if not on_every_path[i] and can_close(node)]
+    alone = _beside_nothing(graph, order, jumped) if jumped else set()
+
+    def closes(node: str, i: int) -> bool:
+        return bool(on_every_path[i] or i in alone) and can_close(node)
 
     segments: list[Segment] = []
     current: list[str] = []
@@ -234,6 +242,36 @@ def reduce_structure(structure: PlanStructure, is_detection: Callable[[str], boo
             segments.append(_make_segment(graph, current, node))
             current = []
     return Reduction(structure, tuple(segments), graph)
+
+
+def _beside_nothing(graph: Dag[str], order: list[str], candidates: list[int]) -> set[int]:
+    """Those ``candidates`` (positions in ``order``) that every other node precedes or follows.
+
+    A node is on every start-to-end path when no edge jumps over its position
+    in a topological order; that is the same as preceding or following every
+    other node only where no edge is implied by a longer path.  This is the
+    exact test: per node, the candidates at or before it (``upstream``, one
+    forward pass) and at or after it (``downstream``, one backward pass), as
+    bitsets; a candidate is beside nothing when it is in one of the two sets of
+    every node.  O(E k / 64) word operations for k candidates.
+    """
+    bit = {order[i]: 1 << k for k, i in enumerate(candidates)}
+    upstream: dict[str, int] = {}
+    for node in order:
+        found = bit.get(node, 0)
+        for p in graph.predecessors(node):
+            found |= upstream[p]
+        upstream[node] = found
+    downstream: dict[str, int] = {}
+    for node in reversed(order):
+        found = bit.get(node, 0)
+        for s in graph.successors(node):
+            found |= downstream[s]
+        downstream[node] = found
+    everywhere = (1 << len(candidates)) - 1
+    for node in order:
+        everywhere &= upstream[node] | downstream[node]
+    return {i for k, i in enumerate(candidates) if everywhere >> k & 1}
 
 
 def _make_segment(graph: Dag[str], actions: list[str], closing: str) -> Segment:

@@ -130,11 +130,8 @@ def _spanning(shape: StructureVariant, action: str) -> str:
         if spans:
             shown = spans[0] if len(spans) == 1 else f"{spans[0]} ... {spans[-1]}"
             parts.append(f"{shown} of lane {lane}")
-    if not parts:
-        return (
-            "no other action runs alongside it, but a path from the start of the plan "
-            "to its end bypasses it"
-        )
+    # A check is absorbed only when some action is neither before nor after it.
+    assert parts, f"{action!r} was absorbed with nothing beside it"
     verb = "runs" if len(parts) == 1 and " ... " not in parts[0] else "run"
     return f"{' and '.join(parts)} {verb} alongside it"
 
