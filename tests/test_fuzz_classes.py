@@ -219,6 +219,29 @@ def test_anova_options_that_cannot_work_exit_2(blocked_csv: Path, flags, said: s
     assert said in result.stderr and "internal error" not in result.stderr
 
 
+def test_anova_blocks_that_confound_every_effect_exit_2(tmp_path: Path) -> None:
+    """A block per run (the run or experiment column), or blocks that follow the factors.
+
+    Both left no term to fit, and the pooling of the highest interactions then
+    met an empty model: exit 3.  The library refuses the second shape too.
+    """
+    from collabassess.analysis.design import code_design
+    from collabassess.analysis.linear_anova import least_squares_anova
+    from collabassess.exception import AnalysisError
+
+    own = tmp_path / "own.csv"
+    own.write_text("run,A,B,y\nr1,off,off,1.12\nr2,on,off,1.31\nr3,off,on,1.87\nr4,on,on,2.05\n")
+    result = run_cli("anova", str(own), "--factors", "A,B", "--response", "y", "--block", "run")
+    assert result.returncode == 2, result.stderr
+    assert "--block run: every row is in a block of its own (4 blocks" in result.stderr
+    assert "internal error" not in result.stderr
+    levels = {"A": ["-", "+", "-", "+"] * 2, "B": ["-", "-", "+", "+"] * 2}
+    design = code_design(levels, ["A", "B"])
+    blocks = [f"{a}{b}" for a, b in zip(levels["A"], levels["B"], strict=True)]
+    with pytest.raises(AnalysisError, match="every effect is confounded with the blocks"):
+        least_squares_anova(np.arange(8.0), design, blocks=blocks)
+
+
 def test_anova_round_of_a_value_with_too_many_digits_names_its_line(tmp_path: Path) -> None:
     table = tmp_path / "r.csv"
     table.write_text("A,B,y\n0,0,1\n1,0,2\n0,1,1e20\n1,1,4\n0,0,1\n1,0,2\n0,1,3\n1,1,4\n")

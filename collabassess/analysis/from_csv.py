@@ -507,6 +507,15 @@ class _AnovaRequest:
                     f"(leave out block={self.block!r})",
                     parameter="block",
                 )
+            if len(set(columns[self.block])) == len(columns[self.block]):
+                raise AnalysisError(
+                    f"block={self.block!r}: every row is in a block of its own "
+                    f"({len(columns[self.block])} blocks for as many rows), so the blocks "
+                    "take every degree of freedom and each effect is confounded with them; "
+                    "a block groups several runs made under one condition (a day, a batch, "
+                    f"an operator): name such a column, or leave out block={self.block!r}",
+                    parameter="block",
+                )
         notes = []
         if self.average_by:
             try:

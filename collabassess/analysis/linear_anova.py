@@ -615,6 +615,16 @@ def least_squares_anova(
         )
     y = np.asarray(y, dtype=float)
     model, confounded, relation, aliases, notes = _model_terms(design, terms, blocks)
+    if not model and confounded:
+        assert blocks is not None  # only blocks confound
+        raise AnalysisError(
+            f"every effect is confounded with the blocks ({len(set(blocks))} blocks for "
+            f"{len(blocks)} runs: each factor's level is the same throughout every block), "
+            "so nothing can be estimated; a block groups runs made under one condition (a "
+            "day, a batch, an operator) across the factors' levels: give such a column, or "
+            "no blocks",
+            parameter="block",
+        )
     model, pooled = _pool_if_saturated(design, model, blocks, terms is None and not relation)
     names = _names(design)
     pieces = (["C(block, Sum)"] if blocks is not None else []) + [
