@@ -58,9 +58,19 @@ CLASS_ALLOWED = {
 }
 
 
+class _WithoutMutants(ast.NodeTransformer):
+    """Drops mutmut's mutated copies of functions (``x_f__mutmut_3``), present in a mutation run."""
+
+    def visit_FunctionDef(self, node: ast.FunctionDef) -> ast.AST | None:
+        return None if "__mutmut_" in node.name else self.generic_visit(node)
+
+
 def _sources() -> list[tuple[str, ast.Module]]:
     return [
-        (path.relative_to(PACKAGE).as_posix(), ast.parse(path.read_text(encoding="utf-8")))
+        (
+            path.relative_to(PACKAGE).as_posix(),
+            _WithoutMutants().visit(ast.parse(path.read_text(encoding="utf-8"))),
+        )
         for path in sorted(PACKAGE.rglob("*.py"))
     ]
 
