@@ -261,3 +261,23 @@ def test_input_draws_are_refused_before_the_first_evaluation(
     with pytest.raises(AnalysisError, match="input_draws=0 must be at least 1") as caught:
         inputs.input_uncertainty(spec, 0, rng=np.random.default_rng(1))
     assert caught.value.parameter == "input_draws"
+
+
+def test_a_keyword_inside_a_quoted_value_stays_the_users_text(tmp_path: Path) -> None:
+    """``where='subplan=SP1'`` reads ``--where subplan=SP1``, and that command works.
+
+    The keywords were rewritten one after another, so ``subplan=`` inside the
+    value became ``--subplan SP1``, which ``--where`` refuses.
+    """
+    table = tmp_path / "sp.csv"
+    rows = [
+        f"E{e},{k},SP{s},{1 + e + s + 0.1 * k}" for e in (1, 2) for s in (1, 2) for k in range(3)
+    ]
+    table.write_text("experiment,replicate,subplan,time\n" + "\n".join(rows) + "\n")
+    args = ["ttest", str(table), "--response", "time", "--group", "experiment"]
+    args += ["--a", "E1", "--b", "E2"]
+    pooled = run_cli(*args)
+    assert pooled.returncode == 2, pooled.stderr
+    assert "keep one with --where subplan=SP1, or pass --pool" in pooled.stderr
+    kept = run_cli(*args, "--where", "subplan=SP1")
+    assert kept.returncode == 0, kept.stderr

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ast
 import dataclasses
+import functools
 import re
 import shlex
 import sys
@@ -105,18 +106,31 @@ FLAGS = {
 }
 
 
-def _keyword(parameter: str, bare: bool = True) -> re.Pattern[str]:
-    """The keyword as a whole word followed by ``=`` or ``='...'``; alone only if it has a ``_``.
+@functools.cache
+def _keywords(bare: bool = True) -> re.Pattern[str]:
+    """Every keyword of :data:`FLAGS` as a whole word followed by ``=`` or ``='...'``.
 
-    A bare ``max_states`` is code wherever it appears, but a bare ``episodes``
-    or ``seed`` is an ordinary word of the sentence ("1/sqrt(episodes)").
-    ``force=True`` is the flag alone.  With ``bare`` False only assignments
-    are keywords (a CSV finding names columns such as ``task_plan``).
+    Alone only a keyword with a ``_``: a bare ``max_states`` is code wherever it
+    appears, but a bare ``episodes`` or ``seed`` is an ordinary word of the
+    sentence ("1/sqrt(episodes)").  ``force=True`` is the flag alone.  With
+    ``bare`` False only assignments are keywords (a CSV finding names columns
+    such as ``task_plan``).  One pattern for all, read left to right, so a
+    quoted value (``where='subplan=SP1'``) is never read again as a keyword.
     """
-    assignment = r"=(?:'([^']*)'|(True)\b|(?=\S))"
-    tail = f"(?:{assignment})?" if bare and "_" in parameter else assignment
+
+    def names(found: list[str]) -> str:  # (?!) matches nothing: no keyword of the kind
+        return "|".join(re.escape(k) for k in sorted(found, key=len, reverse=True)) or "(?!)"
+
+    def assignment(n: int) -> str:
+        return rf"=(?:'(?P<quoted{n}>[^']*)'|(?P<true{n}>True)\b|(?=\S))"
+
+    alone = [k for k in FLAGS if bare and "_" in k]
+    assigned = [k for k in FLAGS if k not in alone]
     # After a "/" it is part of a path (/runs/max_states/out.json exists), not a keyword.
-    return re.compile(rf"(?<![\w/-]){re.escape(parameter)}\b{tail}")
+    return re.compile(
+        rf"(?<![\w/-])(?:(?P<alone>{names(alone)})\b(?:{assignment(1)})?"
+        rf"|(?P<assigned>{names(assigned)})\b{assignment(2)})"
+    )
 
 
 def _unescaped(inner: str) -> str:
@@ -128,18 +142,17 @@ def _unescaped(inner: str) -> str:
     return value if isinstance(value, str) else inner
 
 
-def _as_flag(flag: str) -> Callable[[re.Match[str]], str]:
-    def replace(match: re.Match[str]) -> str:
-        quoted = match.group(1)
-        if quoted is not None:
-            # The value (its repr's escapes undone), quoted as a shell needs it: pasted back,
-            # the hint gives the library the same text.
-            return f"{flag} {shlex.quote(_unescaped(quoted))}"
-        if match.group(2) is not None:  # force=True
-            return flag
-        return f"{flag} " if match.group(0).endswith("=") else flag
-
-    return replace
+def _as_flag(match: re.Match[str]) -> str:
+    n = 1 if match.group("alone") else 2
+    flag = FLAGS[match.group("alone") or match.group("assigned")]
+    quoted = match.group(f"quoted{n}")
+    if quoted is not None:
+        # The value (its repr's escapes undone), quoted as a shell needs it: pasted back,
+        # the hint gives the library the same text.
+        return f"{flag} {shlex.quote(_unescaped(quoted))}"
+    if match.group(f"true{n}") is not None:  # force=True
+        return flag
+    return f"{flag} " if match.group(0).endswith("=") else flag
 
 
 def as_flags(message: str, bare: bool = True) -> str:
@@ -165,10 +178,13 @@ def as_flags(message: str, bare: bool = True) -> str:
     >>> value = "C:" + chr(92) + "runs"  # one backslash
     >>> print(as_flags(f"cannot read where={value!r}"))
     cannot read --where 'C:\runs'
+
+    A value is the user's text, never read again as a keyword:
+
+    >>> as_flags("keep one with where='subplan=SP1'")
+    'keep one with --where subplan=SP1'
     """
-    for parameter, flag in FLAGS.items():
-        message = _keyword(parameter, bare).sub(_as_flag(flag), message)
-    return message
+    return _keywords(bare).sub(_as_flag, message)
 
 
 def flagged_message(exc: BaseException) -> str:
