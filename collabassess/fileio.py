@@ -46,6 +46,7 @@ __all__ = [
     "OutputRefused",
     "atomic_writer",
     "check_file",
+    "check_fill_folder",
     "ensure_folder",
     "file_stem",
     "file_stems",
@@ -127,6 +128,7 @@ def _refused(path: Path, exc: OSError) -> OutputRefused:
 
 def _kind(mode: int) -> str:
     for test, word in (
+        (stat.S_ISREG, "a file"),
         (stat.S_ISDIR, "a folder"),
         (stat.S_ISLNK, "a symbolic link"),
         (stat.S_ISFIFO, "a FIFO (named pipe)"),
@@ -421,14 +423,8 @@ def check_folder(folder: Path | str, *, force: bool) -> Path:
     folder = Path(folder)
     if str(folder) in {"", STDOUT}:
         raise OutputRefused(f"cannot write into {str(folder)!r}: name a folder")
-    info = _existing(folder)
-    if info is None:
-        _check_parent(folder)
+    if not check_fill_folder(folder):
         return folder
-    if not stat.S_ISDIR(info.st_mode):
-        raise OutputRefused(
-            f"cannot write into {folder}: it is {_kind(info.st_mode)}, not a folder"
-        )
     try:
         # Closed at once: an iterator left open is a ResourceWarning at exit.
         with os.scandir(folder) as entries:
@@ -460,6 +456,29 @@ def prepare_folder(folder: Path | str, *, force: bool) -> Path:
     return folder
 
 
+def check_fill_folder(folder: Path | str) -> bool:
+    """Whether the folder exists; refuse a path that is not one, or whose parent is missing.
+
+    The check of :func:`ensure_folder` alone, so that a command refuses a bad
+    folder before its work, not after printing its result.
+
+    Raises
+    ------
+    OutputRefused
+        The path is a file, a link, a device ..., or its parent folder is missing.
+    """
+    folder = Path(folder)
+    info = _existing(folder)
+    if info is None:
+        _check_parent(folder)
+        return False
+    if not stat.S_ISDIR(info.st_mode):
+        raise OutputRefused(
+            f"cannot write into {folder}: it is {_kind(info.st_mode)}, not a folder"
+        )
+    return True
+
+
 def ensure_folder(folder: Path | str) -> Path:
     """The folder, made if missing (its parent must exist); refuse a path that is not one.
 
@@ -467,14 +486,8 @@ def ensure_folder(folder: Path | str) -> Path:
     are each refused or replaced by :func:`write_bytes`.
     """
     folder = Path(folder)
-    info = _existing(folder)
-    if info is not None:
-        if not stat.S_ISDIR(info.st_mode):
-            raise OutputRefused(
-                f"cannot write into {folder}: it is {_kind(info.st_mode)}, not a folder"
-            )
+    if check_fill_folder(folder):
         return folder
-    _check_parent(folder)
     try:
         folder.mkdir()
     except OSError as exc:

@@ -314,9 +314,26 @@ def test_empty_name_and_dot_are_refused(tmp_path: Path) -> None:
         assert result.returncode == 2 and "Traceback" not in result.stderr
 
 
+def test_a_file_given_as_a_folder_is_named_a_file_and_refused_before_the_work(
+    tmp_path: Path,
+) -> None:
+    """``report -o SPEC`` and ``anova --plot FILE``: "it is a file", and nothing printed first."""
+    spec = tmp_path / "k.yaml"
+    spec.write_text((SPECS / "rrc-internal.yaml").read_text())
+    report = run_cli("report", str(spec), "-o", str(spec), "-q", "--no-plots")
+    assert report.returncode == 2
+    assert f"cannot write into {spec}: it is a file, not a folder" in report.stderr
+    table = tmp_path / "a.csv"
+    table.write_text("A,y\n-,1\n+,2\n-,1.5\n+,2.5\n")
+    anova = run_cli("anova", str(table), "--factors", "A", "--response", "y", "--plot", str(spec))
+    assert anova.returncode == 2 and anova.stdout == ""
+    assert "it is a file, not a folder" in anova.stderr
+    assert spec.read_text() == (SPECS / "rrc-internal.yaml").read_text()
+
+
 def test_folders(tmp_path: Path) -> None:
     (tmp_path / "file").write_text("x")
-    with pytest.raises(OutputRefused, match="not a folder"):
+    with pytest.raises(OutputRefused, match="it is a file, not a folder"):
         prepare_folder(tmp_path / "file", force=True)
     with pytest.raises(OutputRefused, match="does not exist"):
         check_folder(tmp_path / "no" / "sub", force=True)

@@ -22,6 +22,7 @@ from collabassess.cli.options import (
     said,
 )
 from collabassess.cli.output import check_output, emit
+from collabassess.fileio import check_fill_folder
 
 __all__ = ["AnovaFormat", "AnovaRequest", "anova", "register", "run_anova"]
 
@@ -242,6 +243,8 @@ def _listed(text: str | None) -> list[str]:
 
 def _anova(request: AnovaRequest) -> int:
     check_output(request.output, force=request.force)  # a bad -o is refused before the work
+    if request.plot is not None:
+        check_fill_folder(request.plot)  # and a bad --plot (a file, say)
     from collabassess.analysis.from_csv import anova_table
     from collabassess.report import analysis as render
 
