@@ -136,9 +136,10 @@ def test_cli_intervals_draws_and_compare_p_best(tmp_path: Path) -> None:
     assert compared["probability_best"] == pytest.approx(expected, abs=1e-12)
     assert "of the draws" in compared["winner"] and "95 % level" in compared["winner"]
     for args, message in (
-        (["--ci-level", "0.9"], "--ci-level, --draws and --save-draws are for the intervals"),
+        (["--ci-level", "0.9"], "(--ci-level also sets the intervals of --input-draws)"),
         (["--data", str(runs), "--draws", "10"], "--draws must be at least 100"),
         (["--data", str(runs), "--ci-level", "1"], "--ci-level must lie in (0, 1)"),
+        (["--data", str(runs), "--ci-level", "95"], "(a percentage? 95 % is 0.95)"),
     ):
         refused = run_cli("evaluate", spec, *args)
         assert refused.returncode == 2 and message in refused.stderr

@@ -415,7 +415,10 @@ def _interval_refusals(request: EvaluateRequest) -> None:
         _input_draws_refusals(request)
         interval_flags = (request.draws, request.save_draws)
     if request.data is None and any(v is not None for v in interval_flags):
-        raise UsageProblem("--ci-level, --draws and --save-draws are for the intervals of --data")
+        raise UsageProblem(
+            "--ci-level, --draws and --save-draws are for the bootstrap intervals of --data "
+            "(--ci-level also sets the intervals of --input-draws)"
+        )
     if request.ci_level is None and request.draws is None:
         return  # nothing to check: the uncertainty engine (and what it loads) stays unloaded
     from collabassess.engine.uncertainty import interval_problem

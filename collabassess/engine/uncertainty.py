@@ -189,11 +189,14 @@ def interval_problem(*, level: float | None = None, draws: int | None = None) ->
     --------
     >>> interval_problem(level=1)
     'must lie in (0, 1), got 1'
+    >>> interval_problem(level=95)
+    'must lie in (0, 1), got 95 (a percentage? 95 % is 0.95)'
     >>> interval_problem(level=0.9, draws=2000) is None
     True
     """
     if level is not None and not 0 < level < 1:
-        return f"must lie in (0, 1), got {level}"
+        percent = f" (a percentage? {level:g} % is {level / 100:g})" if 1 < level < 100 else ""
+        return f"must lie in (0, 1), got {level}{percent}"
     if draws is not None and draws < 100:
         return f"must be at least 100, got {draws}"
     return None
