@@ -25,6 +25,9 @@ CASES = [
     # A spreadsheet's export: semicolons, decimal commas.
     ("series", HEADER.replace(",", ";"), ["e1;1;A;1,5;1;P"], "csv-syntax", 2, None,
      "the row has 2 fields, the header 1", "the file is separated by semicolons"),
+    # Semicolons with decimal points: one header field, so the columns are missing.
+    ("series", HEADER.replace(",", ";"), ["e1;1;A;1.5;1;P"], "missing-column", 1, "experiment",
+     "the header has no column 'experiment'", "the file is separated by semicolons"),
     ("series", HEADER, ['e1,1,A,"1,5",1,P'], "not-a-number", 2, "time", "'1,5' is not a number",
      "write a point as the decimal separator: 1.5"),
     # Unquoted, the decimal comma splits the number: the pair under 'time' is named.

@@ -134,6 +134,17 @@ def _records(name: str, stream: Iterable[str]) -> _Records:
     return found
 
 
+def _semicolon_hint(header: list[str]) -> str:
+    """The fix for a header of one field holding ``;`` (a semicolon export), else ``""``."""
+    if len(header) == 1 and ";" in header[0]:
+        return (
+            "the header is one field with ';' in it: the file is separated by semicolons "
+            "(a spreadsheet's export with decimal commas); save it as comma-separated, "
+            "with a point as the decimal separator"
+        )
+    return ""
+
+
 def _field_count_hint(header: list[str], record: list[str]) -> str:
     """The fix for a row longer than the header: a semicolon export, a decimal comma, or else.
 
@@ -141,12 +152,9 @@ def _field_count_hint(header: list[str], record: list[str]) -> str:
     one field too many with two neighbouring whole numbers is most likely a
     number written with a decimal comma (``2,876`` read as 2 and 876).
     """
-    if len(header) == 1 and ";" in header[0]:
-        return (
-            "the header is one field with ';' in it: the file is separated by semicolons "
-            "(a spreadsheet's export with decimal commas); save it as comma-separated, "
-            "with a point as the decimal separator"
-        )
+    semicolons = _semicolon_hint(header)
+    if semicolons:
+        return semicolons
     cells = [cell.strip() for cell in record]
     split = [
         i for i in range(len(cells) - 1) if _WHOLE.fullmatch(cells[i]) and cells[i + 1].isdigit()
@@ -245,7 +253,7 @@ def read_table(path: str | Path | CsvText, required: Sequence[str] = ()) -> pd.D
             missing[0],
             "missing-column",
             f"the header has no column {', '.join(repr(m) for m in missing)}",
-            f"columns present: {', '.join(frame.columns)}",
+            _semicolon_hint(records.header) or f"columns present: {', '.join(frame.columns)}",
         )
     frame[LINE] = records.lines
     frame.attrs["source"] = source
