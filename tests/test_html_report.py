@@ -185,7 +185,8 @@ def test_the_summary_leads_with_the_best_apr_of_evaluation_csv(nominal_page: Pat
         best = max(csv.DictReader(handle), key=lambda row: float(row["apr"]))
     summary = _summary(nominal_page.read_text(encoding="utf-8"))
     assert f"{best['task_plan']}: APR {float(best['apr']):.4g} 1/s" in summary
-    assert "how sure" in summary and "exact model answer" in summary
+    # rrc-external's lanes have a semantics gap (its validate warns of it): the summary says so.
+    assert "how sure" in summary and "exact answer of the thesis model" in summary
 
 
 @pytest.mark.slow

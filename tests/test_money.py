@@ -507,6 +507,11 @@ def test_an_investment_the_first_period_repays_is_said_so_not_zero_periods() -> 
     assert f"repaid (discounted) in {slow.payback_periods:.4g} periods" in (
         strategy_whatif_text(slow)
     )
+    # An investment the whole horizon does not repay: "never", not "in never periods".
+    costly = strategy_whatif(from_dict(_example(paying=True, investment=1e12)), "P", "S")
+    assert costly.payback_periods is not None and math.isnan(costly.payback_periods)
+    said = strategy_whatif_text(costly)
+    assert "repaid (discounted) never, within the horizon" in said and "never periods" not in said
 
 
 def test_a_person_a_robot_action_is_bonded_to_is_paid_and_an_idle_one_is_not() -> None:

@@ -475,3 +475,21 @@ def test_a_report_gives_the_best_variants_parts_in_a_horizon(tmp_path: Path) -> 
         refused = run_cli("report", spec, "-o", str(tmp_path / "no"), "-q", *bad)
         assert refused.returncode == 2 and says in refused.stderr
         assert not (tmp_path / "no").exists()
+
+
+def test_how_sure_sends_a_thesis_answer_with_a_semantics_gap_to_the_concurrent_semantics() -> None:
+    """An exact thesis answer beside its own semantics-gap warning is not "exact" alone.
+
+    Under the concurrent semantics that warning does not apply (it is about the
+    thesis form) and the line is the plain one.
+    """
+    from tests.conftest import FIXTURES
+
+    spec = load_spec(FIXTURES / "specs" / "arm-and-person.yaml")
+    thesis = decide(evaluate_spec(spec))
+    assert "semantics-gap" in [d.code for d in thesis.warnings]
+    said = " ".join(verdict_lines(thesis))
+    assert "exact answer of the thesis model" in said
+    assert "check the order with --semantics concurrent" in said and NO_UNCERTAINTY not in said
+    concurrent = decide(evaluate_spec(spec, options=EvaluationOptions(semantics="concurrent")))
+    assert NO_UNCERTAINTY in " ".join(verdict_lines(concurrent))

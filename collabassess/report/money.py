@@ -29,6 +29,12 @@ def _payback(value: float | None) -> str:
     return "never" if math.isnan(value) else f"{value:.4g}"
 
 
+def _repaid_in(value: float | None) -> str:
+    """``in 2.313 periods``, or ``never`` (within the horizon) where it is not repaid."""
+    shown = _payback(value)
+    return "never, within the horizon" if shown == "never" else f"in {shown} periods"
+
+
 def _change(before: float | None, after: float | None) -> str:
     if before is None or after is None or not (math.isfinite(before) and math.isfinite(after)):
         return "-"
@@ -103,7 +109,7 @@ def strategy_whatif_text(result: StrategyWhatIf) -> str:
         + (
             "by the cash flow of the first period (counted at t = 0)"
             if result.payback_periods == 0 and result.investment > 0
-            else f"in {_payback(result.payback_periods)} periods"
+            else _repaid_in(result.payback_periods)
         ),
     ]
     be_i, be_c = result.breakeven_investment, result.breakeven_running_cost_per_second

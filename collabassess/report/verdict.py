@@ -95,6 +95,13 @@ def how_sure(v: Verdict) -> str:
                 f"the model's answer at the values of the {v.ranged_inputs} input(s) given as "
                 "ranges; evaluate --input-draws N says how sure"
             )
+        if any(d.code == "semantics-gap" for d in v.warnings):
+            return (
+                "exact answer of the thesis model, no input uncertainty given; but the "
+                "semantics-gap warning below puts the concurrent semantics (time spread, "
+                "checks that abort at once) apart from it: check the order with "
+                "--semantics concurrent"
+            )
         return NO_UNCERTAINTY
     level = f"{100 * v.level:g} %" if v.level is not None else "its"
     what = {"monte-carlo": "Monte Carlo", "input-draws": "joint-draw"}.get(v.certainty, "bootstrap")
