@@ -110,11 +110,21 @@ def closest_name(name: str, names: Iterable[object]) -> str | None:
     --------
     >>> closest_name("H_Inspct", ["R_Check", "H_Inspect"]), closest_name("Weld", ["Pick"])
     ('H_Inspect', None)
+
+    Case is the likeliest typo, so a name that differs only in case comes first:
+
+    >>> closest_name("s4", ["S3", "S4", "s3"])
+    'S4'
     """
     import difflib
 
-    found = difflib.get_close_matches(name, [str(n) for n in names], n=1)
-    return found[0] if found else None
+    by_lower: dict[str, str] = {}
+    for n in names:
+        by_lower.setdefault(str(n).lower(), str(n))
+    if name.lower() in by_lower:
+        return by_lower[name.lower()]
+    found = difflib.get_close_matches(name.lower(), list(by_lower), n=1)
+    return by_lower[found[0]] if found else None
 
 
 def undefined_action_hint(name: str, actions: Iterable[object]) -> str:

@@ -156,16 +156,25 @@ def test_an_effect_on_a_misspelt_action_suggests_the_defined_one(tmp_path: Path)
     text = text.replace("  A3: {time: 1.5}", "  A3: {time: 1.5}\n  Place: {time: 1.0}")
     near = tmp_path / "near.yaml"
     near.write_text(text.replace("{change: A7,", "{change: Plce,"))
+    case = tmp_path / "case.yaml"  # too short for a spelling match; case is the typo
+    case.write_text(text.replace("{change: A7,", "{change: a3,"))
     far = tmp_path / "far.yaml"
     far.write_text(text)
     hints = {
         path.name: [(d.code, d.hint) for d in validate_files([path]).diagnostics]
-        for path in (near, far)
+        for path in (near, case, far)
     }
     assert hints == {
         "near.yaml": [("ref-action", "did you mean 'Place'?")],
+        "case.yaml": [("ref-action", "did you mean 'A3'?")],
         "far.yaml": [("ref-action", "define it under actions")],
     }
+    kitting = str(FIXTURES.parent.parent / "specs" / "kitting.yaml")
+    whatif = run_cli("whatif", kitting, "--action", "inspct", "--time", "3")
+    assert whatif.returncode == 2
+    assert "--action 'inspct' is not an action of this spec (did you mean 'Inspect'?)" in (
+        whatif.stderr
+    )
 
 
 def test_a_check_at_the_end_names_the_lane_or_the_sequence(tmp_path: Path) -> None:

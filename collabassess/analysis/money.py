@@ -27,6 +27,7 @@ from collections.abc import Mapping
 
 from pydantic import ValidationError
 
+from collabassess.diagnostics import closest_name
 from collabassess.economics.cashflow import EconomicInputs, discounted_payback
 from collabassess.economics.decision import (
     breakeven_investment,
@@ -175,7 +176,12 @@ def changed_action_spec(
     """
     actions = spec.model.actions
     if action not in actions:
-        raise SelectionError("action", action, "is not an action of this spec")
+        close = closest_name(action, actions)
+        raise SelectionError(
+            "action",
+            action,
+            "is not an action of this spec" + (f" (did you mean {close!r}?)" if close else ""),
+        )
     if (time is None) == (success is None):
         raise AnalysisError("an action what-if changes either its time or its success")
     old = actions[action]
