@@ -27,7 +27,9 @@ at most ``level``.  The *assurance* of ``n`` is the share of imagined futures in
 which the goal is met; the plan is the smallest ``n`` whose assurance reaches
 the target (0.8 by default).  The futures are drawn once for the largest
 ``n`` and shared by every smaller one (common random numbers), so assurance
-grows smoothly with ``n`` and a bisection between two tried values is sound.
+changes smoothly with ``n`` and a bisection between two tried values is sound
+up to the assurance's Monte Carlo error (sqrt(a (1 - a) / simulations)), by
+which two neighbouring sizes may still come out in the wrong order.
 
 Under ``p-best`` only *contenders* (experiments whose current P(best) is at
 least ``contender_share``) are given more episodes: the others stay in the
