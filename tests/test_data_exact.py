@@ -199,26 +199,31 @@ def test_truncated_episode_is_not_a_product(series_spec: Spec, tmp_path: Path) -
 def test_an_episode_cut_off_in_the_middle_is_counted_and_warned(
     series_spec: Spec, tmp_path: Path
 ) -> None:
-    """Episode 2 stops after C with no failure, and episode 3 follows: a lost row, likely.
+    """Episode 2 stops after B with no failure, and episode 3 follows: a lost row, likely.
 
     It is counted as the last episode of an experiment is (an attempt that
-    yielded nothing), and the warning names its last row (line 9: header,
-    six rows of episode 1, then A and C) and the action it stopped before.
+    yielded nothing), and the warning names its last row (line 10: header,
+    six rows of episode 1, then A, C and B) and the action it stopped before;
+    Python shows it at the caller's line.
     """
-    cut = [("2", "A", "1.0", "1"), ("2", "C", "0.5", "1")]
+    cut = [("2", "A", "1.0", "1"), ("2", "C", "0.5", "1"), ("2", "B", "2.0", "1")]
     third = [("3", "A", "1.0", "1"), ("3", "C", "0.5", "0"), ("3", "T", "8.0", "1")]
+    path = tmp_path / "runs.csv"
+    path.write_text(_csv([*THREE_EPISODES[:6], *cut, *third]))
     with pytest.warns(DataWarning) as caught:
-        study = _measure(series_spec, tmp_path, _csv([*THREE_EPISODES[:6], *cut, *third]))
+        study = measure_experiments(series_spec, path)
     (warning,) = caught
+    assert warning.filename == __file__
     text = str(warning.message)
-    assert text.startswith(f"{tmp_path / 'runs.csv'}:9:3: action: warning[cut-off-episode]: ")
-    assert "episode '2' of 'e1' stops after 'C' before 'B' ran" in text
+    assert text.startswith(f"{path}:10:3: action: warning[cut-off-episode]: ")
+    assert "episode '2' of 'e1' stops after 'B' before 'D' ran" in text
     assert "\n    hint: if its last rows were lost, add them" in text
     (result,) = study.experiments
     assert result.episode_good == [1, 0, 0]
-    assert result.attempts["A"] == 3 and result.attempts["B"] == 1
-    # Counted as at the end: observed time 7.25 + (1 + 0.5) + (1 + 0.5 + 8).
-    _exact(result.observed_time, F(73, 4))
+    assert result.attempts["A"] == 3 and result.attempts["B"] == 2
+    assert [f.code for f in result.findings] == ["cut-off-episode"]
+    # Counted as at the end: observed time 7.25 + (1 + 0.5 + 2) + (1 + 0.5 + 8).
+    _exact(result.observed_time, F(81, 4))
 
 
 def test_no_warning_where_a_stop_is_no_sign_of_a_lost_row(

@@ -171,6 +171,79 @@ def test_reduction_matches_brute_force_on_random_two_lane_plans() -> None:
     assert checked > 100
 
 
+def _matches_brute_force(lanes, coordination, rng: np.random.Generator) -> bool:
+    """The reduction's (tau, r) per sub-plan against :func:`brute_force` (False: refused)."""
+    from collabassess.plan.reduce import segment_information
+
+    actions = {a for lane in lanes.values() for a in lane}
+    detection_set = {a for a in actions if rng.random() < 0.35}
+    times = {a: float(rng.uniform(0.1, 5)) for a in actions}
+    succ = {a: float(rng.uniform(0.5, 1)) if a in detection_set else 1.0 for a in actions}
+    try:
+        red = reduce_structure(structure(lanes, coordination), detection_set.__contains__)
+    except StructureError:
+        return False  # an empty last part (a lane ending on a check): refused, tested elsewhere
+    expected = brute_force(lanes, coordination, times, succ, detection_set.__contains__)
+    t_arr = {a: np.array([v]) for a, v in times.items()}
+    s_arr = {a: np.array([v]) for a, v in succ.items()}
+    tau, r = segment_information(red, t_arr, s_arr)
+    assert len(expected) == tau.shape[1], (lanes, coordination, sorted(detection_set))
+    for j, (t_exp, r_exp) in enumerate(expected):
+        assert tau[0, j] == pytest.approx(t_exp, rel=1e-12)
+        assert r[0, j] == pytest.approx(r_exp, rel=1e-12)
+    return True
+
+
+def test_reduction_matches_brute_force_on_random_three_lane_plans() -> None:
+    """Three lanes grown step by step: a private action on one lane, a joint action on two
+    or three, or a coordination product of two lanes' new actions.
+
+    Lanes then start late, idle between joint actions and end early, and a tail
+    of one joint action can leave several edges from one node jumping over
+    checks (the sweep's counts must add up, not merely be set).
+    """
+    rng = np.random.default_rng(29)
+    checked = 0
+    for _ in range(250):
+        lanes: dict[str, list[str]] = {"a": [], "b": [], "c": []}
+        coordination: list[list[str]] = []
+        for step in range(int(rng.integers(3, 12))):
+            kind = rng.random()
+            if kind < 0.5:
+                lanes[str(rng.choice(list(lanes)))].append(f"P{step}")
+            elif kind < 0.85:
+                members = rng.choice(list(lanes), size=int(rng.integers(2, 4)), replace=False)
+                for lane in members:
+                    lanes[str(lane)].append(f"J{step}")
+            else:
+                first, second = rng.choice(list(lanes), size=2, replace=False)
+                lanes[str(first)].append(f"C{step}x")
+                lanes[str(second)].append(f"C{step}y")
+                coordination.append([f"C{step}x", f"C{step}y"])
+        lanes = {k: v for k, v in lanes.items() if v}
+        if len(lanes) < 2:
+            continue
+        checked += _matches_brute_force(lanes, coordination, rng)
+    assert checked > 100
+
+
+def test_several_edges_from_one_node_jumping_over_checks_all_count() -> None:
+    """Two lanes start late at J2 and J3, and J5 forks into a coordination product.
+
+    Found by a random search: the sweep must add up the edges leaving one node
+    (J5 -> C6y and J5 -> J8 both jump over C6x), not merely mark them, or C6x,
+    which C6y runs beside, is taken for a checkpoint.  The detection actions
+    and times are drawn anew in each of the 40 rounds.
+    """
+    lanes = {
+        "l0": ["J2", "J3", "J5", "J8"],
+        "l1": ["P0", "P1", "J2", "J3", "P4", "J5", "C6x", "P7", "J8"],
+        "l2": ["J3", "J5", "C6y", "J8"],
+    }
+    rng = np.random.default_rng(3)
+    assert sum(_matches_brute_force(lanes, [["C6x", "C6y"]], rng) for _ in range(40)) > 15
+
+
 def test_cycle_is_named_with_its_path() -> None:
     s = structure({"left": ["A", "B"], "right": ["B", "A"]})
     with pytest.raises(StructureError) as info:
