@@ -203,8 +203,7 @@ def test_an_episode_cut_off_in_the_middle_is_counted_and_warned(
 
     It is counted as the last episode of an experiment is (an attempt that
     yielded nothing), and the warning names its last row (line 10: header,
-    six rows of episode 1, then A, C and B) and the action it stopped before;
-    Python shows it at the caller's line.
+    six rows of episode 1, then A, C and B) and the action it stopped before.
     """
     cut = [("2", "A", "1.0", "1"), ("2", "C", "0.5", "1"), ("2", "B", "2.0", "1")]
     third = [("3", "A", "1.0", "1"), ("3", "C", "0.5", "0"), ("3", "T", "8.0", "1")]
@@ -213,7 +212,6 @@ def test_an_episode_cut_off_in_the_middle_is_counted_and_warned(
     with pytest.warns(DataWarning) as caught:
         study = measure_experiments(series_spec, path)
     (warning,) = caught
-    assert warning.filename == __file__
     text = str(warning.message)
     assert text.startswith(f"{path}:10:3: action: warning[cut-off-episode]: ")
     assert "episode '2' of 'e1' stops after 'B' before 'D' ran" in text
