@@ -228,12 +228,14 @@ def test_no_warning_where_a_stop_is_no_sign_of_a_lost_row(
     series_spec: Spec, tmp_path: Path
 ) -> None:
     """The last episode cut off, every episode of plan Q stopping before the unmeasured U,
-    and a stop in a plan whose check D the data never shows (it may have failed there)."""
+    a stop in a plan whose check D the data never shows (it may have failed there), and
+    a replicate of setup rows alone."""
     last_cut = [*THREE_EPISODES, ("4", "A", "1.0", "1"), ("4", "C", "0.5", "1")]
     q_plan = _csv(THREE_EPISODES, plan="Q")
     no_d = [r for r in THREE_EPISODES if r[1] not in {"D", "E"}]
     no_d_cut = [*no_d[:3], *no_d[3:5], ("4", "A", "1.0", "1"), *no_d[5:]]
-    for text in (_csv(last_cut), q_plan, _csv(no_d_cut)):
+    setup_first = _csv([("0", "S", "2.0", "1"), *THREE_EPISODES])  # the first setup on its own
+    for text in (_csv(last_cut), q_plan, _csv(no_d_cut), setup_first):
         with warnings.catch_warnings():
             warnings.simplefilter("error", DataWarning)
             _measure(series_spec, tmp_path, text)
@@ -249,6 +251,13 @@ def test_the_cut_off_warning_reaches_the_command_line(tmp_path: Path) -> None:
     assert "runs.csv:3:3: action: warning[cut-off-episode]: episode '0'" in done.stderr
     assert "    hint: if its last rows were lost" in done.stderr
     assert "Traceback" not in done.stderr
+    document = json.loads(
+        run_cli(
+            "evaluate", "two-checks.yaml", "--data", "runs.csv", "-f", "json", cwd=tmp_path
+        ).stdout
+    )
+    assert [w["code"] for w in document["warnings"]] == ["cut-off-episode"]
+    assert [w["line"] for w in document["warnings"]] == [3]
     # The verdict counts it, located in the data (not sent to ``validate`` on the CSV).
     assert "warnings   1 warning(s) affect these experiments" in done.stdout
     assert "warning[cut-off-episode] runs.csv:3: episode '0'" in done.stdout
@@ -333,6 +342,35 @@ def test_a_report_gives_where_the_time_goes_in_the_measured_experiments(tmp_path
         assert shares in markdown, shares
     html = (out / "report.html").read_text()
     assert "<caption>Where the time goes (long-run shares), measured</caption>" in html
+
+
+def test_a_horizon_table_of_experiments_computed_two_ways_says_each_way(
+    series_spec: Spec, tmp_path: Path
+) -> None:
+    """z never passes C (no good product can come), g always passes: one note per row."""
+    from collabassess.engine.decision import DecisionRequest, experiment_decision
+    from collabassess.report.decision import horizon_table
+
+    never = [
+        (str(k), a, t, ok)
+        for k in (1, 2, 3)
+        for a, t, ok in (("A", "1.0", "1"), ("C", "0.5", "0"), ("T", "8", "1"), ("S", "2", "1"))
+    ]
+    always = [
+        (str(k), a, t, "1")
+        for k in (1, 2, 3)
+        for a, t in (("A", "1.0"), ("C", "0.5"), ("B", "3"), ("D", "0.25"), ("E", "0.5"))
+    ]
+    study = _measure(
+        series_spec, tmp_path, _csv(never, name="z") + _csv(always, name="g")[len(HEADER) :]
+    )
+    decisions = [
+        experiment_decision(e, DecisionRequest(horizon=8 * 3600.0)) for e in study.experiments
+    ]
+    methods = [d.horizon.method for d in decisions if d.horizon is not None]
+    assert len(set(methods)) == 2
+    note = horizon_table(decisions).note
+    assert note == f"Computed by: z (P): {methods[0]}; g (P): {methods[1]}."
 
 
 def test_measured_shares_refuse_the_concurrent_semantics(series_spec: Spec, tmp_path: Path) -> None:

@@ -395,6 +395,23 @@ def test_experiment_finding_is_told_at_the_bag_topic_and_time(tmp_path: Path) ->
     assert f"{seconds:.3f} s into the recording" in err
 
 
+def test_a_cut_off_episode_is_told_at_the_bag_topic_and_time(tmp_path: Path) -> None:
+    """A good episode that lost its last run, with episodes after it: the warning names
+    the bag's topic and time of its last recorded run, not a line of the converted CSV."""
+    runs = scenario()
+    episodes = sorted({r.episode for r in runs})
+    good = next(e for e in episodes[:-1] if all(r.success for r in runs if r.episode == e))
+    lost = [r for r in runs if r.episode == good][-1]
+    kept = [r for r in runs if r is not lost]
+    bag = write_bag(bag_path(tmp_path, "mcap"), "mcap", messages(kept))
+    code, out, err = evaluate(bag, "--map", str(write_map(tmp_path)), fmt="text")
+    assert code == 0, err
+    (said,) = [line for line in err.splitlines() if "cut-off-episode" in line]
+    assert said.startswith(f"{bag}: /") and "s into the recording)" in said, said
+    verdict = " ".join(out.split())  # the verdict's, at the bag too
+    assert "warning[cut-off-episode]" in verdict and "run_mcap: episode" in verdict
+
+
 @pytest.mark.parametrize(
     ("content", "name"),
     [(b"not a bag at all", "junk.mcap"), (b"", "empty.bag"), (b"SQLite format 3\0junk", "x.db3")],

@@ -63,12 +63,13 @@ def _sync(draw: st.DrawFn, plan: _Plan, members: list[str]) -> bool:
         joint = plan.new_action(draw, check)
         for lane in members:
             plan.lanes[lane].append(joint)
-        return not check  # a coordination product: one action per member lane
-        group = [plan.new_action(draw, False) for _ in members]
-        for lane, action in zip(members, group, strict=True):
-            plan.lanes[lane].append(action)
-        plan.coordination.append(group)
-        return True
+        return not check
+    # A coordination product: one action per member lane.
+    group = [plan.new_action(draw, False) for _ in members]
+    for lane, action in zip(members, group, strict=True):
+        plan.lanes[lane].append(action)
+    plan.coordination.append(group)
+    return True
 
 
 @st.composite
@@ -171,7 +172,23 @@ def test_a_lane_ending_at_an_event_equals_joining_the_survivors_tail(plan: _Plan
 @FORMS
 @given(plans(), st.lists(st.integers(0, 20), min_size=1, max_size=3))
 def test_zero_time_padding_in_series_changes_nothing(plan: _Plan, where: list[int]) -> None:
-    assert math.isclose(_thesis_apr(plan), _thesis_apr(_padded(plan, where)), rel_tol=1e-12)
+    """Where the pads leave the checkpoints as they were, the APR is the same.
+
+    A pad put where its lane would otherwise wait (between two joint actions,
+    or before a late start) runs beside the other lanes' checks there: the
+    thesis form is a matter of structure, so those checks are absorbed, as
+    after a lane that goes on past a product (the semantics-gap warning then
+    says the thesis answer is off).
+    """
+    padded = _padded(plan, where)
+    assume(_closers(padded) == _closers(plan))
+    assert math.isclose(_thesis_apr(plan), _thesis_apr(padded), rel_tol=1e-12)
+
+
+def _closers(plan: _Plan) -> list[tuple[str, ...]]:
+    """The checkpoints of the plan's sub-plans (the actions that close them)."""
+    reduction = evaluate_spec(spec_from_data(_spec(plan))).plans[0].groups[0].reduction
+    return [seg.closing for seg in reduction.segments]
 
 
 @FORMS

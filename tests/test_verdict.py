@@ -493,3 +493,7 @@ def test_how_sure_sends_a_thesis_answer_with_a_semantics_gap_to_the_concurrent_s
     assert "check the order with --semantics concurrent" in said and NO_UNCERTAINTY not in said
     concurrent = decide(evaluate_spec(spec, options=EvaluationOptions(semantics="concurrent")))
     assert NO_UNCERTAINTY in " ".join(verdict_lines(concurrent))
+    # One variant has no order to check: "check it".
+    alone = decide(evaluate_spec(load_spec(SPECS / "hrc-direct.yaml")))
+    assert alone.runner_up is None and "semantics-gap" in [d.code for d in alone.warnings]
+    assert "check it with --semantics concurrent" in " ".join(verdict_lines(alone))

@@ -167,9 +167,10 @@ def measure_experiments(
     -----
     DataWarning
         An episode that stops with no failed check while later episodes of its
-        experiment follow: likely rows lost.  It counts as an attempt that
-        yielded nothing, as a cut-off last episode does; the finding is also in
-        the experiment's ``findings``.
+        experiment follow: likely rows lost.  It is counted as a cut-off last
+        episode is (its passed checks as successes, its times; in the
+        throughput, no product), so lost rows bias the success rates and the
+        APR up; the finding is also in the experiment's ``findings``.
     """
     frame = read_table(path, CORE_COLUMNS)
     file = source_of(frame)
@@ -482,7 +483,7 @@ def _walk_episode(
     tally.observed += manipulation
     tally.episode_good.append(int(good))
     tally.episode_time.append(tally.observed - before)
-    if failed:
+    if failed or not ran:  # a failure, or setup and troubleshooting rows alone
         return None
     order = exp.chosen.reduction.graph.topological_order() or []
     return next((a for a in order if a in needs and a not in ran), None)
@@ -537,8 +538,11 @@ def _cut_off(exp: _Experiment, replicate: str, members: list[int], cut_before: s
     """The warning about an episode that stops with no failed check while later episodes follow.
 
     At the end of an experiment that is a recording stopped; in the middle,
-    more likely its last rows were lost.  Either way it counts as an attempt
-    that yielded nothing, which lowers the measured throughput.
+    more likely its last rows were lost.  Either way the checks it passed
+    count as successes and its actions' times count, while the chain never
+    sees an attempt that yielded nothing: if rows were lost (a failed check's
+    among them), the success rates and the APR come out too high, and only
+    the observed throughput counts the episode as one without a product.
     """
     last = members[-1]
     return data_finding(
@@ -548,7 +552,8 @@ def _cut_off(exp: _Experiment, replicate: str, members: list[int], cut_before: s
         "cut-off-episode",
         f"episode {quoted(replicate)} of {quoted(exp.name)} stops after "
         f"{quoted(exp.action(last))} before {quoted(cut_before)} ran, with no failed check, "
-        "though later episodes follow: it counts as an attempt that yielded nothing",
+        "though later episodes follow: its passed checks count as successes, so if rows "
+        "were lost the success rates and the APR are too high",
         "if its last rows were lost, add them; if a check failed, add its row with success 0",
         Severity.WARNING,
     )

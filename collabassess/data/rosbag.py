@@ -42,7 +42,7 @@ from collabassess.data.bagmap import BagMap, Source, load_map
 from collabassess.data.experiments import Uncertainty, measure_experiments
 from collabassess.data.table import CsvText
 from collabassess.diagnostics import Diagnostic, Severity
-from collabassess.exception import BagError, DataError
+from collabassess.exception import BagError, DataError, DataWarning
 from collabassess.simulate.episodes import EpisodeRow, rows_to_csv
 
 if TYPE_CHECKING:
@@ -596,25 +596,25 @@ def relocate(error: DataError, ingested: Ingested) -> BagError:
     >>> print(relocate(data_error("run.mcap", 2, "time", "x", "bad"), found))
     run.mcap: /gd/_action/status: error[x]: bad (goal 1, 2.500 s into the recording)
     """
-    out = []
-    for d in error.diagnostics:
-        row = d.line - 2
-        if d.file == ingested.csv.name and 0 <= row < len(ingested.origins):
-            origin = ingested.origins[row]
-            d = Diagnostic(
-                d.file,
-                0,
-                0,
-                (origin.topic,),
-                d.code,
-                f"{d.message} ({origin.phrase()})",
-                d.hint,
-                d.severity,
-            )
-        else:
-            d = Diagnostic(d.file, 0, 0, (), d.code, d.message, d.hint, d.severity)
-        out.append(d)
-    return BagError(out)
+    return BagError([_at_origin(d, ingested) for d in error.diagnostics])
+
+
+def _at_origin(d: Diagnostic, ingested: Ingested) -> Diagnostic:
+    """A finding about a row of the converted CSV, at the bag's topic and time instead."""
+    row = d.line - 2
+    if d.file == ingested.csv.name and 0 <= row < len(ingested.origins):
+        origin = ingested.origins[row]
+        return Diagnostic(
+            d.file,
+            0,
+            0,
+            (origin.topic,),
+            d.code,
+            f"{d.message} ({origin.phrase()})",
+            d.hint,
+            d.severity,
+        )
+    return Diagnostic(d.file, 0, 0, (), d.code, d.message, d.hint, d.severity)
 
 
 def measure_bag(
@@ -633,7 +633,9 @@ def measure_bag(
     Returns
     -------
     tuple
-        The measured study (its ``file`` is the bag) and the warnings of the reading.
+        The measured study (its ``file`` is the bag) and the warnings of the
+        reading, the experiments' own findings (a cut-off episode) among them,
+        told at the bag's topic and time rather than as warnings of the CSV.
 
     Raises
     ------
@@ -641,11 +643,22 @@ def measure_bag(
         The map's findings (checked against ``spec``), the bag's, and the
         experiment's findings told at the bag's topic and time.
     """
+    import dataclasses
+    import warnings
+
     ingested = ingest_bag(bag, map_path, spec)
     try:
-        study = measure_experiments(
-            spec, ingested.csv, progress, options, task_plans, uncertainty, runner
-        )
+        with warnings.catch_warnings():
+            # The converted CSV's lines mean nothing to the user: said below, at the bag's place.
+            warnings.simplefilter("ignore", DataWarning)
+            study = measure_experiments(
+                spec, ingested.csv, progress, options, task_plans, uncertainty, runner
+            )
     except DataError as exc:
         raise relocate(exc, ingested) from None
-    return study, ingested.notes
+    experiments = [
+        dataclasses.replace(e, findings=tuple(_at_origin(d, ingested) for d in e.findings))
+        for e in study.experiments
+    ]
+    found = [d for e in experiments for d in e.findings]
+    return dataclasses.replace(study, experiments=experiments), [*ingested.notes, *found]

@@ -176,7 +176,11 @@ def horizon_table(decisions: list[VariantDecision]) -> DecisionTable:
         row += [f"{x.p_at_least:.4f}"] if x.p_at_least is not None else []
         rows.append([*row, f"{x.first_product_time:.4g}"])
     title = f"Parts in {h.seconds / 3600:.4g} h from {h.start}"
-    return DecisionTable(title, header, rows, f"Computed by {h.method}.")
+    methods = {d.label: d.horizon.method for d in decisions if d.horizon is not None}
+    if len(set(methods.values())) == 1:
+        return DecisionTable(title, header, rows, f"Computed by {h.method}.")
+    each = "; ".join(f"{label}: {method}" for label, method in methods.items())
+    return DecisionTable(title, header, rows, f"Computed by: {each}.")
 
 
 #: What the OEE note adds under the concurrent semantics, where one factor has no loss to show.

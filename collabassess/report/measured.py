@@ -47,8 +47,14 @@ def measured_json(
     verdict: Verdict | None = None,
     warnings: Sequence[Diagnostic] = (),
 ) -> str:
-    """The JSON document of ``evaluate --data``, with its verdict and the spec's ``warnings``."""
-    return json_document("evaluate-data", measured_dict(study, spec_file, verdict), warnings)
+    """The JSON document of ``evaluate --data``, with its verdict and ``warnings``.
+
+    The ``warnings`` are the spec's (those given), then each experiment's own
+    findings about its rows (a cut-off episode).
+    """
+    found = [d for e in study.experiments for d in e.findings if d not in warnings]
+    document = measured_dict(study, spec_file, verdict)
+    return json_document("evaluate-data", document, [*warnings, *found])
 
 
 def measured_csv(study: MeasuredStudy) -> str:

@@ -99,8 +99,9 @@ def how_sure(v: Verdict) -> str:
             return (
                 "exact answer of the thesis model, no input uncertainty given; but the "
                 "semantics-gap warning below puts the concurrent semantics (time spread, "
-                "checks that abort at once) apart from it: check the order with "
-                "--semantics concurrent"
+                "checks that abort at once) apart from it: check "
+                + ("the order" if v.runner_up is not None else "it")
+                + " with --semantics concurrent"
             )
         return NO_UNCERTAINTY
     level = f"{100 * v.level:g} %" if v.level is not None else "its"
