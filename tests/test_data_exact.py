@@ -373,6 +373,51 @@ def test_a_horizon_table_of_experiments_computed_two_ways_says_each_way(
     assert note == f"Computed by: z (P): {methods[0]}; g (P): {methods[1]}."
 
 
+def test_evaluate_data_gives_the_shares_and_the_horizon_in_every_format(tmp_path: Path) -> None:
+    """``evaluate --data --shares --horizon 8h``: the figures of the hand-checked chain.
+
+    The shares are those worked out by hand above (renewal argument); each
+    format carries them, the JSON validates against the shipped schema, and
+    the concurrent semantics is refused.
+    """
+    from tests.test_json_contract import check
+
+    (tmp_path / "two-checks.yaml").write_text(SERIES_SPEC)
+    (tmp_path / "runs.csv").write_text(_csv(THREE_EPISODES))
+    tau, r = [F(3, 2), F(23, 8), F(1, 2)], [F(2, 3), F(1, 2), F(1)]
+    t0, t_r, failed = F(5, 2), F(7), 1 - F(2, 3) * F(1, 2)
+    cycle = tau[0] + r[0] * tau[1] + r[0] * r[1] * tau[2] + failed * (t0 + t_r)
+    setup = failed * t0 / cycle
+    args = ["evaluate", "two-checks.yaml", "--data", "runs.csv", "--shares", "--horizon", "8h"]
+    document = check(run_cli(*args, "-f", "json", cwd=tmp_path).stdout, "evaluate-data")
+    (result,) = document["results"]
+    _exact(result["time_shares"]["setup"], setup)
+    assert result["agents"] is None and result["horizon"]["seconds"] == 8 * 3600
+    assert (
+        document["decision"]["shares"] is True and document["decision"]["horizon_seconds"] == 28800
+    )
+    plain = check(
+        run_cli(
+            "evaluate", "two-checks.yaml", "--data", "runs.csv", "-f", "json", cwd=tmp_path
+        ).stdout,
+        "evaluate-data",
+    )
+    assert plain["decision"] is None and plain["results"][0]["time_shares"] is None
+    rows = list(csv.DictReader(io.StringIO(run_cli(*args, "-f", "csv", cwd=tmp_path).stdout)))
+    _exact(float(rows[0]["share_setup"]), setup)
+    assert float(rows[0]["horizon_expected"]) == result["horizon"]["expected"]
+    text = run_cli(*args, cwd=tmp_path).stdout
+    assert "Where the time goes (long-run shares), measured" in text
+    assert f"{100 * float(setup):.2f}" in text and "Parts in 8 h from cold, measured" in text
+    markdown = run_cli(*args, "-f", "markdown", cwd=tmp_path).stdout
+    assert "## Where the time goes (long-run shares), measured" in markdown
+    refused = run_cli(*args, "--semantics", "concurrent", cwd=tmp_path)
+    assert refused.returncode == 2
+    assert "--shares with --data comes from the thesis chain" in refused.stderr or (
+        "--horizon with --data comes from the thesis chain" in refused.stderr
+    )
+
+
 def test_measured_shares_refuse_the_concurrent_semantics(series_spec: Spec, tmp_path: Path) -> None:
     from collabassess.engine.concurrent import EvaluationOptions
     from collabassess.engine.decision import DecisionRequest, experiment_decision

@@ -52,7 +52,8 @@ HorizonOption = Annotated[
         "--horizon",
         metavar="DURATION",
         help="Also give the good products N(T) in this horizon (8h, 90min, 3600s): E[N], sd, "
-        "P(N >= --target) and E[time to the first product]. Either semantics.",
+        "P(N >= --target) and E[time to the first product]. Either semantics; with --data, "
+        "each experiment's from its measured information (thesis semantics).",
     ),
 ]
 StartOption = Annotated[
@@ -71,7 +72,8 @@ SharesOption = Annotated[
     typer.Option(
         "--shares",
         help="Also give where the time goes: setup, troubleshooting, productive and wasted "
-        "shares, the OEE split and each agent's busy and idle share. Either semantics.",
+        "shares, the OEE split and each agent's busy and idle share. Either semantics; with "
+        "--data, each experiment's from its measured information (thesis semantics, no agents).",
     ),
 ]
 
@@ -93,7 +95,7 @@ class DecisionFlags:
         Raises
         ------
         UsageProblem
-            A bad or lonely flag, --data or Parquet (either semantics is computed).
+            A bad or lonely flag, --data under the concurrent semantics, or Parquet.
         """
         if self.horizon is None:
             for flag, given in (("--from", self.start), ("--target", self.target)):
@@ -105,8 +107,11 @@ class DecisionFlags:
         from collabassess.units import parse_duration
 
         which = "--horizon" if self.horizon is not None else "--shares"
-        if data is not None:
-            raise UsageProblem(f"{which} is for the spec's variants; it has no effect with --data")
+        if data is not None and semantics != "thesis":
+            raise UsageProblem(
+                f"{which} with --data comes from the thesis chain of each experiment's measured "
+                "information; drop --semantics concurrent"
+            )
         if output_format == "parquet":
             raise UsageProblem(f"{which} is not written to Parquet; use -f csv")
         if self.target is not None and self.target < 0:

@@ -475,7 +475,7 @@ def _run(request: EvaluateRequest) -> int:
     if spec is None:
         return EXIT_FINDINGS
     if request.data is not None:
-        return _evaluate_data(request, spec, options)
+        return _evaluate_data(request, spec, options, decision)
     from collabassess.engine.ranking import check_rank_by
 
     check_rank_by(spec, request.rank_by)  # before a streamed output writes anything
@@ -652,18 +652,30 @@ def _with_input_draws(
     return EXIT_OK
 
 
-def _evaluate_data(request: EvaluateRequest, spec: Spec, options: EvaluationOptions) -> int:
+def _evaluate_data(
+    request: EvaluateRequest,
+    spec: Spec,
+    options: EvaluationOptions,
+    decision: DecisionRequest | None,
+) -> int:
     from collabassess.engine.verdict import decide
     from collabassess.report import measured
 
     study = _measure(request, spec, options)
     verdict = decide(study, spec) if study.experiments else None
+    figures = None
+    if decision is not None:
+        from collabassess.engine.decision import experiment_decision
+
+        figures = measured.MeasuredDecisions(
+            decision, [experiment_decision(e, decision) for e in study.experiments]
+        )
     renderers = {
-        "json": lambda: measured.measured_json(study, spec.file, verdict, spec.warnings),
-        "csv": lambda: measured.measured_csv(study),
-        "markdown": lambda: measured.measured_markdown(study, spec.file, verdict),
-        "text": lambda: measured.measured_table(study, spec.file, verdict),
-        "table": lambda: measured.measured_table(study, spec.file, verdict),
+        "json": lambda: measured.measured_json(study, spec.file, verdict, spec.warnings, figures),
+        "csv": lambda: measured.measured_csv(study, figures),
+        "markdown": lambda: measured.measured_markdown(study, spec.file, verdict, figures),
+        "text": lambda: measured.measured_table(study, spec.file, verdict, figures),
+        "table": lambda: measured.measured_table(study, spec.file, verdict, figures),
     }
     text = renderers[request.output_format]()
     if request.save_draws is not None:

@@ -27,6 +27,7 @@ __all__ = [
     "DECISION_RENDERERS",
     "DECISION_WIDTH",
     "DecisionTable",
+    "decision_columns",
     "decision_csv",
     "decision_dict",
     "decision_json",
@@ -36,7 +37,9 @@ __all__ = [
     "horizon_table",
     "markdown_table",
     "render_decision",
+    "request_dict",
     "shares_tables",
+    "tables_text",
 ]
 
 
@@ -72,9 +75,11 @@ def decision_dict(decision: VariantDecision) -> dict[str, Any]:
             "oee": o.oee,
             "ideal_rate": o.ideal_rate,
         }
-        out["agents"] = {
-            name: {"busy": a.busy, "idle": a.idle} for name, a in (decision.agents or {}).items()
-        }
+        out["agents"] = (
+            None  # a measured experiment's rows do not say who waited for whom
+            if decision.agents is None
+            else {name: {"busy": a.busy, "idle": a.idle} for name, a in decision.agents.items()}
+        )
     return out
 
 
@@ -128,6 +133,19 @@ def _columns(
             row += [own[a].busy if a in own else None for a in agents]
         rows.append(row)
     return names, rows
+
+
+def decision_columns(
+    decisions: list[VariantDecision], request: DecisionRequest
+) -> tuple[list[str], list[list[str]]]:
+    """The decision columns of a CSV: their names, and each row's cells as text."""
+    names, rows = _columns(decisions, request)
+    return names, [[_field(v) for v in row] for row in rows]
+
+
+def request_dict(request: DecisionRequest) -> dict[str, Any]:
+    """The ``decision`` object of a JSON document: what was asked for."""
+    return _request_dict(request)
 
 
 def _field(value: float | None) -> str:
@@ -255,13 +273,21 @@ def decision_table(
     evaluation: Evaluation, request: DecisionRequest, *, style: TableStyle = PLAIN
 ) -> str:
     """The evaluation's terminal tables, then the decision tables, then the verdict."""
+    decisions = list(evaluation_decisions(evaluation, request))
+    tables = tables_text(_tables(decisions, evaluation.options.semantics), style)
+    verdict = evaluation_verdict(evaluation)
+    tail = "\n" + verdict_text(verdict, min(style.width, 100)) if verdict is not None else ""
+    return render_table(evaluation, style=style, with_verdict=False) + tables + tail
+
+
+def tables_text(tables: list[DecisionTable], style: TableStyle = PLAIN) -> str:
+    """Decision tables as terminal text: each titled, its note under it."""
     from dataclasses import replace
 
     from rich.table import Table
 
     console = table_console(replace(style, width=min(style.width, DECISION_WIDTH)))
-    decisions = list(evaluation_decisions(evaluation, request))
-    for t in _tables(decisions, evaluation.options.semantics):
+    for t in tables:
         table = Table()
         for i, name in enumerate(t.header):
             text = i == 0 or name == "agent"
@@ -273,9 +299,7 @@ def decision_table(
             console.print(t.note)
     file = console.file
     assert isinstance(file, io.StringIO)
-    verdict = evaluation_verdict(evaluation)
-    tail = "\n" + verdict_text(verdict, min(style.width, 100)) if verdict is not None else ""
-    return render_table(evaluation, style=style, with_verdict=False) + file.getvalue() + tail
+    return file.getvalue()
 
 
 def markdown_table(t: DecisionTable, level: str = "##") -> list[str]:

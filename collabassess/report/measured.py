@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import io
 from collections.abc import Sequence
-from typing import Any
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 from collabassess.diagnostics import Diagnostic
 from collabassess.engine.verdict import Verdict
@@ -12,9 +13,13 @@ from collabassess.levels import strategies_label
 from collabassess.report.jsonout import json_document
 from collabassess.report.serialize import experiment_dict
 from collabassess.report.verdict import verdict_dict, verdict_markdown, verdict_text
-from collabassess.results import ActionCv, ExperimentResult, MeasuredStudy
+from collabassess.results import ActionCv, ExperimentResult, MeasuredStudy, VariantDecision
+
+if TYPE_CHECKING:
+    from collabassess.engine.decision import DecisionRequest
 
 __all__ = [
+    "MeasuredDecisions",
     "draws_csv",
     "measured_csv",
     "measured_dict",
@@ -25,18 +30,43 @@ __all__ = [
 ]
 
 
+@dataclass(frozen=True)
+class MeasuredDecisions:
+    """``evaluate --data --horizon/--shares``: what was asked, and each experiment's figures."""
+
+    request: DecisionRequest
+    decisions: list[VariantDecision]
+
+
 def measured_dict(
-    study: MeasuredStudy, spec_file: str, verdict: Verdict | None = None
+    study: MeasuredStudy,
+    spec_file: str,
+    verdict: Verdict | None = None,
+    figures: MeasuredDecisions | None = None,
 ) -> dict[str, Any]:
     """The JSON document of ``evaluate --data``: one result per experiment, and the verdict.
 
     An experiment's own columns (configuration, task, factor levels) are in
     its ``metadata`` object, so that a result's keys are the same for every CSV.
+    With ``figures``, each result has the decision keys of ``evaluate --horizon
+    --shares`` (``agents`` null: the rows do not say who waited) and ``decision``
+    says what was asked; without, they are null.
     """
+    from collabassess.report.decision import decision_dict, request_dict
+    from collabassess.report.serialize import DECISION_KEYS
+
+    results = [experiment_dict(e) for e in study.experiments]
+    for i, result in enumerate(results):
+        result.update(
+            decision_dict(figures.decisions[i])
+            if figures is not None
+            else dict.fromkeys(DECISION_KEYS)
+        )
     return {
         "spec": spec_file,
         "data": study.file,
-        "results": [experiment_dict(e) for e in study.experiments],
+        "results": results,
+        "decision": request_dict(figures.request) if figures is not None else None,
         "verdict": verdict_dict(verdict) if verdict is not None else None,
     }
 
@@ -46,6 +76,7 @@ def measured_json(
     spec_file: str,
     verdict: Verdict | None = None,
     warnings: Sequence[Diagnostic] = (),
+    figures: MeasuredDecisions | None = None,
 ) -> str:
     """The JSON document of ``evaluate --data``, with its verdict and ``warnings``.
 
@@ -53,16 +84,31 @@ def measured_json(
     findings about its rows (a cut-off episode).
     """
     found = [d for e in study.experiments for d in e.findings if d not in warnings]
-    document = measured_dict(study, spec_file, verdict)
+    document = measured_dict(study, spec_file, verdict, figures)
     return json_document("evaluate-data", document, [*warnings, *found])
 
 
-def measured_csv(study: MeasuredStudy) -> str:
+def measured_csv(study: MeasuredStudy, figures: MeasuredDecisions | None = None) -> str:
     """experiment, metadata columns, total_time, success, apr, per sub-plan time and success.
 
     Under the concurrent semantics, then ``<action>_cv`` and ``<action>_cv_source``
     for every action of any experiment (empty where an experiment lacks it).
+    With ``figures``, then the columns of ``evaluate --horizon --shares``
+    (no ``busy_*``: the rows do not say who waited).
     """
+    text = _measured_csv(study)
+    if figures is None:
+        return text
+    from collabassess.report.decision import decision_columns
+
+    names, cells = decision_columns(figures.decisions, figures.request)
+    lines = text.splitlines()
+    out = [lines[0] + "," + ",".join(names)]
+    out += [line + "," + ",".join(row) for line, row in zip(lines[1:], cells, strict=True)]
+    return "\n".join(out) + "\n"
+
+
+def _measured_csv(study: MeasuredStudy) -> str:
     m = max((len(e.subplans) for e in study.experiments), default=0)
     cv_actions = list(dict.fromkeys(a for e in study.experiments for a in e.action_cv))
     header = [
@@ -129,8 +175,13 @@ def subplan_times_csv(study: MeasuredStudy) -> str:
     return out.getvalue()
 
 
-def measured_table(study: MeasuredStudy, spec_file: str, verdict: Verdict | None = None) -> str:
-    """Measured experiments as aligned text, then the verdict."""
+def measured_table(
+    study: MeasuredStudy,
+    spec_file: str,
+    verdict: Verdict | None = None,
+    figures: MeasuredDecisions | None = None,
+) -> str:
+    """Measured experiments as aligned text, then the decision tables asked for, the verdict."""
     lines = [
         f"measured experiments of {study.file} (spec {spec_file})",
         f"  {'experiment':<14} {'task plan':<10} {'variant':<18} {'episodes':>8} "
@@ -144,8 +195,13 @@ def measured_table(study: MeasuredStudy, spec_file: str, verdict: Verdict | None
         )
     lines += _ci_legend(study)
     lines += _concurrent_lines(study)
+    tables = ""
+    if figures is not None:
+        from collabassess.report.decision import experiment_tables, tables_text
+
+        tables = tables_text(experiment_tables(figures.decisions))
     tail = "\n" + verdict_text(verdict) if verdict is not None else ""
-    return "\n".join(lines) + "\n" + tail
+    return "\n".join(lines) + "\n" + tables + tail
 
 
 #: What the table's sub-plan columns are under the concurrent semantics.
@@ -208,8 +264,13 @@ def _ci_legend(study: MeasuredStudy) -> list[str]:
     ]
 
 
-def measured_markdown(study: MeasuredStudy, spec_file: str, verdict: Verdict | None = None) -> str:
-    """The verdict, then the measured experiments as a Markdown table."""
+def measured_markdown(
+    study: MeasuredStudy,
+    spec_file: str,
+    verdict: Verdict | None = None,
+    figures: MeasuredDecisions | None = None,
+) -> str:
+    """The verdict, the measured experiments as a Markdown table, then the decision tables."""
     lines = [f"# Measured experiments: {study.file}", "", f"Spec: `{spec_file}`", ""]
     lines += verdict_markdown(verdict) if verdict is not None else []
     lines += [
@@ -240,4 +301,9 @@ def measured_markdown(study: MeasuredStudy, spec_file: str, verdict: Verdict | N
             for e in study.experiments
             for a, cv in e.action_cv.items()
         ]
+    if figures is not None:
+        from collabassess.report.decision import experiment_tables, markdown_table
+
+        for table in experiment_tables(figures.decisions):
+            lines += ["", *markdown_table(table)]
     return "\n".join(lines) + "\n"

@@ -208,6 +208,17 @@ _DECISION = {
     "agents": nullable(mapping(obj({"busy": NUMBER, "idle": NUMBER}))),
 }
 
+#: What ``--horizon``/``--shares`` asked for (``decision`` of evaluate and evaluate --data).
+_DECISION_REQUEST = obj(
+    {
+        "horizon_seconds": NUMBER,
+        "from": nullable(STRING),
+        "target": nullable(INTEGER),
+        "shares": BOOLEAN,
+        "truncation": NUMBER,
+    }
+)
+
 _BEST = obj({"apr": NUMBER, "variant": mapping(BOOLEAN)})
 
 # The verdict's and the levers' objects are written out rather than read from their
@@ -373,17 +384,7 @@ def _evaluation() -> dict[str, Schema]:
                 }
             )
         ),
-        "decision": nullable(
-            obj(
-                {
-                    "horizon_seconds": NUMBER,
-                    "from": nullable(STRING),
-                    "target": nullable(INTEGER),
-                    "shares": BOOLEAN,
-                    "truncation": NUMBER,
-                }
-            )
-        ),
+        "decision": nullable(_DECISION_REQUEST),
         "verdict": nullable(_VERDICT),
         "input_uncertainty": nullable(_INPUT_UNCERTAINTY),
     }
@@ -500,6 +501,9 @@ _COMPARISON = obj(
 
 _EXPERIMENT = record(ExperimentResult, EXPERIMENT_KEYS)
 _EXPERIMENT["properties"]["subplans"] = array(record(MeasuredSubPlan))
+#: evaluate --data's experiments: also the decision keys (null unless --horizon/--shares asked).
+_MEASURED = record(ExperimentResult, EXPERIMENT_KEYS, extra=_DECISION)
+_MEASURED["properties"]["subplans"] = array(record(MeasuredSubPlan))
 
 _CHANGES = {"apr_change": NUMBER, "npv_change": NUMBER}
 
@@ -637,7 +641,8 @@ OUTPUT_KINDS: dict[str, tuple[str, Callable[[], dict[str, Schema]]]] = {
         lambda: {
             "spec": STRING,
             "data": STRING,
-            "results": array(_EXPERIMENT),
+            "results": array(_MEASURED),
+            "decision": nullable(_DECISION_REQUEST),
             "verdict": nullable(_VERDICT),
         },
     ),
