@@ -11,7 +11,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["group_maxima", "probability_best"]
+__all__ = ["group_maxima", "group_means", "probability_best"]
 
 
 def probability_best(draws: Mapping[str, NDArray[np.float64]]) -> dict[str, float]:
@@ -35,4 +35,13 @@ def group_maxima(
     """Per group, the best (largest) of its members' draws, draw by draw."""
     return {
         g: np.max(np.vstack([draws[m] for m in members]), axis=0) for g, members in groups.items()
+    }
+
+
+def group_means(
+    draws: Mapping[str, NDArray[np.float64]], groups: Mapping[str, Sequence[str]]
+) -> dict[str, NDArray[np.float64]]:
+    """Per group, the mean of its members' draws, draw by draw."""
+    return {
+        g: np.mean(np.vstack([draws[m] for m in members]), axis=0) for g, members in groups.items()
     }

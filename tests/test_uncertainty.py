@@ -135,6 +135,41 @@ def test_cli_intervals_draws_and_compare_p_best(tmp_path: Path) -> None:
     expected = probability_best(best_of)
     assert compared["probability_best"] == pytest.approx(expected, abs=1e-12)
     assert "of the draws" in compared["winner"] and "95 % level" in compared["winner"]
+    assert compared["group_value"] == "best"
+    # --group-value mean: a plan's value in a draw is its experiments' mean, counted here
+    # by hand, draw by draw, with ties split.
+    by_mean = json.loads(
+        run_cli(
+            "compare",
+            str(results),
+            "--by",
+            "task_plan",
+            "--draws-file",
+            str(draws),
+            "-f",
+            "json",
+            "--group-value",
+            "mean",
+        ).stdout
+    )
+    means = {
+        p: [
+            sum(float(s[r["experiment"]]) for r in table if r["task_plan"] == p)
+            / sum(1 for r in table if r["task_plan"] == p)
+            for s in samples
+        ]
+        for p in plans
+    }
+    wins = dict.fromkeys(plans, 0.0)
+    for k in range(len(samples)):
+        top = max(means[p][k] for p in plans)
+        leaders = [p for p in plans if means[p][k] == top]
+        for p in leaders:
+            wins[p] += 1 / len(leaders) / len(samples)
+    assert by_mean["probability_best"] == pytest.approx(wins, abs=1e-12)
+    assert by_mean["group_value"] == "mean" and "has the best mean apr" in by_mean["winner"]
+    alone = run_cli("compare", str(results), "--by", "task_plan", "--group-value", "mean")
+    assert alone.returncode == 2 and "--group-value is for the draws" in alone.stderr
     for args, message in (
         (["--ci-level", "0.9"], "(--ci-level also sets the intervals of --input-draws)"),
         (["--data", str(runs), "--draws", "10"], "--draws must be at least 100"),

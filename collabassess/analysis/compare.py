@@ -9,11 +9,21 @@ import numpy as np
 from numpy.typing import NDArray
 
 from collabassess.diagnostics import quoted
-from collabassess.draws import group_maxima, probability_best
+from collabassess.draws import group_maxima, group_means, probability_best
 from collabassess.exception import AnalysisError
 from collabassess.results import Comparison, GroupSummary
 
-__all__ = ["compare_groups", "group_maxima", "probability_best", "with_probabilities"]
+__all__ = [
+    "GROUP_VALUES",
+    "compare_groups",
+    "group_maxima",
+    "group_means",
+    "probability_best",
+    "with_probabilities",
+]
+
+#: What a group's value in a bootstrap draw is: its best row's, or its rows' mean.
+GROUP_VALUES = ("best", "mean")
 
 
 def compare_groups(
@@ -130,12 +140,18 @@ def with_probabilities(
     draws: Mapping[str, NDArray[np.float64]],
     key: str = "experiment",
     level: float = 0.95,
+    group_value: str = "best",
 ) -> Comparison:
     """Add, from joint bootstrap draws of each row's value, P(best) per group and per row.
 
-    A group's value in a draw is its best row's; P(best) of a group is the
-    share of draws in which it is the best group.  The winner is the group most
-    often best, and it is clear at ``level`` when that share reaches it.
+    A group's value in a draw is its best row's (``group_value="best"``: which
+    group holds the best experiment, as the thesis compares configurations by
+    their best variant) or the mean of its rows' (``"mean"``: which group is
+    better on average, the question for a factor's levels with replicated
+    experiments, where a group's best of many rows is inflated by the count);
+    P(best) of a group is the share of draws in which it is the best group.
+    The winner is the group most often best, and it is clear at ``level``
+    when that share reaches it.
 
     Parameters
     ----------
@@ -149,22 +165,25 @@ def with_probabilities(
         The column that names a row's draws.
     level : float, default 0.95
         The share of draws a clear winner needs, in (0, 1).
+    group_value : {"best", "mean"}, default "best"
+        A group's value in a draw: its best row's, or the mean of its rows'.
 
     Returns
     -------
     Comparison
         ``comparison`` with ``probability_best``, ``row_probability_best``,
-        ``winner`` and ``level``.
+        ``winner``, ``level`` and ``group_value``.
 
     Raises
     ------
     AnalysisError
-        ``level`` outside (0, 1), or a row without draws.
+        ``level`` outside (0, 1), an unknown ``group_value``, or a row
+        without draws.
 
     Examples
     --------
     RD's value per draw is max(e1, e2) = (0.04, 0.03, 0.05, 0.02) against RS's
-    (0.02, 0.05, 0.02, 0.01): RD is best in 3 draws of 4.
+    (0.02, 0.05, 0.04, 0.01): RD is best in 3 draws of 4.
 
     >>> import numpy as np
     >>> rows = [{"experiment": "e1", "group": "RD"}, {"experiment": "e2", "group": "RD"},
@@ -172,13 +191,24 @@ def with_probabilities(
     >>> c = compare_groups(rows, [0.04, 0.03, 0.02], "group", "apr")
     >>> draws = {"e1": np.array([0.04, 0.01, 0.05, 0.02]),
     ...          "e2": np.array([0.03, 0.03, 0.01, 0.01]),
-    ...          "e3": np.array([0.02, 0.05, 0.02, 0.01])}
+    ...          "e3": np.array([0.02, 0.05, 0.04, 0.01])}
     >>> p = with_probabilities(c, rows, draws)
     >>> p.probability_best, p.row_probability_best["e1"]
     ({'RD': 0.75, 'RS': 0.25}, 0.75)
+
+    By the mean, RD's values are (0.035, 0.02, 0.03, 0.015): best in 2 draws of 4.
+
+    >>> with_probabilities(c, rows, draws, group_value="mean").probability_best
+    {'RD': 0.5, 'RS': 0.5}
     """
     if not 0 < level < 1:
         raise AnalysisError(f"level={level} must lie in (0, 1)", parameter="level")
+    if group_value not in GROUP_VALUES:
+        raise AnalysisError(
+            f"group_value={group_value!r}: a group's value is its best row's or its rows' mean "
+            "(best, mean)",
+            parameter="group_value",
+        )
     names = [row.get(key, "") for row in rows]
     missing = [n for n in names if n not in draws]
     if missing:
@@ -189,14 +219,16 @@ def with_probabilities(
     members: dict[str, list[str]] = {}
     for row, name in zip(rows, names, strict=True):
         members.setdefault(row[comparison.by], []).append(name)
-    groups = probability_best(group_maxima(draws, members))
+    of_group = group_maxima if group_value == "best" else group_means
+    groups = probability_best(of_group(draws, members))
     rows_best = probability_best({n: draws[n] for n in dict.fromkeys(names)})
     ranked = sorted(groups, key=lambda g: -groups[g])
     top = ranked[0]
     runner_up = f" (next: {ranked[1]}, {100 * groups[ranked[1]]:.1f} %)" if len(ranked) > 1 else ""
     clear = groups[top] >= level
+    which = "best" if group_value == "best" else "best mean"
     words = (
-        f"{top} has the best {comparison.response} in {100 * groups[top]:.1f} % of the draws"
+        f"{top} has the {which} {comparison.response} in {100 * groups[top]:.1f} % of the draws"
         f"{runner_up}: "
         + ("a clear winner" if clear else "not a clear winner")
         + f" at the {100 * level:g} % level"
@@ -207,4 +239,5 @@ def with_probabilities(
         row_probability_best=rows_best,
         winner=words,
         level=level,
+        group_value=group_value,
     )

@@ -581,6 +581,7 @@ def compare_table(
     cost_ratio: float | None = None,
     draws: str | Path | None = None,
     level: float = 0.95,
+    group_value: str = "best",
 ) -> Comparison:
     """Group ``response`` by the ``by`` column of a CSV and compare the groups.
 
@@ -606,6 +607,9 @@ def compare_table(
         The bootstrap draws CSV (needs an ``experiment`` column in ``path``).
     level : float, default 0.95
         The share of draws a clear winner needs.
+    group_value : {"best", "mean"}, default "best"
+        With ``draws``: a group's value in a draw is its best row's, or its
+        rows' mean (see :func:`~collabassess.analysis.compare.with_probabilities`).
 
     Returns
     -------
@@ -641,7 +645,7 @@ def compare_table(
     result = compare_groups(rows, values, by, response, reference, cost_ratio)
     if draws is None:
         return result
-    return with_probabilities(result, rows, read_draws(draws), level=level)
+    return with_probabilities(result, rows, read_draws(draws), level=level, group_value=group_value)
 
 
 def read_draws(path: str | Path) -> dict[str, np.ndarray]:

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from collabassess.cli.completion import complete_column
-from collabassess.cli.errors import EXIT_OK, run_command
+from collabassess.cli.errors import EXIT_OK, UsageProblem, run_command
 from collabassess.cli.options import (
     ForceOption,
     OutputFileOption,
@@ -21,7 +22,14 @@ from collabassess.cli.options import (
 )
 from collabassess.cli.output import check_output, emit_result
 
-__all__ = ["CompareRequest", "compare", "register", "run_compare"]
+__all__ = ["CompareRequest", "GroupValue", "compare", "register", "run_compare"]
+
+
+class GroupValue(StrEnum):
+    """``--group-value``: a group's value in a bootstrap draw (analysis.compare.GROUP_VALUES)."""
+
+    best = "best"
+    mean = "mean"
 
 
 def compare(
@@ -62,6 +70,15 @@ def compare(
     level: Annotated[
         float, typer.Option("--level", help="When is a winner clear (with --draws-file).")
     ] = 0.95,
+    group_value: Annotated[
+        GroupValue,
+        typer.Option(
+            "--group-value",
+            help="With --draws-file, a group's value in a draw: its best row's (which group "
+            "holds the best experiment) or its rows' mean (which group is better on average: "
+            "for a factor's levels with replicated experiments).",
+        ),
+    ] = GroupValue.best,
     output_format: TextOrJsonOption = TextOrJson.text,
     output: OutputFileOption = None,
     force: ForceOption = False,
@@ -77,6 +94,7 @@ def compare(
         cost_ratio=cost_ratio,
         draws=draws,
         level=level,
+        group_value=group_value,
         output_format=output_format,
         output=output,
         force=force,
@@ -97,10 +115,16 @@ class CompareRequest:
     cost_ratio: float | None = None
     draws: Path | None = None
     level: float = 0.95
+    group_value: GroupValue = GroupValue.best
     output_format: TextOrJson = TextOrJson.text
     output: Path | None = None
     force: bool = False
     quiet: bool = False
+
+
+def _check_group_value(request: CompareRequest) -> None:
+    if request.group_value is not GroupValue.best and request.draws is None:
+        raise UsageProblem("--group-value is for the draws: add --draws-file CSV")
 
 
 def run_compare(request: CompareRequest) -> int:
@@ -121,6 +145,7 @@ def run_compare(request: CompareRequest) -> int:
 
 def _compare(request: CompareRequest) -> int:
     check_output(request.output, force=request.force)  # a bad -o is refused before the work
+    _check_group_value(request)
     from collabassess.analysis.from_csv import compare_table
     from collabassess.report.analysis import compare_text
     from collabassess.report.serialize import comparison_dict
@@ -134,6 +159,7 @@ def _compare(request: CompareRequest) -> int:
         cost_ratio=request.cost_ratio,
         draws=request.draws,
         level=request.level,
+        group_value=request.group_value.value,
     )
     emit_result(
         result,

@@ -269,8 +269,9 @@ def compare_text(result: Comparison) -> str:
         )
     lines += [f"  {group}: {verdict}" for group, verdict in result.verdicts.items()]
     if result.probability_best:
+        of_group = "its rows' mean" if result.group_value == "mean" else "its best row's"
         lines.append(
-            "  P(best) from the APR draws: "
+            f"  P(best) from the APR draws (a group's value: {of_group}): "
             + ", ".join(f"{g} {100 * p:.1f} %" for g, p in result.probability_best.items())
         )
         best_rows = sorted(result.row_probability_best.items(), key=lambda kv: -kv[1])[:5]

@@ -496,6 +496,7 @@ _COMPARISON = obj(
         "row_probability_best": mapping(NUMBER),
         "winner": nullable(STRING),
         "level": NUMBER,
+        "group_value": {"enum": ["best", "mean", None]},
     }
 )
 

@@ -213,6 +213,7 @@ def comparison_dict(result: Comparison) -> dict[str, Any]:
         "row_probability_best": result.row_probability_best,
         "winner": result.winner,
         "level": result.level,
+        "group_value": result.group_value,
     }
 
 

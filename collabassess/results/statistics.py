@@ -247,6 +247,8 @@ class Comparison:
     #: In words: who wins and whether that is clear at ``level``.
     winner: str | None = None
     level: float | None = None
+    #: A group's value in a draw: its best row's ("best") or its rows' mean ("mean").
+    group_value: str | None = None
 
 
 @dataclass(frozen=True)
