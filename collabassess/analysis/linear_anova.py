@@ -615,16 +615,7 @@ def least_squares_anova(
         )
     y = np.asarray(y, dtype=float)
     model, confounded, relation, aliases, notes = _model_terms(design, terms, blocks)
-    if not model and confounded:
-        assert blocks is not None  # only blocks confound
-        raise AnalysisError(
-            f"every effect is confounded with the blocks ({len(set(blocks))} blocks for "
-            f"{len(blocks)} runs: each factor's level is the same throughout every block), "
-            "so nothing can be estimated; a block groups runs made under one condition (a "
-            "day, a batch, an operator) across the factors' levels: give such a column, or "
-            "no blocks",
-            parameter="block",
-        )
+    _refuse_blocks_of_everything(model, confounded, blocks)
     model, pooled = _pool_if_saturated(design, model, blocks, terms is None and not relation)
     names = _names(design)
     pieces = (["C(block, Sum)"] if blocks is not None else []) + [
@@ -711,6 +702,23 @@ def _table_rows(
         rows = [dataclasses.replace(r, F=None, p=None, significant=None) for r in rows]
         notes.append("no degrees of freedom left for error: effects are judged by Lenth's method")
     return coefficients, rows
+
+
+def _refuse_blocks_of_everything(
+    model: list[Term], confounded: list[str], blocks: Sequence[str] | None
+) -> None:
+    """Refuse blocks that leave no term to fit (every effect confounded with them)."""
+    if model or not confounded:
+        return
+    assert blocks is not None  # only blocks confound
+    raise AnalysisError(
+        f"every effect is confounded with the blocks ({len(set(blocks))} blocks for "
+        f"{len(blocks)} runs: each factor's level is the same throughout every block), "
+        "so nothing can be estimated; a block groups runs made under one condition (a "
+        "day, a batch, an operator) across the factors' levels: give such a column, or "
+        "no blocks",
+        parameter="block",
+    )
 
 
 def _pool_if_saturated(
