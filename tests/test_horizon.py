@@ -422,3 +422,24 @@ def _rounded(value: object) -> object:
     if isinstance(value, dict):
         return {k: _rounded(v) for k, v in value.items()}
     return value
+
+
+def test_a_horizon_of_centuries_takes_the_renewal_limit_instead_of_failing() -> None:
+    """1e8 h: scipy's Poisson quantile is NaN that far out, which was exit 3; E[N] / T is the APR.
+
+    From a cold start E[N(T)] = T / mu + O(1), so at T = 3.6e11 s the ratio matches the APR
+    to about 1e-10 (the O(1) terms over 1e10 products).
+    """
+    from collabassess.api import load
+    from collabassess.engine.decision import DecisionRequest, variant_decision
+    from collabassess.engine.evaluate import evaluate_spec
+
+    evaluation = evaluate_spec(load(str(SPECS / "hrc-direct.yaml")))
+    plan = evaluation.plans[0]
+    seconds = 1e8 * 3600
+    decision = variant_decision(evaluation.spec.model, plan, 0, DecisionRequest(horizon=seconds))
+    assert decision.horizon is not None
+    assert decision.horizon.method.startswith("renewal limit")
+    assert decision.horizon.expected / seconds == pytest.approx(float(plan.apr[0]), rel=1e-9)
+    done = run_cli("evaluate", str(SPECS / "hrc-direct.yaml"), "--horizon", "1e8h", "-q")
+    assert done.returncode == 0, done.stderr

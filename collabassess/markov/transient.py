@@ -554,7 +554,10 @@ def _method_choice(
     """
     from scipy.stats import poisson
 
-    right = int(poisson.isf(eps / 2, rate * seconds)) if rate * seconds > 0 else 0
+    mean_steps = rate * seconds
+    if mean_steps > EXACT_MAX_STEPS:  # the right tail is beyond the mean (and isf is NaN far out)
+        return f"uniformisation would need about {mean_steps:,.0f} steps > {EXACT_MAX_STEPS:,}"
+    right = int(poisson.isf(eps / 2, mean_steps)) if mean_steps > 0 else 0
     if right > EXACT_MAX_STEPS:
         return f"uniformisation would need {right:,} steps > {EXACT_MAX_STEPS:,}"
     if math.isfinite(moments.mean):
