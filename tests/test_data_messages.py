@@ -43,6 +43,10 @@ CASES = [
     # A typo of an id the spec has: the closest one is named.
     ("series", HEADER, [GOOD, "e1,1,AA,1.0,1,P"], "unknown-action", 3, "action",
      "action 'AA' is not in the spec", "did you mean 'A'? use the spec's action ids"),
+    # A second row of one action in one episode: one attempt more, a mean time moved.
+    ("series", HEADER, [GOOD, GOOD], "repeated-row", 3, "action",
+     "episode '1' of 'e1' has a second row for 'A' (the first is on line 2)",
+     "remove the repeated row, or check the replicate column"),
     ("series", HEADER, [GOOD, "e1,1,A,1.0,yes,P"], "bad-success", 3, "success",
      "success must be 0 or 1, got 'yes'", "write 1 when the action succeeded, 0 when it failed"),
     ("series", HEADER, ["e1,1,A,1.0,1,Z"], "unknown-task-plan", 2, "task_plan",

@@ -161,7 +161,8 @@ def measure_experiments(
     DataError
         Located (file, row, column) for missing columns, unknown actions, bad
         numbers, success not 0/1, varying metadata, actions outside the
-        experiment's variant, an episode that goes on after a failed detection.
+        experiment's variant, an episode that goes on after a failed detection,
+        an action with two rows in one episode.
 
     Warns
     -----
@@ -462,6 +463,8 @@ def _walk_episode(
                 )
             if not ok and failed_at is None:
                 failed_at, failed_action = exp.line(i), action
+            if action in ran:
+                raise _repeated(exp, replicate, members, i)
             ran[action] = exp.times[i]
         else:
             tally.observed += exp.times[i]  # setup and troubleshooting run alone
@@ -532,6 +535,25 @@ def _lost_row(
                 "add the missing row, or check the replicate column",
             )
     return None
+
+
+def _repeated(exp: _Experiment, replicate: str, members: list[int], i: int) -> DataError:
+    """An action's second row in one episode: an attempt runs each action once.
+
+    Counted, it would be one more attempt of the action and move its mean time.
+    """
+    action = exp.action(i)
+    first = next(k for k in members if exp.action(k) == action)
+    return data_error(
+        exp.file,
+        exp.line(i),
+        "action",
+        "repeated-row",
+        f"episode {quoted(replicate)} of {quoted(exp.name)} has a second row for "
+        f"{quoted(action)} (the first is on line {exp.line(first)}): an attempt runs each "
+        "action once",
+        "remove the repeated row, or check the replicate column (a new attempt is a new replicate)",
+    )
 
 
 def _cut_off(exp: _Experiment, replicate: str, members: list[int], cut_before: str) -> Diagnostic:
