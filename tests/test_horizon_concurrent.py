@@ -481,3 +481,56 @@ def test_gamma_times_simulate_the_shift_and_refuse_shares_of_another_distributio
     refused = run_cli(*common, "--shares")
     assert refused.returncode == 2 and "Traceback" not in refused.stderr
     assert "not the gamma ones the APR used" in refused.stderr
+
+
+SPREAD_SETUP = {
+    "version": 1,
+    "task": {"name": "shift"},
+    "agents": {"R": {"type": "robot", "manipulators": ["a", "b"]}},
+    "actions": {
+        "setup": {"kind": "setup", "time": 10, "cv": 0.5},
+        "fix": {"kind": "troubleshooting", "time": 60, "cv": 0.5},
+        "a1": {"time": 2, "cv": 0.5},
+        "b1": {"time": 1.5, "success": 0.7, "detection": True, "cv": 0.5},
+        "c": {"time": 1, "cv": 0.5},
+    },
+    "task_plans": {"p": {"agent": "R", "lanes": {"a": ["a1", "c"], "b": ["b1", "c"]}}},
+}
+
+
+def test_the_horizon_holds_setup_and_troubleshooting_at_their_own_cv() -> None:
+    """Against 20,000 simulated shifts whose setup and troubleshooting times have cv 0.5.
+
+    The chain held both in one exponential state each, right for the APR and the
+    shares but not for the count: sd 20.90 against the shifts' 18.07, E[N] 107.42
+    against 106.98 (five standard errors off).  With their two-moment Coxian fits
+    in place of those states the exact answer agrees.
+    """
+    from collabassess.api import from_dict
+    from collabassess.engine.concurrent import EvaluationOptions
+    from collabassess.engine.decision import DecisionRequest, variant_decision
+    from collabassess.engine.evaluate import evaluate_spec, variant_network
+    from collabassess.markov.montecarlo import simulate_shifts
+
+    spec = from_dict(SPREAD_SETUP)
+    plan = evaluate_spec(spec, options=EvaluationOptions(semantics="concurrent")).plans[0]
+    decision = variant_decision(spec.model, plan, 0, DecisionRequest(horizon=3600.0, target=105))
+    h = decision.horizon
+    assert h is not None and h.method.startswith("uniformisation")
+    group, k = plan.group_of(0)
+    net = variant_network(plan, group, k, spec.model)
+    assert (net.setup_cv, net.troubleshooting_cv) == (0.5, 0.5)
+    counts, _ = simulate_shifts(net, 3600.0, 20_000, np.random.default_rng(5), "phase-type")
+    se = counts.std(ddof=1) / np.sqrt(len(counts))
+    assert abs(h.expected - counts.mean()) < 4 * se
+    assert h.sd == pytest.approx(counts.std(ddof=1), rel=0.03)
+    share = float(np.mean(counts >= 105))
+    assert h.p_at_least is not None
+    assert abs(h.p_at_least - share) < 4 * np.sqrt(share * (1 - share) / len(counts))
+    # From the steady state (the setup state's mass split over its phases by their
+    # occupancy) the expected count is exactly T times the APR.
+    steady = variant_decision(
+        spec.model, plan, 0, DecisionRequest(horizon=3600.0, start="steady")
+    ).horizon
+    assert steady is not None
+    assert steady.expected / 3600.0 == pytest.approx(float(plan.apr[0]), rel=1e-10)

@@ -15,13 +15,16 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from collabassess.engine.concurrent import solve_variant, variant_seed
 from collabassess.engine.evaluate import Evaluation, PlanEvaluation, variant_network
 from collabassess.exception import AnalysisError, ChainError, StateSpaceTooLarge
 from collabassess.levels import variant_label
 from collabassess.markov.chain import ChainParameters
+from collabassess.markov.concurrent import ConcurrentChain
 from collabassess.markov.montecarlo import DEFAULT_SHIFTS, TimedNetwork, simulate_shifts
+from collabassess.markov.phasetype import fit_two_moments
 from collabassess.markov.shares import (
     busy_shares,
     concurrent_busy_shares,
@@ -32,11 +35,13 @@ from collabassess.markov.shares import (
 )
 from collabassess.markov.transient import (
     DEFAULT_TRUNCATION,
+    CountingChain,
     Start,
     chain_parts_in_horizon,
     check_horizon_request,
     concurrent_counting_chain,
     parts_in_horizon,
+    with_phase_type,
 )
 from collabassess.results import (
     AgentShare,
@@ -211,6 +216,30 @@ def _no_phase_type_chain(net: TimedNetwork, distribution: str) -> _ChainUnavaila
     return None
 
 
+def _with_setup_and_troubleshooting_laws(
+    net: TimedNetwork, chain: ConcurrentChain, pi: NDArray[np.float64], max_states: int
+) -> tuple[CountingChain, NDArray[np.float64]] | None:
+    """The counting chain with setup and troubleshooting at their own cv (None: a cv of 0).
+
+    The concurrent chain holds each of them in one exponential state: right for
+    the APR and the shares, which depend on their means only, but the count in
+    a horizon depends on their spread too.  Each one whose cv is not 1 gets its
+    two-moment Coxian fit in place of its state (``with_phase_type``).
+    """
+    counting = concurrent_counting_chain(chain)
+    for state, mean, cv in (
+        (chain.setup_state, net.setup_time, net.setup_cv),
+        (chain.troubleshooting_state, net.troubleshooting_time, net.troubleshooting_cv),
+    ):
+        if mean <= 0 or cv == 1.0:
+            continue
+        if cv <= 0:
+            return None
+        law = fit_two_moments(mean, cv, max_phases=max_states)
+        counting, pi = with_phase_type(counting, pi, state, law)
+    return counting, pi
+
+
 def _concurrent_decision(
     model: SpecModel, plan: PlanEvaluation, row: int, request: DecisionRequest
 ) -> tuple[PartsInHorizon | None, TimeShares | None, OeeSplit | None, dict[str, AgentShare] | None]:
@@ -237,10 +266,15 @@ def _concurrent_decision(
     pi = solved.solution.stationary
     horizon = shares = oee = agents = None
     if request.horizon is not None:
-        horizon = chain_parts_in_horizon(
-            concurrent_counting_chain(solved.chain), pi, request.horizon, request.start,
-            request.target, eps=request.truncation,
-        )  # fmt: skip
+        timed = _with_setup_and_troubleshooting_laws(net, solved.chain, pi, plan.options.max_states)
+        if timed is None:
+            why = "a deterministic setup or troubleshooting time, which the chain cannot hold"
+            horizon = _simulated_horizon(net, plan, row, request, why)
+        else:
+            horizon = chain_parts_in_horizon(
+                timed[0], timed[1], request.horizon, request.start, request.target,
+                eps=request.truncation,
+            )  # fmt: skip
     if request.shares:
         shares = concurrent_time_shares(solved.chain, pi)
         oee = concurrent_oee_split(solved.solution.apr, shares)

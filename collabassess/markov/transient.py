@@ -48,6 +48,7 @@ from numpy.typing import NDArray
 
 from collabassess.exception import ChainError
 from collabassess.markov.chain import ChainParameters, apr_closed_form, stationary_closed_form
+from collabassess.markov.phasetype import Coxian
 from collabassess.results import PartsInHorizon
 
 if TYPE_CHECKING:  # scipy is imported where a counting chain is solved
@@ -86,6 +87,7 @@ __all__ = [
     "renewal_moments",
     "step_matrices",
     "stepped",
+    "with_phase_type",
 ]
 
 #: Bound on the probability mass that the exact method neglects.
@@ -873,6 +875,62 @@ def concurrent_counting_chain(chain: ConcurrentChain) -> CountingChain:
         (others.data[keep], (others.row[keep], others.col[keep])), shape=(n, n)
     )
     return CountingChain(others, products, chain.setup_state)
+
+
+def with_phase_type(
+    chain: CountingChain, stationary: NDArray[np.float64], state: int, time: Coxian
+) -> tuple[CountingChain, NDArray[np.float64]]:
+    """The chain with ``state``'s exponential sojourn replaced by the phase-type ``time``.
+
+    ``time`` must have the state's mean sojourn, 1 / q_s (q_s its total rate out),
+    so the APR and the long-run shares are unchanged; only the law of the count
+    in a horizon changes.  Phase 1 is ``state`` itself (what enters it, and a
+    cold start, begins there); phases 2..k are new states appended.  Phase i
+    goes on to phase i + 1 at lambda_i c_i and ends at lambda_i (1 - c_i),
+    leaving as the state left, in proportion to its rates out (products
+    included).  The stationary mass of ``state`` is split over the phases by
+    their expected occupancy, P(phase i visited) / lambda_i over the mean.
+
+    Examples
+    --------
+    An exponential ``time`` of the same rate gives the same chain back:
+
+    >>> from scipy import sparse
+    >>> from collabassess.markov.phasetype import Coxian
+    >>> c = CountingChain(sparse.csr_matrix([[0, 2.0], [0, 0]]),
+    ...                   sparse.csr_matrix([[0, 0], [1.0, 0]]), 0)
+    >>> same, pi = with_phase_type(c, np.array([1 / 3, 2 / 3]), 0, Coxian.exponential(2.0))
+    >>> same.others.toarray().tolist(), pi.tolist() == [1 / 3, 2 / 3]
+    ([[0.0, 2.0], [0.0, 0.0]], True)
+    """
+    from scipy import sparse
+
+    n, k = chain.others.shape[0], time.phase_count
+    others, products = chain.others.tolil(copy=True), chain.products.tolil(copy=True)
+    out_others, out_products = chain.others.getrow(state), chain.products.getrow(state)
+    total = float(out_others.sum() + out_products.sum())
+    size = n + k - 1
+    others.resize((size, size))
+    products.resize((size, size))
+    phases = [state, *range(n, n + k - 1)]
+    ending, going = time.completion_rates(), time.advance_rates()
+    for i, phase in enumerate(phases):
+        share = ending[i] / total
+        others[phase, :] = 0.0
+        products[phase, :] = 0.0
+        for j, rate in zip(out_others.indices, out_others.data, strict=True):
+            others[phase, int(j)] = rate * share
+        for j, rate in zip(out_products.indices, out_products.data, strict=True):
+            products[phase, int(j)] = rate * share
+        if i < k - 1:
+            others[phase, phases[i + 1]] = going[i]
+    occupancy = time.reach() / time.rates / time.mean()
+    pi = np.concatenate([np.asarray(stationary, dtype=float), np.zeros(k - 1)])
+    pi[phases] = float(stationary[state]) * occupancy
+    return (
+        CountingChain(sparse.csr_matrix(others), sparse.csr_matrix(products), chain.cold),
+        pi,
+    )
 
 
 #: Taylor terms of the scaled block exponential (norm <= 1/2: truncation below 1e-19).
