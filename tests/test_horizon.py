@@ -443,3 +443,15 @@ def test_a_horizon_of_centuries_takes_the_renewal_limit_instead_of_failing() -> 
     assert decision.horizon.expected / seconds == pytest.approx(float(plan.apr[0]), rel=1e-9)
     done = run_cli("evaluate", str(SPECS / "hrc-direct.yaml"), "--horizon", "1e8h", "-q")
     assert done.returncode == 0, done.stderr
+
+
+def test_a_horizon_without_a_unit_is_refused_at_the_command_line() -> None:
+    """``--horizon 8`` gave 8 s (under one part) to a user who meant 8 h; the unit is asked for.
+
+    The library's ``parse_duration`` still reads a bare number as seconds.
+    """
+    for bare in ("8", "8.5", "1e4"):
+        done = run_cli("evaluate", str(SPECS / "kitting.yaml"), "--horizon", bare)
+        assert done.returncode == 2
+        assert f"--horizon {bare}: give the unit, e.g. {bare}h for hours" in done.stderr
+    assert run_cli("evaluate", str(SPECS / "kitting.yaml"), "--horizon", "8h", "-q").returncode == 0

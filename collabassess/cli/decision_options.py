@@ -122,6 +122,12 @@ class DecisionFlags:
                 seconds = parse_duration(self.horizon)
             except ValueError as exc:
                 raise UsageProblem(f"--horizon: {exc}") from None
+            if not self.horizon.strip().rstrip("0123456789.eE+-").strip():
+                # "8" is more often 8 hours meant than 8 seconds: the unit is asked for.
+                raise UsageProblem(
+                    f"--horizon {self.horizon}: give the unit, e.g. {self.horizon}h for hours, "
+                    f"{self.horizon}min or {self.horizon}s"
+                )
         start: Start = "steady" if self.start is HorizonStart.steady else "cold"
         return DecisionRequest(seconds, start, self.target, self.shares)
 
