@@ -262,6 +262,10 @@ def test_the_cut_off_warning_reaches_the_command_line(tmp_path: Path) -> None:
     assert "warnings   1 warning(s) affect these experiments" in done.stdout
     assert "warning[cut-off-episode] runs.csv:3: episode '0'" in done.stdout
     assert "validate runs.csv" not in done.stdout
+    # -q shows no warning, the data's as the spec's; the verdict still counts it.
+    quiet = run_cli("evaluate", "two-checks.yaml", "--data", "runs.csv", "-q", cwd=tmp_path)
+    assert quiet.returncode == 0 and "cut-off-episode" not in quiet.stderr
+    assert "warnings   1 warning(s) affect these experiments" in quiet.stdout
 
 
 def test_the_cut_off_warning_made_an_error_is_a_finding_not_a_crash(tmp_path: Path) -> None:

@@ -179,3 +179,14 @@ def test_a_level_may_be_spelled_differently_on_the_rows_of_one_experiment(
         answers.append((experiment.variant, experiment.apr))
     assert answers[0] == answers[1]
     assert answers[0][0] == {"SA": True, "SB": False, "SC": False}
+
+
+def test_a_spec_given_as_the_data_is_named_a_yaml_file(tmp_path: Path) -> None:
+    """It got the semicolon hint (its header line was one field with a ';' in a comment)."""
+    from tests.conftest import run_cli
+
+    spec = str(SPECS / "kitting.yaml")
+    done = run_cli("evaluate", spec, "--data", spec)
+    assert done.returncode == 2
+    assert "error[not-csv]: this is a YAML file, not a CSV table" in done.stderr
+    assert "semicolons" not in done.stderr

@@ -9,13 +9,14 @@ package's, is one line ``warning: ...`` on stderr, without a source path.
 from __future__ import annotations
 
 import ast
+import contextlib
 import dataclasses
 import functools
 import re
 import shlex
 import sys
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import TextIO
 
 from collabassess.cli.terminal import diagnostic_line, paint
@@ -41,6 +42,7 @@ __all__ = [
     "UsageProblem",
     "as_flags",
     "flagged_message",
+    "quiet_data_warnings",
     "run_command",
     "show_warning",
 ]
@@ -256,6 +258,18 @@ def show_warning(
         return
     text = as_flags(" ".join(str(message).split()))
     print(paint(f"warning: {text}", "yellow", stream), file=stream)
+
+
+@contextlib.contextmanager
+def quiet_data_warnings(quiet: bool) -> Iterator[None]:
+    """With ``-q``, leave a data file's warnings (``DataWarning``) unshown, as the spec's are.
+
+    They stay in the results (an experiment's ``findings``, the verdict's warnings).
+    """
+    with warnings.catch_warnings():
+        if quiet:
+            warnings.simplefilter("ignore", DataWarning)
+        yield
 
 
 def _internal(what: str) -> int:

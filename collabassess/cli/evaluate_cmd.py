@@ -20,7 +20,13 @@ from collabassess.cli.decision_options import (
     TargetOption,
     decision_sweep,
 )
-from collabassess.cli.errors import EXIT_FINDINGS, EXIT_OK, UsageProblem, run_command
+from collabassess.cli.errors import (
+    EXIT_FINDINGS,
+    EXIT_OK,
+    UsageProblem,
+    quiet_data_warnings,
+    run_command,
+)
 from collabassess.cli.options import (
     MAX_STATES,
     BudgetOption,
@@ -695,6 +701,11 @@ def _evaluate_data(
 
 def _measure(request: EvaluateRequest, spec: Spec, options: EvaluationOptions) -> MeasuredStudy:
     """The experiments of ``--data`` (a CSV, or a ROS bag read through ``--map``) measured."""
+    with quiet_data_warnings(request.quiet):
+        return _measured(request, spec, options)
+
+
+def _measured(request: EvaluateRequest, spec: Spec, options: EvaluationOptions) -> MeasuredStudy:
     from collabassess.data.experiments import Uncertainty, measure_experiments
     from collabassess.engine.uncertainty import DEFAULT_CI_LEVEL, DEFAULT_DRAWS
     from collabassess.parallel import connect_runner

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from collabassess.cli.decision_options import DecisionFlags, StartOption, TargetOption
-from collabassess.cli.errors import EXIT_OK, UsageProblem, run_command
+from collabassess.cli.errors import EXIT_OK, UsageProblem, quiet_data_warnings, run_command
 from collabassess.cli.options import (
     MAX_STATES,
     AlphaOption,
@@ -231,7 +231,10 @@ def _report(request: ReportRequest) -> int:
     report_warnings(loaded.warnings, request.ignore, quiet=request.quiet)
     # What --ignore drops is left out of the report too.
     loaded = replace(loaded, warnings=tuple(without_ignored(loaded.warnings, request.ignore)))
-    with progress_bar("measuring", quiet=request.quiet) as update:
+    with (
+        progress_bar("measuring", quiet=request.quiet) as update,
+        quiet_data_warnings(request.quiet),
+    ):
         study = assess_study(
             loaded,
             request.data,

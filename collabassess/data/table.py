@@ -232,6 +232,15 @@ def read_table(path: str | Path | CsvText, required: Sequence[str] = ()) -> pd.D
     import pandas as pd
 
     name = path.name if isinstance(path, CsvText) else str(path)
+    if name.lower().endswith((".yaml", ".yml")):
+        raise data_error(
+            name,
+            0,
+            None,
+            "not-csv",
+            "this is a YAML file, not a CSV table",
+            "give the CSV of the runs here (a spec is the command's first argument)",
+        )
     records = _read_records(path, name)
     if not records.header_line:
         raise data_error(
