@@ -359,3 +359,16 @@ def test_simulate_refused_for_a_statistic_writes_nothing(tmp_path: Path) -> None
     else:
         assert result.returncode == 2 and "Traceback" not in result.stderr
         assert not out.exists()
+
+
+def test_existing_plots_are_refused_before_the_output_is_written(tmp_path: Path) -> None:
+    """``evaluate --sensitivity --plot DIR -o FILE`` a second time wrote FILE, then failed
+    on the first plot, so a third run failed on FILE: the plots are checked first now."""
+    args = ["evaluate", str(SPECS / "kitting.yaml"), "--sensitivity", "-q"]
+    args += ["--plot", str(tmp_path / "plots"), "-o", str(tmp_path / "out.txt")]
+    assert run_cli(*args).returncode == 0
+    (tmp_path / "out.txt").unlink()
+    again = run_cli(*args)
+    assert again.returncode == 2 and "levers_kitting_CAM2.png exists" in again.stderr
+    assert not (tmp_path / "out.txt").exists()
+    assert run_cli(*args, "--force").returncode == 0

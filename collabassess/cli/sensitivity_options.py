@@ -85,8 +85,9 @@ def levers_sweep(
     LimitError
         More variants than one in-memory run takes.
     """
-    from collabassess.cli.output import emit
+    from collabassess.cli.output import check_output, emit
     from collabassess.engine.sensitivity import evaluation_sensitivities
+    from collabassess.fileio import check_fill_folder
     from collabassess.report.decision import render_decision
     from collabassess.report.evaluation import EVALUATION_RENDERERS
     from collabassess.report.levers import with_levers
@@ -98,12 +99,15 @@ def levers_sweep(
         if decision is not None
         else EVALUATION_RENDERERS[output_format](evaluation)
     )
+    plotted = [s for s in found if s.levers] if plot is not None else []
+    if plot is not None and check_fill_folder(plot):  # each plot checked before any writing
+        for sensitivity in plotted:
+            check_output(plot / _file_name(sensitivity.label), force=force)
     emit(with_levers(base, output_format, found), output, force=force, quiet=quiet)
     if plot is not None:
         from collabassess.report.plots import tornado_plot
 
-        for sensitivity in found:
-            if sensitivity.levers:
-                path = tornado_plot(sensitivity, plot / _file_name(sensitivity.label), force=force)
-                said(f"wrote {path}", quiet=quiet)
+        for sensitivity in plotted:
+            path = tornado_plot(sensitivity, plot / _file_name(sensitivity.label), force=force)
+            said(f"wrote {path}", quiet=quiet)
     return EXIT_OK
