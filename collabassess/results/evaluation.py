@@ -48,7 +48,8 @@ class VariantResult:
     the sub-plan times plus setup and troubleshooting, s; ``label`` reads
     like ``RD-T1[SA,SC]``.  Under the concurrent semantics ``states`` are the
     reachable states by name (listed up to 2,000 of them; ``state_count`` is
-    always given), ``failure_flows`` the failures per second of each
+    given whenever one product chain was solved, and 0 for an answer by parts
+    or by Monte Carlo, which solves none), ``failure_flows`` the failures per second of each
     detection action, and ``phase_notes`` say which phase-type fit holds an
     action's mean and cv where it is not plain Erlang (the fits are exact).
     ``method`` is how the APR was found, "exact" or "monte-carlo" (in words:
