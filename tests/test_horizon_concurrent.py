@@ -534,3 +534,20 @@ def test_the_horizon_holds_setup_and_troubleshooting_at_their_own_cv() -> None:
     ).horizon
     assert steady is not None
     assert steady.expected / 3600.0 == pytest.approx(float(plan.apr[0]), rel=1e-10)
+
+
+def test_a_setup_too_narrow_for_the_chain_is_simulated(tmp_path: Path) -> None:
+    """cv 0.01 needs 10,000 phases, more than --max-states 500 allows: the shifts are simulated."""
+    import copy
+
+    import yaml
+
+    data = copy.deepcopy(SPREAD_SETUP)
+    data["actions"]["setup"]["cv"] = 0.01
+    spec = tmp_path / "narrow.yaml"
+    spec.write_text(yaml.safe_dump(data))
+    args = ["evaluate", str(spec), "--semantics", "concurrent", "--horizon", "1h"]
+    done = run_cli(*args, "--max-states", "500", "-f", "json", "-q")
+    assert done.returncode == 0, done.stderr
+    method = json.loads(done.stdout)["results"][0]["horizon"]["method"]
+    assert method.startswith("Monte Carlo") and "too narrow for the chain" in method

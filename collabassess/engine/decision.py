@@ -219,12 +219,14 @@ def _no_phase_type_chain(net: TimedNetwork, distribution: str) -> _ChainUnavaila
 def _with_setup_and_troubleshooting_laws(
     net: TimedNetwork, chain: ConcurrentChain, pi: NDArray[np.float64], max_states: int
 ) -> tuple[CountingChain, NDArray[np.float64]] | None:
-    """The counting chain with setup and troubleshooting at their own cv (None: a cv of 0).
+    """The counting chain with setup and troubleshooting at their own cv (None: not holdable).
 
     The concurrent chain holds each of them in one exponential state: right for
     the APR and the shares, which depend on their means only, but the count in
     a horizon depends on their spread too.  Each one whose cv is not 1 gets its
-    two-moment Coxian fit in place of its state (``with_phase_type``).
+    two-moment Coxian fit in place of its state (``with_phase_type``).  A cv of 0
+    has no fit, and one so small that its fit needs more phases than
+    ``max_states`` is not built: None, and the horizon is simulated.
     """
     counting = concurrent_counting_chain(chain)
     for state, mean, cv in (
@@ -235,7 +237,10 @@ def _with_setup_and_troubleshooting_laws(
             continue
         if cv <= 0:
             return None
-        law = fit_two_moments(mean, cv, max_phases=max_states)
+        try:
+            law = fit_two_moments(mean, cv, max_phases=max_states)
+        except StateSpaceTooLarge:  # a cv so small its fit has more phases than states allowed
+            return None
         counting, pi = with_phase_type(counting, pi, state, law)
     return counting, pi
 
@@ -268,7 +273,7 @@ def _concurrent_decision(
     if request.horizon is not None:
         timed = _with_setup_and_troubleshooting_laws(net, solved.chain, pi, plan.options.max_states)
         if timed is None:
-            why = "a deterministic setup or troubleshooting time, which the chain cannot hold"
+            why = "a setup or troubleshooting time too narrow for the chain (cv 0, or many phases)"
             horizon = _simulated_horizon(net, plan, row, request, why)
         else:
             horizon = chain_parts_in_horizon(
