@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import time
 from pathlib import Path
 from typing import Any
@@ -402,3 +403,13 @@ def test_a_coordinated_action_no_lane_holds_gets_the_closest_lane_action(tmp_pat
     assert (finding.code, finding.line) == ("ref-action", 16)
     assert finding.message == "'H_Inspct' is not in any lane of this plan"
     assert finding.hint == "did you mean 'H_Inspect'? coordinate actions that the lanes contain"
+
+
+def test_a_percentage_gets_its_fraction_not_an_example_number(tmp_path: Path) -> None:
+    """``interest_rate: 0.4%`` got "write a number, e.g. 2.5" (250 % a period); now 0.004."""
+    text = (FIXTURES.parent.parent / "specs" / "kitting.yaml").read_text()
+    path = tmp_path / "pct.yaml"
+    path.write_text(re.sub(r"interest_rate: [0-9.]+", "interest_rate: 0.4%", text))
+    (finding,) = validate_files([path]).diagnostics
+    assert finding.code == "wrong-type" and finding.path == ("economics", "interest_rate")
+    assert finding.hint.startswith("write the fraction, without %: 0.4% is 0.004")

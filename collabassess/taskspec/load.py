@@ -155,6 +155,8 @@ def _field_names(model: type[BaseModel]) -> list[str]:
 
 #: A number written with a decimal comma (3,2): YAML reads it as text.
 _DECIMAL_COMMA = re.compile(r"[-+]?\d+,\d+")
+#: A number written as a percentage (0.4%): YAML reads it as text.
+_PERCENT = re.compile(r"([-+]?\d+(?:\.\d*)?|[-+]?\.\d+)\s*%")
 
 
 def _type_hint(kind: str, given: Any) -> str:
@@ -169,6 +171,13 @@ def _type_hint(kind: str, given: Any) -> str:
                 whole, digits = given.strip().split(",")
                 return f"write the number with a decimal point: {whole}.{digits}" + _or_thousands(
                     whole, digits
+                )
+            percent = _PERCENT.fullmatch(given.strip())
+            if expected == "a number" and percent:
+                fraction = float(percent.group(1)) / 100
+                return (
+                    f"write the fraction, without %: {given.strip()} is {fraction:g} "
+                    "(rates, interest and success are fractions here)"
                 )
             return f"write {expected}, e.g. 2.5" if expected == "a number" else f"write {expected}"
         return "write the number without quotes"
