@@ -190,3 +190,14 @@ def test_a_spec_given_as_the_data_is_named_a_yaml_file(tmp_path: Path) -> None:
     assert done.returncode == 2
     assert "error[not-csv]: this is a YAML file, not a CSV table" in done.stderr
     assert "semicolons" not in done.stderr
+
+
+def test_a_missing_column_names_the_closest_one(tmp_path: Path) -> None:
+    """``anova --block Day`` on a ``day`` column: the case slip is named."""
+    from tests.conftest import run_cli
+
+    table = tmp_path / "b.csv"
+    table.write_text("day,A,B,y\nd1,-,-,1\nd1,+,-,2\nd2,-,+,3\nd2,+,+,4.5\n")
+    done = run_cli("anova", str(table), "--factors", "A,B", "--response", "y", "--block", "Day")
+    assert done.returncode == 2
+    assert "hint: did you mean 'day'? columns present: day, A, B, y" in done.stderr

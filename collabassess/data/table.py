@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from collabassess.diagnostics import Diagnostic, Severity, quoted
+from collabassess.diagnostics import Diagnostic, Severity, closest_name, quoted
 from collabassess.exception import DataError, ParameterTypeError
 
 if TYPE_CHECKING:
@@ -132,6 +132,13 @@ def _records(name: str, stream: Iterable[str]) -> _Records:
             "close every quoted field; remove NUL characters",
         ) from None
     return found
+
+
+def _columns_hint(missing: str, present: list[str]) -> str:
+    """The columns there are, the closest to the missing one first (a typo, a case slip)."""
+    close = closest_name(missing, present)
+    said = f"columns present: {', '.join(present)}"
+    return f"did you mean {close!r}? {said}" if close else said
 
 
 def _semicolon_hint(header: list[str]) -> str:
@@ -262,7 +269,7 @@ def read_table(path: str | Path | CsvText, required: Sequence[str] = ()) -> pd.D
             missing[0],
             "missing-column",
             f"the header has no column {', '.join(repr(m) for m in missing)}",
-            _semicolon_hint(records.header) or f"columns present: {', '.join(frame.columns)}",
+            _semicolon_hint(records.header) or _columns_hint(missing[0], list(frame.columns)),
         )
     frame[LINE] = records.lines
     frame.attrs["source"] = source
