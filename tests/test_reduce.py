@@ -227,6 +227,39 @@ def test_reduction_matches_brute_force_on_random_three_lane_plans() -> None:
     assert checked > 100
 
 
+def test_the_exact_checkpoint_test_gives_one_answer_whatever_its_chunk() -> None:
+    """Candidates taken 1, 2, 3 or 7 at a time, or all at once: the same set.
+
+    Every node of random three-lane plans is a candidate here, and the answer
+    is also each node's own comparability with every other (networkx).
+    """
+    from collabassess.plan.reduce import _beside_nothing
+
+    rng = np.random.default_rng(41)
+    for _ in range(60):
+        lanes: dict[str, list[str]] = {"a": [], "b": [], "c": []}
+        for step in range(int(rng.integers(3, 10))):
+            if rng.random() < 0.5:
+                lanes[str(rng.choice(list(lanes)))].append(f"P{step}")
+            else:
+                for lane in rng.choice(list(lanes), size=int(rng.integers(2, 4)), replace=False):
+                    lanes[str(lane)].append(f"J{step}")
+        graph = build_graph(structure({k: v for k, v in lanes.items() if v}))
+        order = graph.topological_order()
+        assert order is not None
+        every = list(range(len(order)))
+        whole = _beside_nothing(graph, order, every, chunk=len(every) + 1)
+        nx_graph = as_networkx(graph)
+        related = {
+            i
+            for i, node in enumerate(order)
+            if len(nx.ancestors(nx_graph, node) | nx.descendants(nx_graph, node)) == len(order) - 1
+        }
+        assert whole == related
+        for chunk in (1, 2, 3, 7):
+            assert _beside_nothing(graph, order, every, chunk=chunk) == whole
+
+
 def test_several_edges_from_one_node_jumping_over_checks_all_count() -> None:
     """Two lanes start late at J2 and J3, and J5 forks into a coordination product.
 

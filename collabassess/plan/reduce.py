@@ -244,7 +244,14 @@ def reduce_structure(structure: PlanStructure, is_detection: Callable[[str], boo
     return Reduction(structure, tuple(segments), graph)
 
 
-def _beside_nothing(graph: Dag[str], order: list[str], candidates: list[int]) -> set[int]:
+#: Candidates tested in one pass: each node's two bitsets hold at most this many bits
+#: (about 1 kB a node), whatever the number of candidates.
+CANDIDATE_CHUNK = 4096
+
+
+def _beside_nothing(
+    graph: Dag[str], order: list[str], candidates: list[int], chunk: int = CANDIDATE_CHUNK
+) -> set[int]:
     """Those ``candidates`` (positions in ``order``) that every other node precedes or follows.
 
     A node is on every start-to-end path when no edge jumps over its position
@@ -253,8 +260,17 @@ def _beside_nothing(graph: Dag[str], order: list[str], candidates: list[int]) ->
     exact test: per node, the candidates at or before it (``upstream``, one
     forward pass) and at or after it (``downstream``, one backward pass), as
     bitsets; a candidate is beside nothing when it is in one of the two sets of
-    every node.  O(E k / 64) word operations for k candidates.
+    every node.  O(E k / 64) word operations for k candidates, taken ``chunk``
+    candidates at a time so that the memory stays O(V chunk) bits.
     """
+    alone: set[int] = set()
+    for first in range(0, len(candidates), chunk):
+        alone |= _beside_nothing_of(graph, order, candidates[first : first + chunk])
+    return alone
+
+
+def _beside_nothing_of(graph: Dag[str], order: list[str], candidates: list[int]) -> set[int]:
+    """:func:`_beside_nothing` for candidates that fit one pass."""
     bit = {order[i]: 1 << k for k, i in enumerate(candidates)}
     upstream: dict[str, int] = {}
     for node in order:
