@@ -27,7 +27,6 @@ __all__ = [
     "DECISION_RENDERERS",
     "DECISION_WIDTH",
     "DecisionTable",
-    "decision_columns",
     "decision_csv",
     "decision_dict",
     "decision_json",
@@ -40,6 +39,7 @@ __all__ = [
     "request_dict",
     "shares_tables",
     "tables_text",
+    "with_decision_columns",
 ]
 
 
@@ -90,11 +90,12 @@ def decision_json(evaluation: Evaluation, request: DecisionRequest) -> str:
         document["results"], evaluation_decisions(evaluation, request), strict=True
     ):
         result.update(decision_dict(decision))
-    document["decision"] = _request_dict(request)
+    document["decision"] = request_dict(request)
     return json_document("evaluate", document, evaluation.spec.warnings)
 
 
-def _request_dict(request: DecisionRequest) -> dict[str, Any]:
+def request_dict(request: DecisionRequest) -> dict[str, Any]:
+    """The ``decision`` object of a JSON document: what was asked for."""
     return {
         "horizon_seconds": request.horizon,
         "from": request.start if request.horizon is not None else None,
@@ -135,17 +136,17 @@ def _columns(
     return names, rows
 
 
-def decision_columns(
-    decisions: list[VariantDecision], request: DecisionRequest
-) -> tuple[list[str], list[list[str]]]:
-    """The decision columns of a CSV: their names, and each row's cells as text."""
+def with_decision_columns(
+    csv_text: str, decisions: list[VariantDecision], request: DecisionRequest
+) -> str:
+    """A CSV (header, then one row per decision, in order) with the decision columns appended."""
+    lines = csv_text.splitlines()
     names, rows = _columns(decisions, request)
-    return names, [[_field(v) for v in row] for row in rows]
-
-
-def request_dict(request: DecisionRequest) -> dict[str, Any]:
-    """The ``decision`` object of a JSON document: what was asked for."""
-    return _request_dict(request)
+    out = [lines[0] + "," + ",".join(names)]
+    out += [
+        line + "," + ",".join(map(_field, row)) for line, row in zip(lines[1:], rows, strict=True)
+    ]
+    return "\n".join(out) + "\n"
 
 
 def _field(value: float | None) -> str:
@@ -156,13 +157,8 @@ def _field(value: float | None) -> str:
 
 def decision_csv(evaluation: Evaluation, request: DecisionRequest) -> str:
     """The evaluation's CSV with the decision columns appended to every row."""
-    lines = render_csv(evaluation).splitlines()
-    names, rows = _columns(list(evaluation_decisions(evaluation, request)), request)
-    out = [lines[0] + "," + ",".join(names)]
-    out += [
-        line + "," + ",".join(map(_field, row)) for line, row in zip(lines[1:], rows, strict=True)
-    ]
-    return "\n".join(out) + "\n"
+    decisions = list(evaluation_decisions(evaluation, request))
+    return with_decision_columns(render_csv(evaluation), decisions, request)
 
 
 def _percent(value: float) -> str:

@@ -99,13 +99,9 @@ def measured_csv(study: MeasuredStudy, figures: MeasuredDecisions | None = None)
     text = _measured_csv(study)
     if figures is None:
         return text
-    from collabassess.report.decision import decision_columns
+    from collabassess.report.decision import with_decision_columns
 
-    names, cells = decision_columns(figures.decisions, figures.request)
-    lines = text.splitlines()
-    out = [lines[0] + "," + ",".join(names)]
-    out += [line + "," + ",".join(row) for line, row in zip(lines[1:], cells, strict=True)]
-    return "\n".join(out) + "\n"
+    return with_decision_columns(text, figures.decisions, figures.request)
 
 
 def _measured_csv(study: MeasuredStudy) -> str:
