@@ -488,8 +488,7 @@ def _walk_episode(
     tally.episode_time.append(tally.observed - before)
     if failed or not ran:  # a failure, or setup and troubleshooting rows alone
         return None
-    order = exp.chosen.reduction.graph.topological_order() or []
-    return next((a for a in order if a in needs and a not in ran), None)
+    return next((a for a in needs if a not in ran), None)  # needs is in plan order
 
 
 def _lost_row(
@@ -587,17 +586,19 @@ def _waits_for(exp: _Experiment) -> dict[str, set[str]]:
     Actions the data never shows and coordination nodes are looked through
     (one pass in topological order).
     An episode in which each action that ran has these has every measured
-    action upstream of it, by induction along the plan.
+    action upstream of it, by induction along the plan.  The actions are keyed
+    in plan (topological) order.
     """
     kinds = exp.chosen.resolved
     measured = {exp.action(i) for i in range(len(exp.rows))} - {kinds.setup, kinds.troubleshooting}
     graph = exp.chosen.reduction.graph
+    order = graph.topological_order() or []
     nearest: dict[str, set[str]] = {}
-    for node in graph.topological_order() or []:
+    for node in order:
         nearest[node] = set().union(
             *({p} if p in measured else nearest[p] for p in graph.predecessors(node))
         )
-    return {a: nearest[a] for a in measured}
+    return {a: nearest[a] for a in order if a in measured}  # in plan order: see _walk_episode
 
 
 def _one_experiment(
