@@ -23,6 +23,8 @@ from fractions import Fraction as F
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from collabassess.data.experiments import measure_experiments
 from collabassess.engine.check import load_spec, load_spec_text
@@ -422,6 +424,27 @@ def test_evaluate_data_gives_the_shares_and_the_horizon_in_every_format(tmp_path
     )
 
 
+def test_decision_csv_keeps_a_quoted_line_break_in_its_row(tmp_path: Path) -> None:
+    """An experiment named across two lines (a quoted cell) keeps one row and its columns.
+
+    The decision columns were appended to the text's lines, so the name's
+    line break split its row in two and the columns landed in the middle.
+    """
+    (tmp_path / "two-checks.yaml").write_text(SERIES_SPEC)
+    rows = "".join(f'"cell\nA",{rep},{a},{t},{ok},P\n' for rep, a, t, ok in THREE_EPISODES)
+    (tmp_path / "runs.csv").write_text(
+        HEADER + rows + _csv(THREE_EPISODES, name="plain")[len(HEADER) :]
+    )
+    args = ["evaluate", "two-checks.yaml", "--data", "runs.csv", "--shares", "--horizon", "8h"]
+    done = run_cli(*args, "-f", "csv", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    table = list(csv.DictReader(io.StringIO(done.stdout)))
+    assert [row["experiment"] for row in table] == ["cell\nA", "plain"]
+    # the same episodes under two names: the same figures, in every column
+    assert table[0] == {**table[1], "experiment": "cell\nA"}
+    assert float(table[0]["share_setup"]) > 0 and float(table[0]["horizon_expected"]) > 0
+
+
 def test_measured_shares_refuse_the_concurrent_semantics(series_spec: Spec, tmp_path: Path) -> None:
     from collabassess.engine.concurrent import EvaluationOptions
     from collabassess.engine.decision import DecisionRequest, experiment_decision
@@ -695,3 +718,20 @@ def test_cells_padded_with_spaces_read_as_written(series_spec: Spec, tmp_path: P
     _exact(result.apr, F(4, 119))
     assert result.episode_good == [1, 0, 0]
     assert [e.replicate for e in study.subplan_times] == ["1", "1", "1", "2", "3", "3"]
+
+
+_CELL_TEXT = st.text(alphabet=st.sampled_from(list('ab,"\n\r x')), max_size=6)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.lists(_CELL_TEXT, min_size=1, max_size=4), min_size=1, max_size=6))
+def test_csv_records_split_as_the_csv_module_reads(table: list[list[str]]) -> None:
+    """Every record of a CSV Python's writer wrote reads back as its own row, whole."""
+    from collabassess.report.decision import csv_records
+
+    out = io.StringIO()
+    csv.writer(out).writerows(table)  # CRLF records: a cell with CR or LF is quoted
+    records = csv_records(out.getvalue())
+    whole = list(csv.reader(io.StringIO(out.getvalue(), newline="")))
+    assert [next(csv.reader([record])) for record in records] == whole == table
+    assert len(records) == len(table)

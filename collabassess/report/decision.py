@@ -9,6 +9,7 @@ CSV columns after the evaluation's; a table in text and Markdown.
 from __future__ import annotations
 
 import io
+import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -27,6 +28,7 @@ __all__ = [
     "DECISION_RENDERERS",
     "DECISION_WIDTH",
     "DecisionTable",
+    "csv_records",
     "decision_csv",
     "decision_dict",
     "decision_json",
@@ -41,6 +43,9 @@ __all__ = [
     "tables_text",
     "with_decision_columns",
 ]
+
+#: One CSV record: quoted cells may hold commas, line breaks and doubled quotes.
+_RECORD = re.compile(r'(?:"[^"]*"|[^"\r\n])*(?:\r\n|\n|\r|$)')
 
 
 def decision_dict(decision: VariantDecision) -> dict[str, Any]:
@@ -139,14 +144,31 @@ def _columns(
 def with_decision_columns(
     csv_text: str, decisions: list[VariantDecision], request: DecisionRequest
 ) -> str:
-    """A CSV (header, then one row per decision, in order) with the decision columns appended."""
-    lines = csv_text.splitlines()
+    """A CSV (header, then one row per decision, in order) with the decision columns appended.
+
+    The records are split where a line break lies outside quotes, so a
+    quoted cell that holds a line break (an experiment named so in the
+    data) stays in its row.
+    """
+    records = csv_records(csv_text)
     names, rows = _columns(decisions, request)
-    out = [lines[0] + "," + ",".join(names)]
+    out = [records[0] + "," + ",".join(names)]
     out += [
-        line + "," + ",".join(map(_field, row)) for line, row in zip(lines[1:], rows, strict=True)
+        line + "," + ",".join(map(_field, row)) for line, row in zip(records[1:], rows, strict=True)
     ]
     return "\n".join(out) + "\n"
+
+
+def csv_records(csv_text: str) -> list[str]:
+    r"""The records of a CSV text, each without its line break.
+
+    Examples
+    --------
+    >>> csv_records('a,b\n"two\nlines",1\n')
+    ['a,b', '"two\nlines",1']
+    """
+    found = (m.group() for m in _RECORD.finditer(csv_text))
+    return [record.rstrip("\r\n") for record in found if record]
 
 
 def _field(value: float | None) -> str:

@@ -159,7 +159,7 @@ def draws_csv(study: MeasuredStudy) -> str:
 
 
 def _quote(cell: str) -> str:
-    return '"' + cell.replace('"', '""') + '"' if any(c in cell for c in ',"\n') else cell
+    return '"' + cell.replace('"', '""') + '"' if any(c in cell for c in ',"\n\r') else cell
 
 
 def subplan_times_csv(study: MeasuredStudy) -> str:
