@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import collabassess
 from collabassess.engine.check import load_spec
@@ -621,3 +623,86 @@ def test_a_strategy_that_changes_a_time_keeps_its_cv_not_its_sd() -> None:
     halved = apr(spec({"time": 2.0, "time_sd": 1.0}, strategy=True))
     assert halved == pytest.approx(apr(spec({"time": 1.0, "cv": 0.5}, False)), rel=1e-13)
     assert abs(halved / apr(spec({"time": 1.0, "time_sd": 1.0}, False)) - 1) > 1e-3
+
+
+@st.composite
+def _timed_networks(draw: st.DrawFn) -> TimedNetwork:
+    """Small random DAGs (topological order) with zero times, checks of success 0 and cvs."""
+    n = draw(st.integers(2, 6))
+    preds = tuple(
+        tuple(sorted(draw(st.sets(st.integers(0, i - 1), max_size=2)))) if i else ()
+        for i in range(n)
+    )
+    time = np.array([draw(st.sampled_from([0.0, 0.5, 1.0, 2.5])) for _ in range(n)])
+    time[draw(st.integers(0, n - 1))] = 1.0  # a plan of zero times only is refused
+    detection = np.array([draw(st.booleans()) for _ in range(n)])
+    success = np.where(detection, [draw(st.sampled_from([0.0, 0.6, 1.0])) for _ in range(n)], 1.0)
+    cv = np.array([draw(st.sampled_from([0.5, 0.6, 1.0, 1.5])) for _ in range(n)])
+    names = tuple(f"A{i}" for i in range(n))
+    return TimedNetwork(names, preds, time, cv, success, detection, 1.0, 3.0)
+
+
+@settings(max_examples=300, deadline=None)
+@given(_timed_networks(), st.integers(3, 80))
+def test_the_state_count_before_any_fit_is_the_built_chains(
+    net: TimedNetwork, max_states: int
+) -> None:
+    """Counted from the DAG and each cv's phase count, the states are those the builder finds.
+
+    So the refusal before fitting (``_bounded_network``) refuses exactly the
+    chains the builder would refuse, a check of success 0 (only ever failing)
+    included; the count used to walk on past such a check.
+    """
+    from collabassess.engine.concurrent import _bounded_network, action_network
+    from collabassess.markov.concurrent import count_dag_states
+    from collabassess.markov.phasetype import phases_needed
+
+    fitted = action_network(net)
+    built = build_chain(fitted, 10**6).state_count
+    phases = [
+        phases_needed(float(cv)) if t > 0 else 1 for cv, t in zip(net.cv, net.time, strict=True)
+    ]
+    passable = [not d or r > 0 for d, r in zip(net.detection, net.success, strict=True)]  # own
+    assert count_dag_states(net.predecessors, net.time, phases, passable, 10**6) == built
+    assert count_states(fitted, 10**6) == built
+    if built > max_states:
+        with pytest.raises(StateSpaceTooLarge):
+            _bounded_network(net, max_states)
+    else:
+        assert _bounded_network(net, max_states).phases.tolist() == fitted.phases.tolist()
+
+
+def test_a_check_that_never_passes_ends_the_count() -> None:
+    """A before B in one lane, A a check of success 0: B never runs (2 + A's 4 phases)."""
+    net = network_from_lists(
+        ["A", "B"], [(), (0,)], [1.0, 1.0], [0.0, 1.0], [True, False], [0.5, 0.5], 1.0, 2.0
+    )
+    assert count_states(net) == build_chain(net).state_count == 2 + 4
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(_timed_networks(), min_size=1, max_size=4), st.integers(3, 80))
+def test_the_aprs_of_many_networks_are_each_networks_own(
+    nets: list[TimedNetwork], max_states: int
+) -> None:
+    """``exact_concurrent_aprs``: each network's ``exact_concurrent_apr``, None where refused.
+
+    Networks of one structure (the same DAG with other times) are drawn too,
+    so the shared enumeration is exercised beside networks of their own.
+    """
+    from dataclasses import replace
+
+    from collabassess.engine.concurrent import exact_concurrent_apr, exact_concurrent_aprs
+
+    nets = [*nets, replace(nets[0], time=nets[0].time * 1.7, setup_time=2.0)]
+    expected: list[float | None] = []
+    for net in nets:
+        try:
+            expected.append(exact_concurrent_apr(net, max_states))
+        except ChainError:
+            expected.append(None)
+    together = exact_concurrent_aprs(nets, max_states)
+    assert [a is None for a in together] == [e is None for e in expected]
+    assert [a for a in together if a is not None] == pytest.approx(
+        [e for e in expected if e is not None], rel=1e-12, abs=1e-300
+    )

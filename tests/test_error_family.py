@@ -39,6 +39,7 @@ RAISE_ALLOWED = {
     ("__init__.py", "AttributeError"): "a module __getattr__ must raise AttributeError",
     ("results/__init__.py", "AttributeError"): "a module __getattr__ must raise AttributeError",
     ("cli/app.py", "KeyError"): "a Mapping's __getitem__ must raise KeyError for a missing key",
+    ("cli/app.py", "AttributeError"): "a module __getattr__ must raise AttributeError",
     ("markov/concurrent.py", "IndexError"): "Sequence.__getitem__: iteration stops on IndexError",
     ("fileio.py", "KeyboardInterrupt"): "a signal handler ends the write as Ctrl-C does",
     # Pydantic catches a validator's ValueError and makes it a located finding of the

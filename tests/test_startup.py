@@ -145,8 +145,10 @@ def test_a_command_runs_blas_on_one_thread_unless_the_user_set_a_count() -> None
         assert set(_blas_threads_after_validating({**plain, variable: "2"})) == {2}, variable
 
 
-def _pydantic_plugin_calls(tmp_path: Path, environment: dict[str, str]) -> int:
-    """How many spec-model validators a pydantic plugin saw while ``validate`` ran."""
+def _pydantic_plugin_calls(
+    tmp_path: Path, environment: dict[str, str], script: str = VALIDATE_BY_MAIN
+) -> int:
+    """How many validators a pydantic plugin saw while ``script`` (``validate``) ran."""
     (tmp_path / "probe_plugin.py").write_text(
         "from pathlib import Path\n"
         "class _Probe:\n"
@@ -162,7 +164,7 @@ def _pydantic_plugin_calls(tmp_path: Path, environment: dict[str, str]) -> int:
     (metadata / "entry_points.txt").write_text("[pydantic]\nprobe = probe_plugin:plugin\n")
     (tmp_path / "calls").write_text("")
     subprocess.run(
-        [sys.executable, "-c", VALIDATE_BY_MAIN],
+        [sys.executable, "-c", script],
         cwd=ROOT,
         check=True,
         capture_output=True,
@@ -182,3 +184,40 @@ def test_a_command_validates_specs_without_third_party_pydantic_plugins(tmp_path
     plain = {k: v for k, v in os.environ.items() if k != "PYDANTIC_DISABLE_PLUGINS"}
     assert _pydantic_plugin_calls(tmp_path, plain) == 0
     assert _pydantic_plugin_calls(tmp_path, {**plain, "PYDANTIC_DISABLE_PLUGINS": ""}) > 0
+
+
+#: After ``validate``: were the package-metadata readers loaded at all?
+_METADATA_LOADED = (
+    VALIDATE_BY_MAIN + "assert 'importlib.metadata' not in sys.modules, 'metadata read'\n"
+)
+
+#: The stand-in loader put in place, then plugins turned on in the same process.
+_PLUGINS_TURNED_ON_LATER = (
+    "import os, sys\n"
+    "from collabassess.cli import app\n"
+    "app._no_pydantic_plugins()\n"
+    "assert type(sys.modules['pydantic.plugin._loader']).__name__ == 'module'\n"
+    "from pydantic import TypeAdapter\n"
+    "TypeAdapter(int)\n"  # plugins off: no call
+    "os.environ['PYDANTIC_DISABLE_PLUGINS'] = ''\n"
+    "TypeAdapter(float)\n"  # on: the real loader finds the probe
+    "import pydantic.plugin._loader as loader\n"
+    "assert loader.PYDANTIC_ENTRY_POINT_GROUP == 'pydantic'\n"
+    "assert hasattr(loader, 'entry_points'), 'the real loader is in place'\n"
+)
+
+
+def test_with_plugins_off_no_package_metadata_is_read(tmp_path: Path) -> None:
+    """pydantic's plugin loader (and its ``importlib.metadata``) is not loaded at all.
+
+    With plugins off the loader answers "no plugin" without reading any
+    metadata; the CLI's stand-in gives that answer without importing it.
+    The second script turns plugins on after the stand-in is in place: the
+    real loader takes over, finds the probe plugin and answers any other
+    name, so the stand-in never changes what pydantic does.
+    """
+    import os
+
+    plain = {k: v for k, v in os.environ.items() if k != "PYDANTIC_DISABLE_PLUGINS"}
+    assert _pydantic_plugin_calls(tmp_path, plain, _METADATA_LOADED) == 0
+    assert _pydantic_plugin_calls(tmp_path, plain, _PLUGINS_TURNED_ON_LATER) == 1

@@ -17,7 +17,6 @@ from collabassess.diagnostics import Diagnostic, Severity
 from collabassess.engine.check import load_spec, load_spec_data, semantics_gaps
 from collabassess.engine.concurrent import EvaluationOptions, solve_variant
 from collabassess.engine.evaluate import evaluate_spec
-from collabassess.exception import ChainError
 from collabassess.markov.montecarlo import TimedNetwork
 from tests.conftest import SPECS, run_cli
 
@@ -446,12 +445,12 @@ def test_the_pilot_settles_only_an_interval_on_one_side_of_the_line(
         asked.append(count)
         return (*pilot, "simulated") if count == check.GAP_PILOT_EPISODES else (0.5, 0.0, "full")
 
-    def no_exact_chain(net: object, max_states: int) -> float:
-        raise ChainError("too many phases")
+    def no_exact_chain(nets: list[object], max_states: int) -> list[float | None]:
+        return [None] * len(nets)  # too many phases, for each
 
     monkeypatch.setattr(check, "_simulated", simulated)
-    monkeypatch.setattr("collabassess.engine.concurrent.exact_concurrent_apr", no_exact_chain)
-    answer = check._default_concurrent(object(), 1.0)  # type: ignore[arg-type]
+    monkeypatch.setattr("collabassess.engine.concurrent.exact_concurrent_aprs", no_exact_chain)
+    (answer,) = check._concurrent_answers([object()], [1.0], None)  # type: ignore[list-item]
     assert asked == episodes
     assert answer == ((*pilot, "simulated") if len(episodes) == 1 else (0.5, 0.0, "full"))
 

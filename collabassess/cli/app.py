@@ -198,6 +198,48 @@ def _no_pydantic_plugins() -> None:
     their own choice.
     """
     os.environ.setdefault("PYDANTIC_DISABLE_PLUGINS", "__all__")
+    if _plugins_disabled() and _PLUGIN_LOADER not in sys.modules:
+        sys.modules[_PLUGIN_LOADER] = _plugin_loader_stand_in()
+
+
+#: pydantic's plugin loader; it imports ``importlib.metadata`` (about 0.012 s CPU,
+#: email parsing included) even where plugins are off and it returns no plugin.
+_PLUGIN_LOADER = "pydantic.plugin._loader"
+
+
+def _plugins_disabled() -> bool:
+    """Pydantic's own test of ``PYDANTIC_DISABLE_PLUGINS`` for "no plugin at all"."""
+    return os.environ.get("PYDANTIC_DISABLE_PLUGINS") in ("__all__", "1", "true")
+
+
+def _plugin_loader_stand_in() -> Any:
+    """A module that answers pydantic's ``get_plugins()`` with no plugin while they are off.
+
+    pydantic asks its loader for the plugins each time it builds a validator;
+    with plugins off the loader answers ``()`` before reading any package
+    metadata, so this stand-in gives the same answer without importing what
+    the loader imports.  Should plugins be turned on later in the process, or
+    pydantic ask the loader for any other name, the real loader is imported
+    in its place and answers (a test holds the two to one answer).
+    """
+    import types
+
+    def real() -> Any:
+        sys.modules.pop(_PLUGIN_LOADER, None)
+        return importlib.import_module(_PLUGIN_LOADER)
+
+    def get_plugins() -> Any:
+        return () if _plugins_disabled() else real().get_plugins()
+
+    def __getattr__(name: str) -> Any:
+        if name.startswith("__"):  # the import system asking whether it is a package
+            raise AttributeError(name)
+        return getattr(real(), name)
+
+    stand_in = types.ModuleType(_PLUGIN_LOADER, "no pydantic plugin while they are off")
+    stand_in.get_plugins = get_plugins  # type: ignore[attr-defined]
+    stand_in.__getattr__ = __getattr__  # type: ignore[method-assign]
+    return stand_in
 
 
 def command_names() -> list[str]:

@@ -126,14 +126,9 @@ def _settled(thesis: float, concurrent: float, margin: float) -> bool:
     return _within(thesis, concurrent, -margin) or not _within(thesis, concurrent, margin)
 
 
-def _default_concurrent(net: TimedNetwork, thesis: float) -> tuple[float, float, str]:
-    """Exact, else a pilot simulation, else (when the pilot cannot tell) the full one."""
-    from collabassess.engine.concurrent import exact_concurrent_apr
-
-    try:
-        return exact_concurrent_apr(net, GAP_MAX_STATES), 0.0, "the concurrent semantics"
-    except ChainError:
-        pilot = _simulated(net, GAP_PILOT_EPISODES)
+def _simulated_unless_settled(net: TimedNetwork, thesis: float) -> tuple[float, float, str]:
+    """A pilot simulation, then (when the pilot cannot tell) the full one."""
+    pilot = _simulated(net, GAP_PILOT_EPISODES)
     if _settled(thesis, pilot[0], pilot[1]):
         return pilot  # clearly within 2 % of the thesis APR, or clearly beyond it
     return _simulated(net, GAP_EPISODES)
@@ -191,19 +186,13 @@ def _information_rows(spec: Spec, resolved: ResolvedPlan, shape: StructureVarian
     return _Structure(resolved, shape, matrix[keep], (times, succ), np.atleast_1d(thesis))
 
 
-def _evaluate(
-    spec: Spec,
-    item: _Structure,
-    i: int,
-    cv: float | None,
-    concurrent_apr: ConcurrentApr | None,
-) -> None:
-    """Compute variant ``i`` of a structure and keep it when the APRs differ."""
+def _network(spec: Spec, item: _Structure, i: int, cv: float | None) -> TimedNetwork:
+    """Variant ``i`` of a structure as a timed network (``cv``: every action's, if given)."""
     from collabassess.engine.concurrent import timed_network
 
     times, succ = item.info
     resolved = item.resolved
-    net = timed_network(
+    return timed_network(
         spec.model,
         item.shape.reduction,
         {a: float(v[i]) for a, v in times.items()},
@@ -212,13 +201,30 @@ def _evaluate(
         resolved.troubleshooting,
         cv,
     )
-    thesis = float(item.thesis[i])
-    if concurrent_apr is None:
-        concurrent, margin, how = _default_concurrent(net, thesis)
-    else:
-        concurrent, margin, how = concurrent_apr(net)
-    if not _within(thesis, concurrent, margin):
-        item.gaps.append(_Gap(item.rows[i], thesis, concurrent, margin, how))
+
+
+def _concurrent_answers(
+    nets: list[TimedNetwork], thesis: list[float], concurrent_apr: ConcurrentApr | None
+) -> list[tuple[float, float, str]]:
+    """Each network's concurrent APR, half-width and how it was computed.
+
+    By default exact where the chain has at most GAP_MAX_STATES states (the
+    networks of one structure enumerated together), else a pilot simulation,
+    else the full one.
+    """
+    if not nets:  # no parallel lanes: the concurrent engine stays unloaded
+        return []
+    if concurrent_apr is not None:
+        return [concurrent_apr(net) for net in nets]
+    from collabassess.engine.concurrent import exact_concurrent_aprs
+
+    exact = exact_concurrent_aprs(nets, GAP_MAX_STATES)
+    return [
+        (apr, 0.0, "the concurrent semantics")
+        if apr is not None
+        else _simulated_unless_settled(net, value)
+        for net, value, apr in zip(nets, thesis, exact, strict=True)
+    ]
 
 
 def _gap_finding(spec: Spec, item: _Structure) -> Diagnostic | None:
@@ -292,9 +298,14 @@ def semantics_gaps(
     order = [(item, 0) for item in items] + [
         (item, i) for item in items for i in range(1, len(item.rows))
     ]
-    for item, i in order[:GAP_BUDGET]:
-        _evaluate(spec, item, i, cv, concurrent_apr)
+    chosen = order[:GAP_BUDGET]
+    nets = [_network(spec, item, i, cv) for item, i in chosen]
+    thesis = [float(item.thesis[i]) for item, i in chosen]
+    answers = _concurrent_answers(nets, thesis, concurrent_apr)
+    for (item, i), value, (concurrent, margin, how) in zip(chosen, thesis, answers, strict=True):
         item.evaluated += 1
+        if not _within(value, concurrent, margin):
+            item.gaps.append(_Gap(item.rows[i], value, concurrent, margin, how))
     out = [f for item in items if (f := _gap_finding(spec, item)) is not None]
     for plan_id in dict.fromkeys(item.resolved.plan_id for item in items):
         out += _unchecked(spec, plan_id, [x for x in items if x.resolved.plan_id == plan_id])

@@ -32,7 +32,10 @@ from collabassess.markov.concurrent import (
     ConcurrentChain,
     StateSpaceTooLarge,
     build_chain,
+    count_dag_states,
+    passable_actions,
     renewal_apr,
+    renewal_aprs,
     solve_chain,
 )
 from collabassess.markov.montecarlo import MonteCarloResult, TimedNetwork, simulate_attempts
@@ -51,6 +54,7 @@ __all__ = [
     "action_network",
     "concurrent_economics",
     "exact_concurrent_apr",
+    "exact_concurrent_aprs",
     "monte_carlo_variant",
     "most_phases",
     "option_problem",
@@ -221,18 +225,59 @@ def exact_concurrent_apr(net: TimedNetwork, max_states: int = DEFAULT_MAX_STATES
     return renewal_apr(_bounded_network(net, max_states), max_states)
 
 
+def exact_concurrent_aprs(
+    nets: list[TimedNetwork], max_states: int = DEFAULT_MAX_STATES
+) -> list[float | None]:
+    """:func:`exact_concurrent_apr` of each network; None where that refuses it.
+
+    The networks of one structure (the same plan with other times or success
+    rates) are enumerated once (:func:`~collabassess.markov.concurrent.renewal_aprs`);
+    a network whose chain is refused (too many states, a deterministic time)
+    is None, before any fit of it is made where it has too many states.
+    """
+    bounded: list[tuple[int, ActionNetwork]] = []
+    for k, net in enumerate(nets):
+        try:
+            bounded.append((k, _bounded_network(net, max_states)))
+        except ChainError:
+            continue
+    out: list[float | None] = [None] * len(nets)
+    aprs = renewal_aprs([network for _, network in bounded], max_states)
+    for (k, _), apr in zip(bounded, aprs.tolist(), strict=True):
+        out[k] = apr
+    return out
+
+
 def _bounded_network(net: TimedNetwork, max_states: int) -> ActionNetwork:
-    """:func:`action_network`, refused before any fit if one action alone needs too many phases."""
+    """:func:`action_network`, refused before any fit if the chain would be too large.
+
+    The states are counted from the DAG and each cv's phase count
+    (:func:`phases_needed`, what the fit will have), so two thousand-phase
+    actions side by side are refused without fitting either; the message
+    names the action that alone needs too many phases, if one does.
+    """
+    timed = net.time > 0
+    if (timed & (net.cv <= 0)).any():  # a deterministic time: action_network says so
+        return action_network(net)
+    phases = [phases_needed(float(cv)) if t else 1 for cv, t in zip(net.cv, timed, strict=True)]
+    passable = passable_actions(net.detection, net.success)
+    if count_dag_states(net.predecessors, net.time, phases, passable, max_states) <= max_states:
+        return action_network(net)
+    advice = (
+        "raise max_states, give a larger cv, or estimate the APR by Monte Carlo, "
+        "which has no state limit"
+    )
     found = most_phases(net, max_states - 2)
-    if found is not None:
-        action, cv, k = found
+    if found is None:
         raise StateSpaceTooLarge(
-            f"{action!r}: cv {cv:g} needs {k:,} phases, so the "
-            f"concurrent chain would have more than {max_states:,} states",
-            "raise max_states, give a larger cv, or estimate the APR by Monte Carlo, "
-            "which has no state limit",
+            f"the concurrent chain would have more than {max_states:,} states", advice
         )
-    return action_network(net)
+    action, cv, k = found
+    raise StateSpaceTooLarge(
+        f"{action!r}: cv {cv:g} needs {k:,} phases, so the "
+        f"concurrent chain would have more than {max_states:,} states",
+        advice,
+    )
 
 
 def variant_seed(seed: int, task_plan: str, variant: dict[str, bool]) -> np.random.SeedSequence:

@@ -58,8 +58,10 @@ __all__ = [
     "StateSpaceTooLarge",
     "attempt_statistics",
     "build_chain",
+    "count_dag_states",
     "count_states",
     "network_from_lists",
+    "passable_actions",
     "renewal_apr",
     "renewal_aprs",
     "running_actions",
@@ -226,7 +228,11 @@ def _branches(net: ActionNetwork, tables: tuple[PhaseTable, PhaseTable, PhaseTab
 
 def _predecessor_masks(net: ActionNetwork) -> list[int]:
     """Per action, the bit set of the actions it waits for."""
-    return [sum(1 << p for p in preds) for preds in net.predecessors]
+    return _masks(net.predecessors)
+
+
+def _masks(predecessors: Sequence[Sequence[int]]) -> list[int]:
+    return [sum(1 << p for p in preds) for preds in predecessors]
 
 
 def _enabled_after(done: int, pred_mask: list[int]) -> list[int]:
@@ -489,10 +495,35 @@ def _record(edges: _Edges, source: int, rate: float, outcome: Outcome, column: i
 def count_states(net: ActionNetwork, limit: int = DEFAULT_MAX_STATES) -> int:
     """The number of states of the concurrent chain, counted without building it.
 
+    :func:`count_dag_states` of the network's DAG and fitted phase counts.
+    """
+    passable = passable_actions(net.detection, net.success)
+    return count_dag_states(net.predecessors, net.time, net.phases, passable, limit)
+
+
+def passable_actions(
+    detection: Sequence[bool] | NDArray[np.bool_], success: Sequence[float] | NDArray[np.float64]
+) -> list[bool]:
+    """Whether each action can complete and let the attempt go on (a check of success 0 cannot)."""
+    return [not d or float(r) > 0 for d, r in zip(detection, success, strict=True)]
+
+
+def count_dag_states(
+    predecessors: Sequence[Sequence[int]],
+    time: Sequence[float] | NDArray[np.float64],
+    phases: Sequence[int] | NDArray[np.int64],
+    passable: Sequence[bool],
+    limit: int = DEFAULT_MAX_STATES,
+) -> int:
+    """The concurrent chain's state count from the plan's DAG and each action's phase count.
+
     Running states with done set D number the product of the phases of the
     actions D enables (each runs through its phases independently), so the
     count is 2 + sum over the reachable, non-vanishing done sets of that
-    product.  Counting stops once it passes ``limit``.
+    product.  A done set is reached through actions that can pass
+    (``passable``: a check of success 0 only ever fails).  Counting stops
+    once it passes ``limit``.  No phase-type fit is needed, so a caller can
+    refuse a chain before fitting thousand-phase times.
 
     A done set that enables a zero-time action is vanishing: the chain leaves
     it at once, and where it goes does not depend on which enabled zero-time
@@ -500,23 +531,32 @@ def count_states(net: ActionNetwork, limit: int = DEFAULT_MAX_STATES) -> int:
     zero-time closure of a done set is one set).  So only one of them is
     followed, as the builder does; following every order would visit all
     2^n subsets of n parallel zero-time actions, counting none of them.
+
+    Examples
+    --------
+    Two actions side by side, of 3 and 4 phases, then a third of 2:
+
+    >>> count_dag_states([(), (), (0, 1)], [1.0, 1.0, 1.0], [3, 4, 2], [True] * 3)
+    23
+
+    (setup and troubleshooting, 3 x 4 with both running, 4 and 3 with one
+    done, 2 for the third: 2 + 12 + 4 + 3 + 2.)
     """
-    # The DAG alone: no builder, whose rate tables cost more than the count (1,000-phase fits).
-    all_done = (1 << len(net.actions)) - 1
-    pred_mask = _predecessor_masks(net)
-    phases = [int(k) for k in net.phases]
+    all_done = (1 << len(predecessors)) - 1
+    pred_mask = _masks(predecessors)
+    counts = [int(k) for k in phases]
     seen = {0}
     frontier = [0]
     total = 2
     while frontier and total <= limit:
         done = frontier.pop()
         enabled = _enabled_after(done, pred_mask)
-        instant = next((i for i in enabled if net.time[i] == 0), None)
+        instant = next((i for i in enabled if time[i] == 0), None)
         if instant is None:
-            total += math.prod(phases[i] for i in enabled)
+            total += math.prod(counts[i] for i in enabled)
         for i in enabled if instant is None else [instant]:
             after = done | 1 << i
-            if after != all_done and after not in seen:
+            if passable[i] and after != all_done and after not in seen:
                 seen.add(after)
                 frontier.append(after)
     return total
