@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy import stats
 
 from collabassess.analysis.anova import all_terms, factorial_anova, round_half_up
@@ -625,6 +627,84 @@ def test_compare_percent_difference_and_dominance(tmp_path: Path) -> None:
     )
     assert {"groups", "reference", "percent_difference", "best_ratio"} <= set(doc)
     assert set(doc["groups"][0]) == {"group", "n", "mean", "best", "best_row"}
+
+
+def test_compare_against_a_reference_of_zero(tmp_path: Path) -> None:
+    """A reference whose checks never pass (APR 0): the percent is undefined, the ratio infinite.
+
+    It used to be NaN, and the verdict "not worth it: only nanx the reference's".
+    """
+    rows = [{"SA": "off"}, {"SA": "off"}, {"SA": "on"}]
+    result = compare_groups(rows, [0.0, 0.0, 0.1149], "SA", "apr", cost_ratio=1.5)
+    assert math.isnan(result.percent_difference["on"]) and result.percent_difference["off"] == 0
+    assert result.best_ratio == {"off": 1.0, "on": math.inf}
+    assert result.verdicts["on"].startswith("worth it: its best apr is infinitely many times")
+    csv = tmp_path / "zero.csv"
+    csv.write_text("SA,apr\noff,0\noff,0\non,0.1149\n")
+    shown = run_cli("compare", str(csv), "--by", "SA", "--cost-ratio", "1.5")
+    assert shown.returncode == 0 and "nan" not in shown.stdout
+    on = next(line for line in shown.stdout.splitlines() if line.strip().startswith("on "))
+    assert on.split()[3:] == ["-", "0.1149", "inf"]
+    doc = json.loads(run_cli("compare", str(csv), "--by", "SA", "-f", "json").stdout)
+    assert doc["percent_difference"]["on"] is None and doc["best_ratio"]["on"] is None
+
+
+_AMOUNTS = st.floats(1e-9, 1e9)
+_SIGNED = st.floats(-1e9, 1e9).filter(lambda x: x != 0)
+
+
+@settings(max_examples=200, deadline=None)
+@given(_AMOUNTS, _AMOUNTS, _SIGNED, _SIGNED)
+def test_percent_change_and_improvement_read_the_same_either_way(
+    a: float, b: float, value: float, reference: float
+) -> None:
+    """A ratio inverted by swapping the two, or by lower being better; a percent's sign is up."""
+    from collabassess.analysis.compare import improvement, percent_change
+
+    assert improvement(a, b) * improvement(b, a) == pytest.approx(1.0, rel=1e-12)
+    assert improvement(a, b, higher_is_better=False) == improvement(b, a)
+    change = percent_change(value, reference)
+    assert np.sign(change) == np.sign(value - reference)
+    assert change == pytest.approx(100 * (value - reference) / abs(reference), rel=1e-12)
+    assert math.isnan(improvement(-a, b)) and math.isnan(improvement(a, -b))
+
+
+def test_compare_negative_responses(tmp_path: Path) -> None:
+    """NPVs of -150 (mean of a) and -300 (b): b is 100 % below a; no "times better" ratio."""
+    rows = [{"g": "a"}, {"g": "a"}, {"g": "b"}]
+    result = compare_groups(rows, [-100.0, -200.0, -300.0], "g", "npv")
+    assert result.percent_difference == {"a": 0.0, "b": -100.0}
+    assert all(math.isnan(v) for v in result.best_ratio.values())
+    with pytest.raises(AnalysisError, match="negative for 'a' \\(-100\\) and 'b' \\(-300\\)"):
+        compare_groups(rows, [-100.0, -200.0, -300.0], "g", "npv", cost_ratio=1.5)
+    csv = tmp_path / "npv.csv"
+    csv.write_text("g,npv\na,-100\na,-200\nb,-300\n")
+    refused = run_cli("compare", str(csv), "--by", "g", "--response", "npv", "--cost-ratio", "1.5")
+    assert refused.returncode == 2 and "--cost-ratio" in refused.stderr
+    shown = run_cli("compare", str(csv), "--by", "g", "--response", "npv").stdout
+    assert "-100.00" in shown and "-0.00" not in shown
+
+
+def test_compare_takes_a_level_spelled_two_ways_as_one_group(tmp_path: Path) -> None:
+    """``1`` and ``on`` are one level of SA (as evaluate writes each experiment's own spelling)."""
+    csv = tmp_path / "mixed.csv"
+    csv.write_text("experiment,SA,apr\nK1,off,0.0588\nK2,1,0.1149\nE5,on,0.1214\nE8,off,0.1321\n")
+    doc = json.loads(
+        run_cli("compare", str(csv), "--by", "SA", "--reference", "on", "-f", "json").stdout
+    )
+    assert [(g["group"], g["n"]) for g in doc["groups"]] == [("off", 2), ("1", 2)]
+    assert doc["reference"] == "1" and doc["groups"][1]["best_row"]["SA"] == "on"  # as written
+    assert doc["groups"][0]["mean"] == pytest.approx((0.0588 + 0.1321) / 2, rel=1e-15)
+    assert doc["percent_difference"]["off"] == pytest.approx(
+        100 * ((0.0588 + 0.1321) / 2 - (0.1149 + 0.1214) / 2) / ((0.1149 + 0.1214) / 2)
+    )
+    assert doc["notes"] == ["SA: 'off', '1', 'on' read as two levels, 'off' and '1'"]
+    draws = tmp_path / "draws.csv"
+    draws.write_text("draw,K1,K2,E5,E8\n0,0.05,0.2,0.1,0.1\n1,0.05,0.1,0.1,0.3\n")
+    with_draws = run_cli(
+        "compare", str(csv), "--by", "SA", "--draws-file", str(draws), "-f", "json"
+    )
+    assert json.loads(with_draws.stdout)["probability_best"] == {"off": 0.5, "1": 0.5}
 
 
 def test_whatif_breakeven_is_exact() -> None:

@@ -18,6 +18,8 @@ __all__ = [
     "compare_groups",
     "group_maxima",
     "group_means",
+    "improvement",
+    "percent_change",
     "probability_best",
     "with_probabilities",
 ]
@@ -34,14 +36,17 @@ def compare_groups(
     reference: str | None = None,
     cost_ratio: float | None = None,
     higher_is_better: bool = True,
+    groups: list[str] | None = None,
 ) -> Comparison:
     r"""Summarise ``values`` grouped by the ``by`` column of ``rows`` (parallel lists).
 
     Per group g: its mean, its best value (max, or min when lower is better)
     and that row; the percent difference
-    :math:`100 (\bar y_g - \bar y_{ref}) / \bar y_{ref}` and the ratio of best
-    values :math:`best_g / best_{ref}` (NaN when the reference's is 0).  With a
-    ``cost_ratio`` a group is "worth it" when its best ratio exceeds it.
+    :math:`100 (\bar y_g - \bar y_{ref}) / |\bar y_{ref}|` (:func:`percent_change`)
+    and the ratio of best values :math:`best_g / best_{ref}` (:func:`improvement`:
+    inverted when lower is better, infinite against a reference of 0, NaN
+    where a best is negative).  With a ``cost_ratio`` a group is "worth it"
+    when its best ratio exceeds it; negative best values are refused then.
 
     Parameters
     ----------
@@ -59,6 +64,10 @@ def compare_groups(
         Cost of each group relative to the reference (> 0).
     higher_is_better : bool, default True
         Whether the best value is the largest.
+    groups : list of str or None
+        Each row's group (None: its ``by`` value), e.g. a level spelled
+        ``1`` in one row and ``on`` in another as one group; the rows are
+        reported as written.
 
     Returns
     -------
@@ -69,7 +78,8 @@ def compare_groups(
     Raises
     ------
     AnalysisError
-        No rows, an unknown reference, or a cost ratio <= 0.
+        No rows, an unknown reference, a cost ratio <= 0, or a cost ratio
+        with a negative best value.
 
     Examples
     --------
@@ -85,7 +95,7 @@ def compare_groups(
     order: list[str] = []
     grouped: dict[str, list[int]] = {}
     for i, row in enumerate(rows):
-        key = row[by]
+        key = row[by] if groups is None else groups[i]
         if key not in grouped:
             grouped[key] = []
             order.append(key)
@@ -112,26 +122,105 @@ def compare_groups(
         )
     by_name = {g.group: g for g in summaries}
     ref_mean, ref_best = by_name[ref].mean, by_name[ref].best
-    pct = {
-        g.group: (100 * (g.mean - ref_mean) / ref_mean if ref_mean else float("nan"))
-        for g in summaries
-    }
-    ratio = {g.group: (g.best / ref_best if ref_best else float("nan")) for g in summaries}
+    pct = {g.group: percent_change(g.mean, ref_mean) for g in summaries}
+    ratio = {g.group: improvement(g.best, ref_best, higher_is_better) for g in summaries}
     verdicts = {}
     if cost_ratio is not None:
         if cost_ratio <= 0:
             raise AnalysisError(f"cost_ratio={cost_ratio} must be > 0", parameter="cost_ratio")
+        _refuse_signed_bests(summaries, response)
         for g in summaries:
             if g.group == ref:
                 continue
             verdicts[g.group] = (
-                f"worth it: its best {response} is {ratio[g.group]:.3g}x the reference's, "
+                f"worth it: its best {response} is {_times(ratio[g.group])} the reference's, "
                 f"more than the cost ratio {cost_ratio:g}"
                 if ratio[g.group] > cost_ratio
-                else f"not worth it: its best {response} is only {ratio[g.group]:.3g}x the "
+                else f"not worth it: its best {response} is only {_times(ratio[g.group])} the "
                 f"reference's, not more than the cost ratio {cost_ratio:g}"
             )
     return Comparison(response, by, ref, summaries, pct, ratio, cost_ratio, verdicts)
+
+
+def percent_change(value: float, reference: float) -> float:
+    r"""``100 (value - reference) / |reference|``: up is positive whatever the reference's sign.
+
+    NaN against a reference of 0 (unless the value is 0 too: no change).
+
+    Parameters
+    ----------
+    value : float
+        The value compared (a group's mean, say).
+    reference : float
+        The reference's value.
+
+    Returns
+    -------
+    float
+        The change in percent of the reference's magnitude.
+
+    Examples
+    --------
+    >>> percent_change(-300.0, -150.0), percent_change(0.2, 0.1), percent_change(1.0, 0.0)
+    (-100.0, 100.0, nan)
+    """
+    if reference == 0:
+        return 0.0 if value == 0 else float("nan")
+    return 100 * (value - reference) / abs(reference)
+
+
+def improvement(best: float, reference_best: float, higher_is_better: bool = True) -> float:
+    """How many times better a best value is than the reference's: a ratio of two amounts.
+
+    ``best / reference_best`` (the inverse when lower is better).  Only a
+    ratio of two values of one sign that are not negative means "times as
+    much": NaN when either is negative; against 0, infinity (equal bests: 1).
+
+    Parameters
+    ----------
+    best : float
+        A group's best value.
+    reference_best : float
+        The reference group's best value.
+    higher_is_better : bool, default True
+        Whether larger values are better (else the ratio is inverted).
+
+    Returns
+    -------
+    float
+        The factor, > 1 where ``best`` is the better one.
+
+    Examples
+    --------
+    >>> improvement(0.04, 0.02), improvement(0.1149, 0.0), improvement(-300.0, -100.0)
+    (2.0, inf, nan)
+    >>> improvement(20.0, 40.0, higher_is_better=False)
+    2.0
+    """
+    better, base = (best, reference_best) if higher_is_better else (reference_best, best)
+    if better < 0 or base < 0:
+        return float("nan")
+    if base == 0:
+        return 1.0 if better == 0 else float("inf")
+    return better / base
+
+
+def _refuse_signed_bests(summaries: list[GroupSummary], response: str) -> None:
+    """A cost ratio weighs ratios of best values: they must not be negative."""
+    negative = [g for g in summaries if g.best < 0]
+    if negative:
+        shown = " and ".join(f"{quoted(g.group)} ({g.best:.6g})" for g in negative[:3])
+        raise AnalysisError(
+            f"cost_ratio: the best {response} is negative for {shown}, and a cost ratio "
+            f"weighs how many times better one best value is than another, which only "
+            f"amounts that are not negative have (compare a response such as apr, or leave "
+            f"the cost ratio out and read the differences)",
+            parameter="cost_ratio",
+        )
+
+
+def _times(factor: float) -> str:
+    return "infinitely many times" if factor == float("inf") else f"{factor:.3g}x"
 
 
 def with_probabilities(
@@ -141,6 +230,7 @@ def with_probabilities(
     key: str = "experiment",
     level: float = 0.95,
     group_value: str = "best",
+    groups: list[str] | None = None,
 ) -> Comparison:
     """Add, from joint bootstrap draws of each row's value, P(best) per group and per row.
 
@@ -167,6 +257,8 @@ def with_probabilities(
         The share of draws a clear winner needs, in (0, 1).
     group_value : {"best", "mean"}, default "best"
         A group's value in a draw: its best row's, or the mean of its rows'.
+    groups : list of str or None
+        Each row's group, as given to :func:`compare_groups` (None: its ``by`` value).
 
     Returns
     -------
@@ -217,25 +309,26 @@ def with_probabilities(
             "`evaluate --data ... --save-draws FILE` from the same runs"
         )
     members: dict[str, list[str]] = {}
-    for row, name in zip(rows, names, strict=True):
-        members.setdefault(row[comparison.by], []).append(name)
+    keys = [row[comparison.by] for row in rows] if groups is None else groups
+    for group, name in zip(keys, names, strict=True):
+        members.setdefault(group, []).append(name)
     of_group = group_maxima if group_value == "best" else group_means
-    groups = probability_best(of_group(draws, members))
+    chances = probability_best(of_group(draws, members))
     rows_best = probability_best({n: draws[n] for n in dict.fromkeys(names)})
-    ranked = sorted(groups, key=lambda g: -groups[g])
+    ranked = sorted(chances, key=lambda g: -chances[g])
     top = ranked[0]
-    runner_up = f" (next: {ranked[1]}, {100 * groups[ranked[1]]:.1f} %)" if len(ranked) > 1 else ""
-    clear = groups[top] >= level
+    runner_up = f" (next: {ranked[1]}, {100 * chances[ranked[1]]:.1f} %)" if len(ranked) > 1 else ""
+    clear = chances[top] >= level
     which = "best" if group_value == "best" else "best mean"
     words = (
-        f"{top} has the {which} {comparison.response} in {100 * groups[top]:.1f} % of the draws"
+        f"{top} has the {which} {comparison.response} in {100 * chances[top]:.1f} % of the draws"
         f"{runner_up}: "
         + ("a clear winner" if clear else "not a clear winner")
         + f" at the {100 * level:g} % level"
     )
     return dataclasses.replace(
         comparison,
-        probability_best=groups,
+        probability_best=chances,
         row_probability_best=rows_best,
         winner=words,
         level=level,

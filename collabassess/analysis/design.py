@@ -55,6 +55,7 @@ __all__ = [
     "code_design",
     "natural_key",
     "natural_order",
+    "one_spelling_per_level",
     "parse_levels_option",
 ]
 
@@ -414,7 +415,7 @@ def _numbers_for_continuous(name: str, distinct: Sequence[str]) -> tuple[float, 
     return tuple(n for n in numbers if n is not None)
 
 
-def _one_spelling_per_level(name: str, values: list[str], notes: list[str]) -> list[str]:
+def one_spelling_per_level(name: str, values: list[str], notes: list[str]) -> list[str]:
     """A column of on/off levels spelled more than two ways, as its two levels.
 
     ``on``, ``On``, ``1`` and ``yes`` are one level (as the experiment CSV
@@ -422,6 +423,26 @@ def _one_spelling_per_level(name: str, values: list[str], notes: list[str]) -> l
     two spellings of two levels, is rewritten to the first spelling of each,
     and a note says so.  Otherwise the values are returned as they are (two
     spellings are the two levels already).
+
+    Parameters
+    ----------
+    name : str
+        The column, for the note.
+    values : list of str
+        The column's values, row by row.
+    notes : list of str
+        Where the note is appended (when the values are rewritten).
+
+    Returns
+    -------
+    list of str
+        The values, each level in its first spelling.
+
+    Examples
+    --------
+    >>> notes = []
+    >>> one_spelling_per_level("SA", ["off", "1", "on"], notes), notes
+    (['off', '1', '1'], ["SA: 'off', '1', 'on' read as two levels, 'off' and '1'"])
     """
     distinct = list(dict.fromkeys(values))
     flags = [parse_level(v) for v in distinct]
@@ -557,7 +578,7 @@ def code_design(
     values = {f: [str(v).strip() for v in columns[f]] for f in factors}
     for f in factors:
         if f not in given and f not in kinds:
-            values[f] = _one_spelling_per_level(f, values[f], notes)
+            values[f] = one_spelling_per_level(f, values[f], notes)
     codings = [
         _given(f, given[f], values[f])
         if f in given

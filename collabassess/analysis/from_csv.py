@@ -21,6 +21,7 @@ from collabassess.analysis.design import (
     DesignError,
     average_subsamples,
     code_design,
+    one_spelling_per_level,
     parse_levels_option,
 )
 from collabassess.analysis.linear_anova import analyse_design
@@ -35,6 +36,7 @@ from collabassess.data.table import (
     source_of,
 )
 from collabassess.exception import AnalysisError
+from collabassess.levels import parse_level
 from collabassess.results import AnovaResult, Comparison, TTestResult
 
 __all__ = ["anova_table", "compare_table", "ttest_table"]
@@ -642,10 +644,24 @@ def compare_table(
         {str(k): str(v).strip() for k, v in row.items() if k != LINE}
         for row in frame.to_dict("records")
     ]
-    result = compare_groups(rows, values, by, response, reference, cost_ratio)
+    notes: list[str] = []
+    levels = one_spelling_per_level(by, [row[by] for row in rows], notes)
+    result = compare_groups(
+        rows, values, by, response, _spelled(reference, levels), cost_ratio, groups=levels
+    )
+    result = dataclasses.replace(result, notes=notes)
     if draws is None:
         return result
-    return with_probabilities(result, rows, read_draws(draws), level=level, group_value=group_value)
+    return with_probabilities(
+        result, rows, read_draws(draws), level=level, group_value=group_value, groups=levels
+    )
+
+
+def _spelled(reference: str | None, levels: list[str]) -> str | None:
+    """The reference as the data spells its level (``on`` for a column that writes ``1``)."""
+    if reference is None or reference in levels or parse_level(reference) is None:
+        return reference
+    return next((v for v in levels if parse_level(v) is parse_level(reference)), reference)
 
 
 def read_draws(path: str | Path) -> dict[str, np.ndarray]:

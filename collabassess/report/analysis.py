@@ -25,6 +25,7 @@ __all__ = [
     "anova_rows",
     "anova_text",
     "compare_text",
+    "signed_percent",
     "ttest_text",
     "whatif_text",
 ]
@@ -36,6 +37,17 @@ def _num(value: float | None, digits: int = 6) -> str:
     if isinstance(value, float) and math.isinf(value):
         return "inf" if value > 0 else "-inf"
     return f"{value:.{digits}g}"
+
+
+def signed_percent(value: float) -> str:
+    """A percent change with its sign, two decimals; ``-`` where it is undefined (NaN).
+
+    >>> signed_percent(12.345), signed_percent(-0.0), signed_percent(float("nan"))
+    ('+12.35', '+0.00', '-')
+    """
+    if math.isnan(value):
+        return "-"
+    return f"{value + 0.0:+.2f}"  # + 0.0: a -0.0 shows as +0.00
 
 
 def ttest_text(result: TTestResult) -> str:
@@ -261,10 +273,11 @@ def compare_text(result: Comparison) -> str:
         f"  {'group':<16} {'n':>5} {'mean':>12} {'vs ref %':>10} {'best':>12} "
         f"{'best/ref best':>14}",
     ]
+    lines[1:1] = [f"  note: {note}" for note in result.notes]
     for g in result.groups:
         lines.append(
             f"  {g.group:<16} {g.n:>5} {_num(g.mean):>12} "
-            f"{result.percent_difference[g.group]:>+10.2f} {_num(g.best):>12} "
+            f"{signed_percent(result.percent_difference[g.group]):>10} {_num(g.best):>12} "
             f"{_num(result.best_ratio[g.group], 4):>14}"
         )
     lines += [f"  {group}: {verdict}" for group, verdict in result.verdicts.items()]

@@ -31,7 +31,12 @@ from collabassess.engine.sensitivity import VariantSensitivity
 from collabassess.engine.verdict import Verdict, agreement
 from collabassess.fileio import write_atomic
 from collabassess.levels import strategies_label
-from collabassess.report.analysis import ANOVA_HEADER, anova_design_lines, anova_rows
+from collabassess.report.analysis import (
+    ANOVA_HEADER,
+    anova_design_lines,
+    anova_rows,
+    signed_percent,
+)
 from collabassess.report.decision import experiment_tables, horizon_table
 from collabassess.report.style import PAGE_CSS
 from collabassess.report.svg import Figure, diagram_figures, plot_figures
@@ -433,7 +438,7 @@ def _configuration_table(study: StudyAssessment) -> str:
             g.group,
             str(g.n),
             f"{g.mean:.5g}",
-            f"{c.percent_difference[g.group]:+.2f}",
+            signed_percent(c.percent_difference[g.group]),
             f"{g.best:.5g}",
             _num(c.best_ratio[g.group]),
         ]

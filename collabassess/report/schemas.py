@@ -497,6 +497,7 @@ _COMPARISON = obj(
         "winner": nullable(STRING),
         "level": NUMBER,
         "group_value": {"enum": ["best", "mean", None]},
+        "notes": array(STRING),
     }
 )
 

@@ -214,6 +214,7 @@ def comparison_dict(result: Comparison) -> dict[str, Any]:
         "winner": result.winner,
         "level": result.level,
         "group_value": result.group_value,
+        "notes": result.notes,
     }
 
 

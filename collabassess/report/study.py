@@ -18,7 +18,7 @@ from collabassess.engine.verdict import agreement
 from collabassess.export.variant import export_selected
 from collabassess.fileio import prepare_folder, write_atomic
 from collabassess.levels import strategies_label
-from collabassess.report.analysis import anova_markdown
+from collabassess.report.analysis import anova_markdown, signed_percent
 from collabassess.report.decision import (
     experiment_tables,
     horizon_table,
@@ -336,7 +336,7 @@ def _configuration_section(study: StudyAssessment) -> list[str]:
     for g in c.groups:
         lines.append(
             f"| {g.group} | {g.n} | {g.mean:.5g} | "
-            f"{c.percent_difference[g.group]:+.2f} | {g.best:.5g} | "
+            f"{signed_percent(c.percent_difference[g.group])} | {g.best:.5g} | "
             f"{_fmt(c.best_ratio[g.group])} |"
         )
     return [*lines, ""]

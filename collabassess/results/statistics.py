@@ -228,9 +228,11 @@ class GroupSummary:
 class Comparison:
     """Means per group, each group's mean against the reference's, and the ratio of bests.
 
-    ``percent_difference[g] = 100 (mean_g - mean_ref) / mean_ref``;
-    ``best_ratio[g] = best_g / best_ref``.  With a cost ratio X, a group that
-    costs X times the reference pays off only if its best ratio exceeds X.
+    ``percent_difference[g] = 100 (mean_g - mean_ref) / |mean_ref|`` (NaN
+    against a reference mean of 0); ``best_ratio[g] = best_g / best_ref``
+    (the inverse when lower is better; infinite against a best of 0, NaN
+    where a best is negative).  With a cost ratio X, a group that costs X
+    times the reference pays off only if its best ratio exceeds X.
     """
 
     response: str
@@ -249,6 +251,8 @@ class Comparison:
     level: float | None = None
     #: A group's value in a draw: its best row's ("best") or its rows' mean ("mean").
     group_value: str | None = None
+    #: How the data was read (levels spelled several ways taken as one, e.g.).
+    notes: list[str] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
