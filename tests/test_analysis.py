@@ -1289,3 +1289,48 @@ def test_lenth_without_effects_or_without_spread() -> None:
     flat = lenth_summary({"A": 0.0, "B": 0.0, "C": 0.0}, 0.05)
     assert flat.pse == 0.0 and flat.margin_of_error == 0.0
     assert all(e.t is None and e.p is None for e in flat.effects.values())
+
+
+def test_ttest_group_12_is_12_alone_where_rows_of_both_12_and_hash_12_exist(tmp_path: Path) -> None:
+    """``--a 12`` used to take the rows of ``12`` and of ``#12`` as one sample (t = 0, p = 1)."""
+    csv = tmp_path / "groups.csv"
+    csv.write_text("g,y\n12,1\n12,2\n#12,5\n#12,6\nb,3\nb,4\n")
+    for label, sample in (("12", [1.0, 2.0]), ("#12", [5.0, 6.0])):
+        doc = json.loads(
+            run_cli(
+                "ttest",
+                str(csv),
+                "--response",
+                "y",
+                "--group",
+                "g",
+                "--a",
+                label,
+                "--b",
+                "b",
+                "-f",
+                "json",
+            ).stdout
+        )
+        oracle = stats.ttest_ind(sample, [3.0, 4.0], equal_var=True)
+        assert doc["n_a"] == 2 and doc["t"] == pytest.approx(oracle.statistic, rel=1e-12)
+        assert doc["p"] == pytest.approx(oracle.pvalue, rel=1e-10)
+    only_hash = tmp_path / "hash.csv"
+    only_hash.write_text("g,y\n#12,5\n#12,6\nb,3\nb,4\n")
+    doc = json.loads(
+        run_cli(
+            "ttest",
+            str(only_hash),
+            "--response",
+            "y",
+            "--group",
+            "g",
+            "--a",
+            "12",
+            "--b",
+            "b",
+            "-f",
+            "json",
+        ).stdout
+    )
+    assert doc["n_a"] == 2 and doc["mean_a"] == 5.5  # 12 for #12, as the shell needs

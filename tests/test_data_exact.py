@@ -289,6 +289,30 @@ def test_the_cut_off_warning_made_an_error_is_a_finding_not_a_crash(tmp_path: Pa
     assert done.returncode == 1, done.stderr
     assert "error (a warning made an error): runs.csv:3:3" in done.stderr
     assert "internal error" not in done.stderr and "Traceback" not in done.stderr
+    # -q hides what is shown, not what fails: still exit 1 (it used to be 0).
+    quiet = subprocess.run(
+        [sys.executable, "-W", "error", "-m", "collabassess", *command, "-q"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert quiet.returncode == 1 and "runs.csv:3:3" in quiet.stderr, quiet.stderr
+
+
+def test_strict_counts_the_data_s_warnings(tmp_path: Path) -> None:
+    """``evaluate --strict`` exits 1 on a warning about the data's rows, as on a spec's."""
+    (tmp_path / "two-checks.yaml").write_text(SERIES_SPEC)
+    cut = [("0", "A", "1.0", "1"), ("0", "C", "0.5", "1")]
+    (tmp_path / "runs.csv").write_text(_csv([*cut, *THREE_EPISODES]))
+    command = ["evaluate", "two-checks.yaml", "--data", "runs.csv", "--strict"]
+    done = run_cli(*command, cwd=tmp_path)
+    assert done.returncode == 1 and "warning[cut-off-episode]" in done.stderr
+    assert done.stdout == ""  # nothing is reported, as --strict does on a spec's warning
+    assert run_cli(*command, "--ignore", "cut-off-episode", cwd=tmp_path).returncode == 0
+    (tmp_path / "clean.csv").write_text(_csv(THREE_EPISODES))
+    clean = ["evaluate", "two-checks.yaml", "--data", "clean.csv", "--strict"]
+    assert run_cli(*clean, cwd=tmp_path).returncode == 0
 
 
 def test_where_the_time_goes_in_a_measured_experiment_by_hand(
@@ -735,3 +759,68 @@ def test_csv_records_split_as_the_csv_module_reads(table: list[list[str]]) -> No
     whole = list(csv.reader(io.StringIO(out.getvalue(), newline="")))
     assert [next(csv.reader([record])) for record in records] == whole == table
     assert len(records) == len(table)
+
+
+ZERO_SPEC = """
+version: 1
+task: {name: zero, goal: A check that fails without its jig.}
+agents:
+  R1: {type: robot, manipulators: [arm], cost_per_second: 0.002}
+actions:
+  S: {kind: setup, time: 1.0}
+  T: {kind: troubleshooting, time: 5.0}
+  A: {time: 1.0}
+  C: {time: 0.5, success: 0.5, detection: true}
+  B: {time: 2.0}
+strategies:
+  JIG:
+    effects:
+      - {change: C, failure_scale: 0.5}
+task_plans:
+  P:
+    agent: R1
+    pattern: non-collaboration
+    sequence: [A, C, B]
+    factors: [JIG]
+economics: {profit_per_product: 1.0}
+"""
+
+
+def test_report_data_with_a_strategy_off_that_never_produces(tmp_path: Path) -> None:
+    """Without the jig every episode fails at C (APR 0): JIG's change is undefined, not +inf.
+
+    Under ``python -W error`` the division by the zero mean used to be exit 3.
+    """
+    import subprocess
+    import sys
+
+    (tmp_path / "zero.yaml").write_text(ZERO_SPEC)
+    header = "experiment,replicate,action,time,success,task_plan,JIG\n"
+    rows = [f"off,{k},A,1.0,1,P,off\noff,{k},C,0.5,0,P,off\noff,{k},T,5,1,P,off\n" for k in (1, 2)]
+    rows += [f"on,{k},A,1.0,1,P,on\non,{k},C,0.5,1,P,on\non,{k},B,2.0,1,P,on\n" for k in (1, 2)]
+    (tmp_path / "runs.csv").write_text(header + "".join(rows))
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-W",
+            "error",
+            "-m",
+            "collabassess",
+            "report",
+            "zero.yaml",
+            "--data",
+            "runs.csv",
+            "-o",
+            "out",
+            "--no-plots",
+        ],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 0, done.stderr
+    markdown = (tmp_path / "out" / "report.md").read_text()
+    assert "P: JIG undefined (its mean APR with JIG off is 0)" in markdown
+    assert "inf" not in markdown.split("Strategy on vs off")[1].split("##")[0]
+    document = json.loads((tmp_path / "out" / "results.json").read_text())
+    assert document["strategy_effects"] == {"P": {"JIG": None}}

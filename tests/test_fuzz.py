@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import copy
 import io
+import json
 import math
 from pathlib import Path
 from typing import Any
@@ -16,6 +17,7 @@ import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from scipy import stats
 
 from tests.conftest import SPECS, run_cli
 
@@ -318,6 +320,28 @@ def test_huge_response_is_refused_with_its_row(tmp_path: Path) -> None:
     _check(result, 2)
     assert ":4:3:" in result.stderr and "too large" in result.stderr
     assert not math.isinf(1e308)
+
+
+def test_tiny_responses_are_refused_with_their_row(tmp_path: Path) -> None:
+    """Values below 1e-150 square to 0: the t-test read 1e-300 and 2e-300 as constant.
+
+    The statistics are scale-free, so the same data times 1e300 (accepted)
+    is the answer those rows stand for; 1e-150 itself is still read.
+    """
+    table = tmp_path / "tiny.csv"
+    table.write_text("g,y\na,1e-300\na,2e-300\nb,3e-300\nb,5e-300\n")
+    args = ["ttest", str(table), "--response", "y", "--group", "g", "--a", "a", "--b", "b"]
+    result = run_cli(*args)
+    _check(result, 2)
+    assert ":2:2:" in result.stderr and "too-small" in result.stderr and "rescale" in result.stderr
+    table.write_text("g,y\na,1e-150\na,2e-150\nb,3e-150\nb,5e-150\n")
+    scaled = json.loads(run_cli(*args, "-f", "json").stdout)
+    assert scaled["t"] == pytest.approx(stats.ttest_ind([1, 2], [3, 5]).statistic, rel=1e-12)
+    anova = tmp_path / "tiny-anova.csv"
+    anova.write_text("A,B,y\n0,0,1e-170\n1,0,2e-170\n0,1,1e-170\n1,1,4e-170\n")
+    result = run_cli("anova", str(anova), "--factors", "A,B", "--response", "y", "--terms", "A,B")
+    _check(result, 2)
+    assert ":2:3:" in result.stderr and "too-small" in result.stderr
 
 
 @settings(

@@ -43,13 +43,14 @@ __all__ = ["anova_table", "compare_table", "ttest_table"]
 
 
 def _matches(cells: Any, label: str) -> Any:
-    """Rows whose value is ``label``; ``12`` also matches ``#12`` (a shell comment char)."""
+    """Rows whose value is ``label``, else ``#label`` (``#`` starts a comment in the shell).
+
+    Where rows of both ``12`` and ``#12`` exist, ``12`` is the group ``12``
+    alone (it pooled the two before).
+    """
     stripped = cells.str.strip()
-    return (
-        (stripped == label) | (stripped == f"#{label}")
-        if not label.startswith("#")
-        else (stripped == label)
-    )
+    exact = stripped == label
+    return exact if exact.any() or label.startswith("#") else stripped == f"#{label}"
 
 
 def _varying_columns(sample: Any, skip: set[str]) -> dict[str, list[str]]:
@@ -183,7 +184,7 @@ def ttest_table(
     group : str
         The column that names each row's group.
     a, b : str
-        The two groups (``12`` also matches ``#12``).
+        The two groups (``12`` matches ``#12`` where no row is ``12``).
     where : sequence of str
         Row filters ``COLUMN=VALUE`` (as ``--where``).
     paired_by : str or None

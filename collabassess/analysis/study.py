@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from collabassess.analysis.anova import factorial_anova
-from collabassess.analysis.compare import compare_groups
+from collabassess.analysis.compare import compare_groups, percent_change
 from collabassess.analysis.design import code_design
 from collabassess.analysis.linear_anova import analyse_design, balanced_two_level
 from collabassess.analysis.significance import check_alpha
@@ -472,7 +472,7 @@ def _group_analysis(
     for j, f in enumerate(usable):
         on, off = y[levels[:, j]], y[~levels[:, j]]
         if len(on) and len(off):
-            effects[f] = float(100 * (on.mean() - off.mean()) / off.mean())
+            effects[f] = percent_change(float(on.mean()), float(off.mean()))  # NaN if off is 0
     study.strategy_effects[key] = effects
 
 

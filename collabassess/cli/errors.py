@@ -264,12 +264,22 @@ def show_warning(
 def quiet_data_warnings(quiet: bool) -> Iterator[None]:
     """With ``-q``, leave a data file's warnings (``DataWarning``) unshown, as the spec's are.
 
-    They stay in the results (an experiment's ``findings``, the verdict's warnings).
+    They stay in the results (an experiment's ``findings``, the verdict's
+    warnings).  Where the filters make them errors (``python -W error``),
+    ``-q`` leaves that as it is: quiet hides what is shown, not what fails.
     """
     with warnings.catch_warnings():
-        if quiet:
+        if quiet and not _raised_as_errors(DataWarning):
             warnings.simplefilter("ignore", DataWarning)
         yield
+
+
+def _raised_as_errors(category: type[Warning]) -> bool:
+    """Whether the first filter that takes every warning of ``category`` makes it an error."""
+    for action, message, of, module, _ in warnings.filters:
+        if issubclass(category, of) and message is None and module is None:
+            return action == "error"
+    return False
 
 
 def _internal(what: str) -> int:

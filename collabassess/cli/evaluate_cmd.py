@@ -64,6 +64,7 @@ from collabassess.cli.sensitivity_options import (
 )
 
 if TYPE_CHECKING:
+    from collabassess.diagnostics import Diagnostic
     from collabassess.engine.decision import DecisionRequest
     from collabassess.engine.options import EvaluationOptions
     from collabassess.parallel import Runner
@@ -668,6 +669,8 @@ def _evaluate_data(
     from collabassess.report import measured
 
     study = _measure(request, spec, options)
+    if request.strict and _data_findings(study, request.ignore):
+        return EXIT_FINDINGS  # shown as they were found, as --strict stops at a spec's
     verdict = decide(study, spec) if study.experiments else None
     figures = None
     if decision is not None:
@@ -697,6 +700,14 @@ def _evaluate_data(
         )
     emit(text, request.output, force=request.force, quiet=request.quiet)
     return EXIT_OK
+
+
+def _data_findings(study: MeasuredStudy, ignore: Sequence[str]) -> list[Diagnostic]:
+    """The warnings found in the data's rows (a cut-off episode, e.g.), less the ignored."""
+    from collabassess.diagnostics import Severity
+
+    found = [d for e in study.experiments for d in e.findings]
+    return [d for d in without_ignored(found, ignore) if d.severity is Severity.WARNING]
 
 
 def _measure(request: EvaluateRequest, spec: Spec, options: EvaluationOptions) -> MeasuredStudy:

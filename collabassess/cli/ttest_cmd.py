@@ -68,7 +68,9 @@ def ttest(
     ] = None,
     a: Annotated[
         str | None,
-        typer.Option("--a", metavar="VALUE", help="Group of sample a (12 also matches #12)."),
+        typer.Option(
+            "--a", metavar="VALUE", help="Group of sample a (12 matches #12 where no row is 12)."
+        ),
     ] = None,
     b: Annotated[
         str | None, typer.Option("--b", metavar="VALUE", help="Group of sample b.")

@@ -17,6 +17,7 @@ if TYPE_CHECKING:
 __all__ = [
     "LINE",
     "MAX_MAGNITUDE",
+    "MIN_MAGNITUDE",
     "CsvSource",
     "CsvText",
     "DataError",
@@ -30,6 +31,8 @@ __all__ = [
 
 #: Values of a numeric column beyond this magnitude are refused (their squares overflow).
 MAX_MAGNITUDE = 1e150
+#: ... and below which (other than 0) their squares underflow, so a column would look constant.
+MIN_MAGNITUDE = 1e-150
 #: Column added to every loaded table: the 1-based line of the row in its file.
 LINE = "__line__"
 
@@ -395,6 +398,16 @@ def numeric_column(
                 "too-large",
                 f"{quoted(cell)} is too large: sums of squares of values above {MAX_MAGNITUDE:g} "
                 "overflow",
+                "rescale the column (another unit)",
+            )
+        if 0 < abs(value) < MIN_MAGNITUDE:
+            raise data_error(
+                file,
+                int(line),
+                column,
+                "too-small",
+                f"{quoted(cell)} is too small: squares of values below {MIN_MAGNITUDE:g} "
+                "underflow to 0, so the column's spread would read as none",
                 "rescale the column (another unit)",
             )
         values.append(value)

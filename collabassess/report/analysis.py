@@ -25,6 +25,7 @@ __all__ = [
     "anova_rows",
     "anova_text",
     "compare_text",
+    "effects_text",
     "signed_percent",
     "ttest_text",
     "whatif_text",
@@ -48,6 +49,20 @@ def signed_percent(value: float) -> str:
     if math.isnan(value):
         return "-"
     return f"{value + 0.0:+.2f}"  # + 0.0: a -0.0 shows as +0.00
+
+
+def effects_text(effects: dict[str, float]) -> str:
+    """Each strategy's change of mean APR with it on against off, in percent.
+
+    >>> effects_text({"SA": 12.5, "SB": float("nan")})
+    'SA +12.50 %, SB undefined (its mean APR with SB off is 0)'
+    """
+    return ", ".join(
+        f"{f} undefined (its mean APR with {f} off is 0)"
+        if math.isnan(v)
+        else f"{f} {signed_percent(v)} %"
+        for f, v in effects.items()
+    )
 
 
 def ttest_text(result: TTestResult) -> str:

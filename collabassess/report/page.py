@@ -35,6 +35,7 @@ from collabassess.report.analysis import (
     ANOVA_HEADER,
     anova_design_lines,
     anova_rows,
+    effects_text,
     signed_percent,
 )
 from collabassess.report.decision import experiment_tables, horizon_table
@@ -422,8 +423,7 @@ def _anova_parts(study: StudyAssessment) -> list[str]:
         parts.append("<h3>Strategy on vs off in the measured experiments (mean APR, % change)</h3>")
         parts.append(
             _items(
-                f"{key}: " + ", ".join(f"{f} {v:+.2f} %" for f, v in effects.items())
-                for key, effects in study.strategy_effects.items()
+                f"{key}: {effects_text(effects)}" for key, effects in study.strategy_effects.items()
             )
         )
     return parts

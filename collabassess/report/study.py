@@ -18,7 +18,7 @@ from collabassess.engine.verdict import agreement
 from collabassess.export.variant import export_selected
 from collabassess.fileio import prepare_folder, write_atomic
 from collabassess.levels import strategies_label
-from collabassess.report.analysis import anova_markdown, signed_percent
+from collabassess.report.analysis import anova_markdown, effects_text, signed_percent
 from collabassess.report.decision import (
     experiment_tables,
     horizon_table,
@@ -317,7 +317,7 @@ def _strategy_sections(study: StudyAssessment) -> list[str]:
     if study.strategy_effects:
         lines += ["## Strategy on vs off in the measured experiments (mean APR, % change)", ""]
         for key, effects in study.strategy_effects.items():
-            lines.append(f"- {key}: " + ", ".join(f"{f} {v:+.2f} %" for f, v in effects.items()))
+            lines.append(f"- {key}: {effects_text(effects)}")
         lines.append("")
     return lines
 
