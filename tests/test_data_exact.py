@@ -824,3 +824,24 @@ def test_report_data_with_a_strategy_off_that_never_produces(tmp_path: Path) -> 
     assert "inf" not in markdown.split("Strategy on vs off")[1].split("##")[0]
     document = json.loads((tmp_path / "out" / "results.json").read_text())
     assert document["strategy_effects"] == {"P": {"JIG": None}}
+
+
+def test_a_row_that_ends_before_a_needed_column_is_refused(tmp_path: Path) -> None:
+    """A lost field is not an empty one: ``5.58`` alone was read as group '' (a group of its own).
+
+    Left-out trailing fields the command does not read still read as empty.
+    """
+    csv_file = tmp_path / "short.csv"
+    csv_file.write_text("weight,group,note\n4.17,ctrl,a\n5.58\n5.1,trt1\n5.0,trt1,\n")
+    done = run_cli("compare", str(csv_file), "--response", "weight", "--by", "group")
+    assert done.returncode == 2
+    assert f"{csv_file}:3:2: group: error[short-row]: the row ends after 1 of the header's 3" in (
+        done.stderr
+    )
+    csv_file.write_text("weight,group,note\n4.17,ctrl,a\n5.58,ctrl\n5.1,trt1\n5.0,trt1,\n")
+    read = run_cli("compare", str(csv_file), "--response", "weight", "--by", "group", "-f", "json")
+    assert [g["n"] for g in json.loads(read.stdout)["groups"]] == [2, 2]
+    (tmp_path / "two-checks.yaml").write_text(SERIES_SPEC)
+    (tmp_path / "runs.csv").write_text(_csv(THREE_EPISODES) + "e1,4,A\n")
+    lost = run_cli("evaluate", "two-checks.yaml", "--data", "runs.csv", cwd=tmp_path)
+    assert lost.returncode == 2 and "error[short-row]" in lost.stderr and "'time'" in lost.stderr

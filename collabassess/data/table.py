@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -90,6 +90,8 @@ class _Records:
     header_line: int
     rows: list[list[str]]
     lines: list[int]
+    #: The line and field count of each row shorter than the header (padded with empty cells).
+    short: dict[int, int] = field(default_factory=dict)
 
 
 def _records(name: str, stream: Iterable[str]) -> _Records:
@@ -97,8 +99,9 @@ def _records(name: str, stream: Iterable[str]) -> _Records:
 
     Blank lines are skipped, and a quoted field may span lines, so a row's
     line is counted from the reader, not from its position among the rows.
-    A row with fewer fields than the header is padded with empty cells; one
-    with more is refused.
+    A row with fewer fields than the header is padded with empty cells (and
+    refused by :func:`read_table` where a needed column is among those it
+    lacks); one with more is refused.
     """
     import csv
 
@@ -123,6 +126,8 @@ def _records(name: str, stream: Iterable[str]) -> _Records:
                     f"{len(found.header)}",
                     _field_count_hint(found.header, record),
                 )
+            if len(record) < len(found.header):
+                found.short[start] = len(record)
             found.rows.append(record + [""] * (len(found.header) - len(record)))
             found.lines.append(start)
     except csv.Error as exc:
@@ -237,7 +242,10 @@ def read_table(path: str | Path | CsvText, required: Sequence[str] = ()) -> pd.D
     """Read a CSV (a file, or text in memory) as text columns, each row's line in ``__line__``.
 
     Lines are those of the file: blank lines and quoted fields that span
-    lines are counted.  A header that names a column twice is refused.
+    lines are counted.  A header that names a column twice is refused, and
+    so is a row that ends before a ``required`` column (an empty field is
+    written as nothing between two commas; a row may leave out other
+    trailing fields, which read as empty).
     """
     import pandas as pd
 
@@ -274,9 +282,32 @@ def read_table(path: str | Path | CsvText, required: Sequence[str] = ()) -> pd.D
             f"the header has no column {', '.join(repr(m) for m in missing)}",
             _semicolon_hint(records.header) or _columns_hint(missing[0], list(frame.columns)),
         )
+    _refuse_short_rows(source, records, required)
     frame[LINE] = records.lines
     frame.attrs["source"] = source
     return frame
+
+
+def _refuse_short_rows(source: CsvSource, records: _Records, required: Sequence[str]) -> None:
+    """A row that ends before a column the command needs: a missing field, not an empty one.
+
+    Short rows are padded with empty cells (a writer may leave out trailing
+    empty fields), but only where the command does not read the cell: an
+    empty value is written as nothing between two commas.
+    """
+    needed = sorted(records.header.index(c) for c in required if c in records.header)
+    for line, width in records.short.items():
+        absent = [records.header[i] for i in needed if i >= width]
+        if absent:
+            raise data_error(
+                source,
+                line,
+                absent[0],
+                "short-row",
+                f"the row ends after {width} of the header's {len(records.header)} fields: "
+                f"it has no {', '.join(repr(c) for c in absent)}",
+                "write every field of the row (an empty one as nothing between two commas)",
+            )
 
 
 def source_of(frame: pd.DataFrame) -> CsvSource:
