@@ -551,3 +551,35 @@ def test_the_error_row_is_split_only_where_there_is_lack_of_fit() -> None:
     text = anova_text(linear)
     assert re.search(r"^ +Lack of fit +3 ", text, re.M), text
     assert re.search(r"^ +Pure error +27 ", text, re.M), text
+
+
+def test_curvature_of_an_unbalanced_factorial_part_is_the_adjusted_sum_of_squares(
+    tmp_path: Path,
+) -> None:
+    """Montgomery's 2^2 with five centre points and its (+, -) cell run twice.
+
+    The curvature SS is the least-squares one of a centre-point column (as
+    statsmodels' ``anova_lm`` gives it, types 1 and 3 alike here); the pure
+    quadratic formula of a balanced design weighs the cells by their run
+    counts and is another number.
+    """
+    import pandas as pd
+    import statsmodels.api as sm
+    import statsmodels.formula.api as smf
+
+    rows = [(-1, -1, 39.3), (1, -1, 40.9), (1, -1, 41.3), (-1, 1, 40.0), (1, 1, 41.5)]
+    rows += [(0, 0, v) for v in (40.3, 40.5, 40.7, 40.2, 40.6)]
+    path = tmp_path / "unbalanced.csv"
+    path.write_text("A,B,y\n" + "".join(f"{a},{b},{y}\n" for a, b, y in rows))
+    frame = pd.DataFrame(rows, columns=["A", "B", "y"]).assign(c=lambda d: (d.A == 0) * 1.0)
+    fit = smf.ols("y ~ A * B + c", frame).fit()
+    for ss_type in (1, 3):
+        result = _one(anova_table(path, "y", ["A", "B"], ss_type=ss_type))
+        assert result.curvature is not None
+        oracle = sm.stats.anova_lm(fit, typ=ss_type).loc["c", "sum_sq"]
+        assert result.curvature.sum_sq == pytest.approx(oracle, rel=1e-10)
+    factorial = frame[frame.c == 0].y
+    centre = frame[frame.c == 1].y
+    n_f, n_c = len(factorial), len(centre)
+    formula = n_f * n_c * (factorial.mean() - centre.mean()) ** 2 / (n_f + n_c)
+    assert abs(result.curvature.sum_sq - formula) > 1e-3 * formula
