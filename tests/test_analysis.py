@@ -1049,7 +1049,9 @@ def test_zero_error_leaves_f_and_p_undefined() -> None:
     y = np.where(levels[:, 0], 5.0, 1.0)  # replicates agree exactly, B does nothing
     result = factorial_anova(y, levels, ["A", "B"])
     assert result.error.sum_sq == 0.0
-    assert any("error sum of squares is zero" in n for n in result.notes)
+    (note,) = [n for n in result.notes if "error sum of squares is zero" in n]
+    assert "the replicates of every run agree exactly" in note  # not "the pooled terms"
+    assert "Lenth" not in note and result.lenth is None and result.pooled == []
     for term in result.terms:
         assert (term.F, term.p, term.significant) == (None, None, None)
     assert {t.term: t.effect for t in result.terms} == {"A": 4.0, "B": 0.0, "A:B": 0.0}
@@ -1334,3 +1336,40 @@ def test_ttest_group_12_is_12_alone_where_rows_of_both_12_and_hash_12_exist(tmp_
         ).stdout
     )
     assert doc["n_a"] == 2 and doc["mean_a"] == 5.5  # 12 for #12, as the shell needs
+
+
+def test_lenth_needs_three_effects(tmp_path: Path) -> None:
+    """Lenth's reference t has m/3 df: 2 effects (df 0.67) are not judged, 3 are."""
+    from collabassess.analysis.anova import lenth_if_enough, lenth_summary
+
+    notes: list[str] = []
+    assert lenth_if_enough({"A": 1.0, "B": 2.0}, 0.05, notes) is None
+    assert notes == [
+        "2 effect(s) are too few for Lenth's method (it needs 3: its reference t has m/3 "
+        "degrees of freedom), so the effects are not judged: add runs"
+    ]
+    three = {"A": 1.0, "B": 2.0, "C": 4.0}
+    assert lenth_if_enough(three, 0.05, []) == lenth_summary(three, 0.05)
+    csv = tmp_path / "incomplete.csv"
+    csv.write_text("SA,SB,y\noff,off,1.0\non,on,2.5\noff,on,1.7\n")
+    refused = run_cli("anova", str(csv), "--factors", "SA,SB", "--response", "y")
+    assert refused.returncode == 2
+    assert "can estimate SA,SB only with no run left over to judge them by (3 runs for 3" in (
+        refused.stderr
+    )
+    doc = json.loads(
+        run_cli(
+            "anova",
+            str(csv),
+            "--factors",
+            "SA,SB",
+            "--response",
+            "y",
+            "--terms",
+            "SA,SB",
+            "-f",
+            "json",
+        ).stdout
+    )
+    assert doc["lenth"] is None
+    assert any("2 effect(s) are too few for Lenth's method" in n for n in doc["notes"])

@@ -36,12 +36,15 @@ from collabassess.results import (
 )
 
 __all__ = [
+    "LENTH_MIN_EFFECTS",
     "all_terms",
     "factorial_anova",
+    "lenth_if_enough",
     "lenth_summary",
     "parse_terms",
     "round_half_up",
     "term_name",
+    "too_few_for_lenth",
     "two_way_means",
 ]
 
@@ -248,7 +251,7 @@ def factorial_anova(
     df_error = len(y) - 1 - len(model)
     ss_error = max(ss_total - ss_model, 0.0)
     notes = _error_notes(n, pooled)
-    zero_error = _zero_error(ss_error, ss_total, notes)
+    zero_error = _zero_error(ss_error, ss_total, notes, n)
     # df_E >= 1 always: an unreplicated model must leave a term out (refused in
     # _model), and n >= 2 replicates leave at least 2^k degrees of freedom.
     ms_error = ss_error / df_error
@@ -269,7 +272,9 @@ def factorial_anova(
     ]
     fitted = _fitted(y, {t: (effects_all[t], contrasts[t][1]) for t in in_model})
     lenth = (
-        lenth_summary({term_name(t): e for t, e in effects_all.items()}, alpha) if n == 1 else None
+        lenth_if_enough({term_name(t): e for t, e in effects_all.items()}, alpha, notes)
+        if n == 1
+        else None
     )
     return AnovaResult(
         fitted=[float(v) for v in fitted],
@@ -306,13 +311,23 @@ def _error_source(n: int, pooled: list[str]) -> str:
     return "pooled interactions" if n == 1 else "residual" + (" + pooled terms" if pooled else "")
 
 
-def _zero_error(ss_error: float, ss_total: float, notes: list[str]) -> bool:
-    """Whether SS_E is zero against SS_T (then F and p are undefined: noted)."""
+def _zero_error(ss_error: float, ss_total: float, notes: list[str], replicates: int) -> bool:
+    """Whether SS_E is zero against SS_T (then F and p are undefined: noted).
+
+    Unreplicated, the error is the pooled terms (which then fit exactly);
+    replicated, it is the spread of the replicates (which then agree exactly).
+    """
     zero = ss_error <= 1e-12 * max(ss_total, np.finfo(float).tiny)
-    if zero:
+    if zero and replicates == 1:
         notes.append(
             "the error sum of squares is zero: F and p are undefined (the pooled "
             "terms fit exactly); judge the effects by size or Lenth's margin"
+        )
+    elif zero:
+        notes.append(
+            "the error sum of squares is zero: F and p are undefined (the replicates of "
+            "every run agree exactly, so there is no spread to test the effects against); "
+            "judge the effects by size"
         )
     return zero
 
@@ -492,6 +507,66 @@ def two_way_means(
         if len(cells) == 4:
             out[f"{factors[i]}:{factors[j]}"] = cells
     return out
+
+
+#: Lenth's reference t has m/3 degrees of freedom: fewer than 3 effects leave less than one.
+LENTH_MIN_EFFECTS = 3
+
+
+def too_few_for_lenth(count: int) -> str:
+    """The note where the effects are too few for Lenth's method.
+
+    Parameters
+    ----------
+    count : int
+        How many effects there are.
+
+    Returns
+    -------
+    str
+        The note, with the fix.
+
+    Examples
+    --------
+    >>> too_few_for_lenth(2).split(" (")[0]
+    "2 effect(s) are too few for Lenth's method"
+    """
+    return (
+        f"{count} effect(s) are too few for Lenth's method (it needs {LENTH_MIN_EFFECTS}: "
+        "its reference t has m/3 degrees of freedom), so the effects are not judged: "
+        "add runs"
+    )
+
+
+def lenth_if_enough(
+    effects: Mapping[str, float], alpha: float, notes: list[str]
+) -> LenthSummary | None:
+    """:func:`lenth_summary` of at least LENTH_MIN_EFFECTS effects; else None, and a note.
+
+    Parameters
+    ----------
+    effects : mapping of str to float
+        The effects by term.
+    alpha : float
+        Significance level.
+    notes : list of str
+        Where the note is appended when the effects are too few.
+
+    Returns
+    -------
+    LenthSummary or None
+        Lenth's summary, or None for fewer than LENTH_MIN_EFFECTS effects.
+
+    Examples
+    --------
+    >>> notes = []
+    >>> lenth_if_enough({"A": 1.0}, 0.05, notes) is None, len(notes)
+    (True, 1)
+    """
+    if len(effects) >= LENTH_MIN_EFFECTS:
+        return lenth_summary(effects, alpha)
+    notes.append(too_few_for_lenth(len(effects)))
+    return None
 
 
 def lenth_summary(effects: Mapping[str, float], alpha: float) -> LenthSummary:

@@ -40,10 +40,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from collabassess.analysis.anova import (
+    LENTH_MIN_EFFECTS,
     all_terms,
     factorial_anova,
-    lenth_summary,
+    lenth_if_enough,
     term_name,
+    too_few_for_lenth,
     two_way_means,
 )
 from collabassess.analysis.design import CONTINUOUS, Design, natural_key
@@ -170,6 +172,7 @@ def _estimable(design: Design, requested: Sequence[Term] | None) -> tuple[list[T
     shown = "; ".join(missing[:3]) + (f"; ... ({len(missing)} in all)" if len(missing) > 3 else "")
     runs = len(design.coded)
     candidates = list(requested) if requested is not None else all_terms(design.factors)
+    saturated: list[Term] = []  # the largest estimable set that leaves no error df
     for order in range(max(len(t) for t in candidates), 0, -1):
         terms = [t for t in candidates if len(t) <= order]
         columns = np.column_stack([np.ones(runs)] + [_product(design, t) for t in terms])
@@ -179,16 +182,25 @@ def _estimable(design: Design, requested: Sequence[Term] | None) -> tuple[list[T
                 f"incomplete design (0 runs at {shown}): terms up to order {order} fitted "
                 "by least squares"
             )
+        if full_rank and not saturated:
+            saturated = terms
         if requested is not None:
             break
-    raise AnalysisError(
-        f"incomplete design: 0 runs at {shown}; the runs left cannot estimate "
-        + (
-            f"the terms given (terms={'+'.join(map(term_name, requested))!r})"
-            if requested is not None
-            else "even the main effects"
+    if requested is not None:
+        cannot = f"cannot estimate the terms given (terms={'+'.join(map(term_name, requested))!r})"
+    elif saturated:
+        names = ",".join(map(term_name, saturated))
+        cannot = (
+            f"can estimate {names} only with no run left over to judge them by "
+            f"({runs} runs for {len(saturated) + 1} coefficients, the mean included; "
+            f"terms={names!r} fits them so, judged by Lenth's method where there are "
+            "enough effects)"
         )
-        + ": add the missing runs or fit fewer terms"
+    else:
+        cannot = "cannot estimate even the main effects"
+    raise AnalysisError(
+        f"incomplete design: 0 runs at {shown}; the runs left {cannot}: add the missing runs "
+        "or fit fewer terms"
     )
 
 
@@ -649,6 +661,8 @@ def least_squares_anova(
         ss_type=ss_type,
     )
     effects = {r.term: r.effect for r in rows if r.effect is not None}
+    # One verdict per term: Lenth only where there is no error to test against.
+    lenth = lenth_if_enough(effects, alpha, []) if effects and df_error <= 0 else None
     comparisons = _posthoc(design, y, ms_error, df_error, alpha, posthoc, notes, controls)
     return AnovaResult(
         **{
@@ -658,8 +672,7 @@ def least_squares_anova(
             "defining_relation": relation,
             "aliases": aliases,
             "notes": design.notes + notes,
-            # One verdict per term: Lenth only where there is no error to test against.
-            "lenth": lenth_summary(effects, alpha) if effects and df_error <= 0 else None,
+            "lenth": lenth,
             "posthoc": comparisons,
             "rounded_to": rounded_to,
             "averaged_by": averaged_by,
@@ -700,7 +713,15 @@ def _table_rows(
     ]
     if df_error <= 0:
         rows = [dataclasses.replace(r, F=None, p=None, significant=None) for r in rows]
-        notes.append("no degrees of freedom left for error: effects are judged by Lenth's method")
+        count = sum(1 for r in rows if r.effect is not None)
+        notes.append(
+            "no degrees of freedom left for error: "
+            + (
+                "effects are judged by Lenth's method"
+                if count >= LENTH_MIN_EFFECTS
+                else too_few_for_lenth(count)
+            )
+        )
     return coefficients, rows
 
 
