@@ -1373,3 +1373,12 @@ def test_lenth_needs_three_effects(tmp_path: Path) -> None:
     )
     assert doc["lenth"] is None
     assert any("2 effect(s) are too few for Lenth's method" in n for n in doc["notes"])
+
+
+def test_ttest_of_a_group_with_one_row_is_refused_at_that_row(tmp_path: Path) -> None:
+    csv = tmp_path / "one.csv"
+    csv.write_text("g,y\nb,3\na,1\nb,4\n")
+    done = run_cli("ttest", str(csv), "--response", "y", "--group", "g", "--a", "a", "--b", "b")
+    assert done.returncode == 2
+    assert f"{csv}:3:1: g: error[single-value]: g = 'a' has one row" in done.stderr
+    assert "hint: give 'a' at least two rows (run it again)" in done.stderr

@@ -112,6 +112,21 @@ def _samples(
     return samples[0], samples[1]
 
 
+def _refuse_single_values(file: CsvSource, group: str, samples: Sequence[tuple[str, Any]]) -> None:
+    """Two samples of two values or more, else the one-row group is named at its row."""
+    for label, sample in samples:
+        if len(sample) < 2:
+            raise data_error(
+                file,
+                int(sample[LINE].iloc[0]),
+                group,
+                "single-value",
+                f"{group} = {label!r} has one row: a two-sample t-test weighs the "
+                "difference of the means against the samples' spread, and one value has none",
+                f"give {label!r} at least two rows (run it again)",
+            )
+
+
 def _pairs(
     sample: Any, file: CsvSource, value: str, paired_by: str, label: str
 ) -> dict[str, float]:
@@ -227,6 +242,7 @@ def ttest_table(
     skip = {value, group, *([paired_by] if paired_by else [])}
     sample_a, sample_b = _samples(frame, file, group, a, b, skip, pool)
     if paired_by is None:
+        _refuse_single_values(file, group, ((a, sample_a), (b, sample_b)))
         return two_sample(
             np.array(numeric_column(sample_a, value, file)),
             np.array(numeric_column(sample_b, value, file)),
