@@ -186,9 +186,10 @@ def test_a_command_validates_specs_without_third_party_pydantic_plugins(tmp_path
     assert _pydantic_plugin_calls(tmp_path, {**plain, "PYDANTIC_DISABLE_PLUGINS": ""}) > 0
 
 
-#: After ``validate``: were the package-metadata readers loaded at all?
-_METADATA_LOADED = (
-    VALIDATE_BY_MAIN + "assert 'importlib.metadata' not in sys.modules, 'metadata read'\n"
+#: After ``validate``: were the package-metadata readers loaded at all?  (Not asked
+#: where the code is mutmut's copy: its trampolines import mutmut, which reads metadata.)
+_METADATA_LOADED = VALIDATE_BY_MAIN + (
+    "assert 'importlib.metadata' not in sys.modules or 'mutmut' in sys.modules, 'read'\n"
 )
 
 #: The stand-in loader put in place, then plugins turned on in the same process.
