@@ -551,3 +551,56 @@ def test_a_setup_too_narrow_for_the_chain_is_simulated(tmp_path: Path) -> None:
     assert done.returncode == 0, done.stderr
     method = json.loads(done.stdout)["results"][0]["horizon"]["method"]
     assert method.startswith("Monte Carlo") and "too narrow for the chain" in method
+
+
+def test_a_zero_time_check_at_the_start_wastes_no_time_by_hand() -> None:
+    """Lanes [z, a, c, d] and [b], z a zero-time check (0.9), c a check (0.8), cv 1.
+
+    Per attempt: z fails at once (0.1, no time); else a and b run, c fails
+    after a + c (0.9 x 0.2 x 3 s = 0.54 s wasted); else the attempt lasts
+    E[max(a + c + d, b)] = 3.5 + 3 (0.6 x 0.75 x 6/7) s, productive
+    0.72 x that.  Each of the 0.28 failures costs tR 20 + t0 10.  The failure
+    at the start of the attempt after a product was counted as the producing
+    attempt's: wasted 7.12 % and shares summing to 1.027.
+    """
+    from fractions import Fraction as F
+
+    net = network_from_lists(
+        ["z", "a", "c", "b", "d"], [(), (0,), (1,), (), (2,)],
+        [0.0, 2.0, 1.0, 3.0, 0.5], [0.9, 1.0, 0.8, 1.0, 1.0], [True, False, True, False, False],
+        [1.0] * 5, 10.0, 20.0,
+    )  # fmt: skip
+    chain = build_chain(net)
+    solution = solve_chain(chain)
+    shares = concurrent_time_shares(chain, solution.stationary)
+    makespan = F(7, 2) + 3 * F(3, 5) * F(3, 4) * F(6, 7)
+    productive, wasted = F(72, 100) * makespan, F(9, 10) * F(2, 10) * 3
+    failures = 1 - F(72, 100)
+    cycle = productive + wasted + failures * 30
+    expected = {
+        "setup": failures * 10 / cycle,
+        "troubleshooting": failures * 20 / cycle,
+        "productive": productive / cycle,
+        "wasted": wasted / cycle,
+    }
+    for key, value in expected.items():
+        assert getattr(shares, key) == pytest.approx(float(value), rel=1e-10), key
+    assert solution.apr == pytest.approx(float(F(72, 100) / cycle), rel=1e-10)
+
+
+def test_time_shares_sum_to_one_on_random_networks() -> None:
+    """Zero-time checks at the start of an attempt among them (the case that broke it)."""
+    rng = np.random.default_rng(2027)
+    starting_checks = 0
+    for _ in range(150):
+        net = random_network(rng)
+        columns = (net.predecessors, net.time, net.detection, net.success)
+        starting_checks += any(
+            not p and t == 0 and d and r < 1 for p, t, d, r in zip(*columns, strict=True)
+        )
+        chain = build_chain(net)
+        shares = concurrent_time_shares(chain, solve_chain(chain).stationary)
+        total = shares.setup + shares.troubleshooting + shares.productive + shares.wasted
+        assert total == pytest.approx(1.0, abs=1e-9)
+        assert min(shares.productive, shares.wasted) >= -1e-12
+    assert starting_checks >= 10

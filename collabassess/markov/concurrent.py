@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, overload
 
 import numpy as np
@@ -176,6 +176,11 @@ class ConcurrentChain:
     start_failure: NDArray[np.float64]
     setup_time: float
     troubleshooting_time: float
+    #: Per state, the rate at which the attempt running there fails: ``failures``
+    #: less the flows that first complete a product, after which the next
+    #: attempt fails at its start (a zero-time check): that failure is the next
+    #: attempt's, which takes no time.
+    attempt_failure: NDArray[np.float64]
 
     @property
     def state_count(self) -> int:
@@ -478,6 +483,7 @@ class _Edges:
     completion: dict[int, float]
     failures: _Triplets  # (source, detection action, rate)
     start_failure: dict[int, float]  # probability that an attempt fails at its start
+    attempt_failure: dict[int, float] = field(default_factory=dict)  # no product first
 
 
 def _record(edges: _Edges, source: int, rate: float, outcome: Outcome, column: int) -> None:
@@ -490,6 +496,8 @@ def _record(edges: _Edges, source: int, rate: float, outcome: Outcome, column: i
         edges.forward.add(source, column, flow)
     if failed >= 0:
         edges.failures.add(source, failed, flow)
+        if not products:
+            edges.attempt_failure[source] = edges.attempt_failure.get(source, 0.0) + flow
 
 
 def count_states(net: ActionNetwork, limit: int = DEFAULT_MAX_STATES) -> int:
@@ -811,6 +819,9 @@ def _assemble(
     start_failure = np.zeros(len(detections))
     for d, value in edges.start_failure.items():
         start_failure[d] = value
+    attempt_failure = np.zeros(n)
+    for state, value in edges.attempt_failure.items():
+        attempt_failure[new[state]] = value
     return ConcurrentChain(
         _Names(net, builder),
         q,
@@ -825,6 +836,7 @@ def _assemble(
         start_failure,
         net.setup_time,
         net.troubleshooting_time,
+        attempt_failure,
     )
 
 

@@ -132,9 +132,11 @@ def _attempt_outcomes(chain: ConcurrentChain) -> tuple[NDArray[np.float64], NDAr
 
     Inside an attempt the chain moves along ``forward`` (rates F) with exit rates
     lambda, so on the running states (diag(lambda) - F) g = c and
-    (diag(lambda) - F) b = f, with c the product rate and f the total failure
-    rate of each state; b is solved for, not taken as 1 - g, so it keeps its
-    relative precision when every check nearly always passes.
+    (diag(lambda) - F) b = f, with c the product rate and f the rate at which
+    the state's own attempt fails (not a failure at the start of the attempt
+    after a product, which belongs to that next attempt); b is solved for,
+    not taken as 1 - g, so it keeps its relative precision when every check
+    nearly always passes.
     """
     from scipy import sparse
     from scipy.sparse.linalg import splu
@@ -142,10 +144,9 @@ def _attempt_outcomes(chain: ConcurrentChain) -> tuple[NDArray[np.float64], NDAr
     running = slice(2, chain.state_count)
     system = (sparse.diags(chain.exit_rates) - chain.forward).tocsc()[running, running]
     factor = splu(system.tocsc())
-    fail_rate = np.asarray(chain.failures.sum(axis=1), dtype=float).ravel()
     good, bad = np.zeros(chain.state_count), np.zeros(chain.state_count)
     good[running] = factor.solve(np.asarray(chain.completion[running], dtype=float))
-    bad[running] = factor.solve(fail_rate[running])
+    bad[running] = factor.solve(np.asarray(chain.attempt_failure[running], dtype=float))
     return good, bad
 
 
