@@ -1338,6 +1338,15 @@ def test_ttest_group_12_is_12_alone_where_rows_of_both_12_and_hash_12_exist(tmp_
     assert doc["n_a"] == 2 and doc["mean_a"] == 5.5  # 12 for #12, as the shell needs
 
 
+def test_zero_error_of_an_unreplicated_design_is_the_pooled_terms_fitting() -> None:
+    """y = 1, 5, 1, 5: the pooled A:B is exactly 0, so the error is; Lenth judges A and B."""
+    levels = np.array([[False, False], [True, False], [False, True], [True, True]])
+    result = factorial_anova(np.array([1.0, 5.0, 1.0, 5.0]), levels, ["A", "B"])
+    (note,) = [n for n in result.notes if "error sum of squares is zero" in n]
+    assert "(the pooled terms fit exactly); judge the effects by size or Lenth's margin" in note
+    assert result.lenth is not None and set(result.lenth.effects) == {"A", "B", "A:B"}
+
+
 def test_lenth_needs_three_effects(tmp_path: Path) -> None:
     """Lenth's reference t has m/3 df: 2 effects (df 0.67) are not judged, 3 are."""
     from collabassess.analysis.anova import lenth_if_enough, lenth_summary

@@ -271,10 +271,10 @@ def factorial_anova(
         for term in in_model
     ]
     fitted = _fitted(y, {t: (effects_all[t], contrasts[t][1]) for t in in_model})
+    # Unreplicated, a 2^k design (k >= 2: one factor alone is refused) has 2^k - 1 >= 3
+    # effects, as many as Lenth's method needs.
     lenth = (
-        lenth_if_enough({term_name(t): e for t, e in effects_all.items()}, alpha, notes)
-        if n == 1
-        else None
+        lenth_summary({term_name(t): e for t, e in effects_all.items()}, alpha) if n == 1 else None
     )
     return AnovaResult(
         fitted=[float(v) for v in fitted],
