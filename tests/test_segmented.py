@@ -4,8 +4,10 @@ and Monte Carlo."""
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -31,7 +33,7 @@ from collabassess.markov.concurrent import (
 )
 from collabassess.markov.montecarlo import TimedNetwork, simulate_attempts
 from collabassess.markov.segmented import segment_blocks, solve_segmented
-from tests.conftest import SPECS
+from tests.conftest import SPECS, run_cli
 from tests.test_concurrent import fig34
 
 SMALL = 20_000  # the full chain is the oracle up to this many states
@@ -437,3 +439,49 @@ def test_blocks_already_solved_do_not_count_against_the_work_limit(
     segmented._CACHE.clear()
     with pytest.raises(StateSpaceTooLarge):
         solve_segmented(net)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.floats(1.0, 20.0), st.floats(0.02, 0.5), st.floats(0.4, 1.0))
+def test_a_combination_runs_as_long_as_its_longer_lane(
+    long_time: float, short_time: float, cv: float
+) -> None:
+    """A long slow lane beside a short fast one: the combination steps at the summed rate
+    until the long lane ends, far more than the two lanes' steps added (which the estimate
+    used to be, so a 4 h cure beside a 2 ms tap was solved for hours instead of refused)."""
+    net = network_from_lists(
+        ["L", "S"], [(), ()], [long_time, short_time], [1, 1], [False, False], [cv, cv],
+        1.0, 1.0,
+    )  # fmt: skip
+    rate = sum(segmented._lane_work(net, [i])[0] for i in (0, 1))
+    duration = max(segmented.lane_time(net, [i]) for i in (0, 1))
+    estimate = segmented.combination_steps(rate, duration)
+    taken = len(
+        segmented._combine(segmented._branch_lane(net, [0]), segmented._branch_lane(net, [1])).run
+    )
+    assert 0.2 * estimate <= taken <= 1.2 * estimate + 10
+    assert segmented.chains_work(net, [[0], [1]]) >= taken
+
+
+def test_a_long_cure_beside_a_fast_tap_is_refused_before_any_step_and_simulated(
+    tmp_path: Path,
+) -> None:
+    """The new user's cell: 4 h of cure (cv 0.05) beside a 2 ms tap (its estimate 6e10)."""
+    spec = tmp_path / "scale.yaml"
+    spec.write_text(
+        "version: 1\ntask: {name: scale}\nagents: {R: {type: robot, manipulators: [l, r]}}\n"
+        "actions:\n  su: {kind: setup, time: 3600}\n  ts: {kind: troubleshooting, time: 7200}\n"
+        "  cure: {time: 14400, cv: 0.05}\n  tap: {time: 0.002, cv: 0.5}\n"
+        "  chk: {time: 0.05, success: 0.999, detection: true, cv: 0.2}\n"
+        "  mv: {time: 1.5, cv: 0.1}\n  fin: {time: 10, cv: 0.1}\n"
+        "  fchk: {time: 2, success: 0.97, detection: true}\n  out: {time: 1}\n"
+        "task_plans:\n  P: {agent: R, lanes: {l: [cure, fin, fchk, out], r: [tap, chk, mv, fin]}}\n"
+        "economics: {profit_per_product: 500, interest_rate: 0, periods: 0}\n"
+    )
+    exact = run_cli("evaluate", str(spec), "--semantics", "concurrent", "--method", "exact")
+    assert exact.returncode == 2 and "array operations" in exact.stderr
+    auto = run_cli("evaluate", str(spec), "--semantics", "concurrent", "-f", "json", "-q")
+    assert auto.returncode == 0, auto.stderr
+    (result,) = json.loads(auto.stdout)["results"]
+    low, high = result["apr_ci"]
+    assert result["method"] == "monte-carlo" and low < 6.5776e-5 < high  # 2e6 simulated attempts

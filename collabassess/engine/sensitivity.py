@@ -479,7 +479,36 @@ def _concurrent(evaluation: Evaluation, plan: PlanEvaluation, row: int) -> _Deri
             return _adjoint(evaluation, plan, net, keys)
         except ChainError:  # a zero success rate: the chain beyond it is not built
             pass
+    too_much = _differences_over_budget(net, len(keys)) if answer.solver == "segmented" else None
+    if too_much is not None:
+        return _Derivatives([], answer.apr, np.zeros(0), None, "unavailable", too_much)
     return _finite_differences(evaluation, plan, net, keys)
+
+
+def _differences_over_budget(net: TimedNetwork, keys: int) -> str | None:
+    """Why finite differences of a solve by parts would take too long, or None.
+
+    Each of the 2 solves per parameter costs what the answer cost (estimated
+    as :func:`~collabassess.markov.segmented.chains_work` does before any
+    step); together they get the one answer's budget, MAX_WORK.
+    """
+    from collabassess.markov.segmented import CHAINS, MAX_WORK, chains_work, segment_blocks
+
+    network, _ = phase_network(net)
+    per_solve = sum(
+        chains_work(network, block.branches)
+        for block in segment_blocks(network)
+        if block.kind == CHAINS
+    )
+    solves = 2 * keys
+    if per_solve * solves <= MAX_WORK:
+        return None
+    return (
+        f"none: the exact answer is solved by parts, about {per_solve:.2g} array operations "
+        f"each time, and its derivatives need {solves} more solves ({per_solve * solves:.2g} "
+        f"operations, over the limit of {MAX_WORK:.0e}); give the actions larger cvs, or "
+        "ask what one change gives with whatif --action"
+    )
 
 
 # --- levers --------------------------------------------------------------------------------

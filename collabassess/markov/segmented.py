@@ -93,7 +93,6 @@ import math
 from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import partial
 from typing import Any
 
 import numpy as np
@@ -119,6 +118,8 @@ __all__ = [
     "SegmentedSolution",
     "StateSpaceTooLarge",
     "chains_work",
+    "combination_steps",
+    "lane_time",
     "segment_blocks",
     "solve_segmented",
 ]
@@ -137,6 +138,9 @@ MAX_STEPS = 50_000_000
 MAX_WORK = 1e9
 #: The fixed cost of one lane-chain step (a few small numpy calls), in array elements.
 STEP_COST = 2_000
+#: The cost of one chunk of a combination's rows beyond its array work (calls, small arrays),
+#: in array operations: about 0.3 ms on the development machine.
+CHUNK_COST = 25_000
 
 SINGLE, CHAINS, PRODUCT = "single", "chains", "product-chain"
 
@@ -669,8 +673,7 @@ def _convolve(
 def _combine(a: _Lane, b: _Lane) -> _Lane:
     """Two lanes (or combinations) side by side, as one sequence of steps at L_A + L_B.
 
-    Rows are made in chunks (about H of them, so the rectangle of n stays
-    within 1 + p/2 of the band) until R(N) <= EPS_STEPS.
+    Rows are made in chunks (:func:`_chunk_rows`) until R(N) <= EPS_STEPS.
     """
     p = a.rate / (a.rate + b.rate)
     left, right = a.padded(), b.padded()
@@ -679,7 +682,7 @@ def _combine(a: _Lane, b: _Lane) -> _Lane:
     start, half = 0, _half_width(64, p)
     while start < MAX_STEPS:
         half = _half_width(start + 4 * half, p)
-        count = max(16, min(half, CHUNK_ELEMENTS // (3 * half)))
+        count = _chunk_rows(half)
         part = _convolve(left, right, np.arange(start, start + count, dtype=np.int64), p, work)
         parts.append(part)
         start += count
@@ -787,21 +790,101 @@ def _lane_work(net: ActionNetwork, branch: Sequence[int]) -> tuple[float, float,
 def chains_work(net: ActionNetwork, branches: Sequence[Sequence[int]]) -> float:
     """The estimated work of solving parallel chains: lane chains, then their combinations.
 
-    A combination at rate L_A + L_B runs for about as many steps as its parts
-    together, each step summing a binomial band of 2 H terms per row
-    (:func:`_half_width`); the lanes' own work is :func:`_lane_work`.
+    A combination at rate L = L_A + L_B runs until both parts are done: its
+    steps are those of a Poisson count at rate L in the longer part's time
+    (:func:`lane_time`, :func:`combination_steps`), about n*_A + n*_B when the two take alike times,
+    far more when a long slow lane runs beside a short fast one.  Each step sums a binomial
+    band of 2 H terms per row (:func:`_half_width`), and each chunk of rows
+    (:func:`_chunk_rows`) costs CHUNK_COST besides; the lanes' own work is
+    :func:`_lane_work`.
     """
-    lanes = [lane for lane in map(partial(_lane_work, net), branches) if lane[0] > 0]
+    timed = [b for b in branches if any(net.time[a] > 0 for a in b)]
+    lanes = [_lane_work(net, b) for b in timed]
     if not lanes:
         return 0.0
     work = sum(w for _, _, w in lanes)
-    rate, steps = lanes[0][0], lanes[0][1]
+    times = [lane_time(net, b) for b in timed]
+    rate, duration = lanes[0][0], times[0]
     rows = 4 + sum(1 for branch in branches for a in branch if _failure(net, a) > 0)
-    for other_rate, other_steps, _ in lanes[1:]:
+    for (other_rate, _, _), other_time in zip(lanes[1:], times[1:], strict=True):
         p = rate / (rate + other_rate)
-        rate, steps = rate + other_rate, steps + other_steps
-        work += steps * 2 * _half_width(math.ceil(steps), p) * rows
+        rate, duration = rate + other_rate, max(duration, other_time)
+        steps = combination_steps(rate, duration)
+        half = _half_width(math.ceil(steps), p)
+        work += steps * 2 * half * rows + steps / _chunk_rows(half) * CHUNK_COST
     return work
+
+
+def combination_steps(rate: float, duration: float) -> float:
+    """The (1 - EPS_STEPS) quantile of a Poisson count of mean ``rate`` x ``duration``.
+
+    mu + sqrt(2 l mu) + l, mu = rate x duration, l = ln(1 / EPS_STEPS) (Bernstein).
+
+    Parameters
+    ----------
+    rate : float
+        The combination's uniformisation rate L (1/s).
+    duration : float
+        The time it runs (s): its longer part's.
+
+    Returns
+    -------
+    float
+        The steps it takes, estimated.
+
+    Examples
+    --------
+    >>> round(combination_steps(2.0, 50.0))
+    223
+    """
+    mean = rate * duration
+    ell = math.log(1.0 / EPS_STEPS)
+    return mean + math.sqrt(2.0 * ell * mean) + ell
+
+
+def lane_time(net: ActionNetwork, branch: Sequence[int]) -> float:
+    """The (1 - EPS_STEPS) quantile of a branch's running time (s), estimated.
+
+    m + sqrt(2 l v) + l max(v / m, 1 / mu_min): a gamma's tail of the time's
+    mean m and variance v (Bernstein), or the exponential tail of the slowest
+    phase (rate mu_min) when that is longer; l = ln(1 / EPS_STEPS).
+
+    Parameters
+    ----------
+    net : ActionNetwork
+        The network.
+    branch : sequence of int
+        The branch's actions (indices), one of them at least taking time.
+
+    Returns
+    -------
+    float
+        The time (s) it runs at most, but for a chance of about EPS_STEPS.
+
+    Examples
+    --------
+    One exponential action of mean 1 s: 1 + sqrt(2 l) + l with l = 16 ln 10:
+
+    >>> from collabassess.markov.concurrent import network_from_lists
+    >>> net = network_from_lists(["A"], [()], [1.0], [1.0], [False], [1.0], 1.0, 1.0)
+    >>> round(lane_time(net, [0]), 3)
+    46.425
+    """
+    types = [_phase_type(net, a) for a in branch if net.time[a] > 0]
+    mean = float(sum(net.time[a] for a in branch))
+    variance = math.fsum(c.variance() for c in types)
+    slowest = min(float(np.min(c.rates)) for c in types)
+    ell = math.log(1.0 / EPS_STEPS)
+    return mean + math.sqrt(2.0 * ell * variance) + ell * max(variance / mean, 1.0 / slowest)
+
+
+def _chunk_rows(half: int) -> int:
+    """Rows per chunk of a combination: about H, at most CHUNK_ELEMENTS elements.
+
+    Over ``count`` rows the binomial modes move by ``count p``, so about H
+    rows keep the rectangle of n within 1 + p/2 of the band.
+    """
+    return max(16, min(half, CHUNK_ELEMENTS // (3 * half)))
 
 
 def _chains_after_start(
