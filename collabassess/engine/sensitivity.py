@@ -507,7 +507,7 @@ def _differences_over_budget(net: TimedNetwork, keys: int) -> str | None:
         f"none: the exact answer is solved by parts, about {per_solve:.2g} array operations "
         f"each time, and its derivatives need {solves} more solves ({per_solve * solves:.2g} "
         f"operations, over the limit of {MAX_WORK:.0e}); give the actions larger cvs, or "
-        "ask what one change gives with whatif --action"
+        "compute what one change of an action gives with its what-if"
     )
 
 
