@@ -497,3 +497,23 @@ def test_how_sure_sends_a_thesis_answer_with_a_semantics_gap_to_the_concurrent_s
     alone = decide(evaluate_spec(load_spec(SPECS / "hrc-direct.yaml")))
     assert alone.runner_up is None and "semantics-gap" in [d.code for d in alone.warnings]
     assert "check it with --semantics concurrent" in " ".join(verdict_lines(alone))
+
+
+def test_top_1_says_it_left_the_runner_up_out_and_counts_every_variant() -> None:
+    """``--top 1`` on kitting's two variants: "the best of 2", the runner-up not kept.
+
+    It said "the only variant ... only one variant was evaluated" though two were.
+    """
+    import json
+
+    spec = str(SPECS / "kitting.yaml")
+    text = run_cli("evaluate", spec, "--top", "1", "-q").stdout
+    assert "Verdict: the best of 2 variants by APR" in text
+    assert "not kept: the sweep keeps each plan's best 1 (top 1)" in text
+    assert "only one variant was evaluated" not in text
+    kept = json.loads(run_cli("evaluate", spec, "--top", "1", "-q", "-f", "json").stdout)
+    assert kept["verdict"]["ranked"] == 2 and kept["verdict"]["kept_top"] == 1
+    assert kept["verdict"]["runner_up"] is None
+    both = json.loads(run_cli("evaluate", spec, "--top", "2", "-q", "-f", "json").stdout)
+    assert both["verdict"]["kept_top"] is None and both["verdict"]["runner_up"] is not None
+    assert both["verdict"]["best"] == kept["verdict"]["best"]

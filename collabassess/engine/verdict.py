@@ -139,6 +139,8 @@ class Verdict:
     top_lever: Lever | None = None
     #: How many inputs the spec gives as ranges (a nominal answer takes their values).
     ranged_inputs: int = 0
+    #: A sweep's rows kept per plan when that left the runner-up out (None otherwise).
+    kept_top: int | None = None
 
 
 def relative_change(new: float, base: float) -> float:
@@ -287,11 +289,15 @@ def _decide_evaluation(
     certainty = "input-draws" if chances else ("monte-carlo" if monte_carlo else "exact")
     econ = evaluation.spec.model.economics
     extra, extra_payback = _extra_payback(evaluation, best, runner)
+    shown = sum(len(p.variants) for p in evaluation.plans)
+    # A sweep that kept each plan's best `top` ranked every variant it swept.
+    swept = sum(s.variants for s in evaluation.summaries.values()) or shown
     return Verdict(
         source="nominal",
         semantics=evaluation.options.semantics,
         rank_by=evaluation.rank_by,
-        ranked=sum(len(p.variants) for p in evaluation.plans),
+        ranked=max(swept, shown),
+        kept_top=evaluation.top if runner is None and swept > shown else None,
         best=best,
         runner_up=runner,
         margin=_margin(best, runner),

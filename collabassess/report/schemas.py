@@ -283,6 +283,7 @@ _VERDICT = obj(
         "extra_payback_periods": NUMBER,
         "top_lever": nullable(_LEVER),
         "warnings": array(DIAGNOSTIC),
+        "kept_top": nullable(INTEGER),
     },
     description="The decision: the best, the runner-up, the margin and how sure it is.",
 )

@@ -157,7 +157,15 @@ def _lever(v: Verdict) -> str | None:
 def _items(v: Verdict) -> list[tuple[str, str]]:
     """(label, text) of each line of the summary, in order."""
     items = [("best", _figures(v.best, v.currency))]
-    if v.runner_up is None or v.margin is None:
+    if v.runner_up is None and v.kept_top is not None:
+        items.append(
+            (
+                "runner-up",
+                f"not kept: the sweep keeps each plan's best {v.kept_top} (top {v.kept_top}); "
+                "keep two or more for the runner-up and the margin",
+            )
+        )
+    elif v.runner_up is None or v.margin is None:
         items.append(("runner-up", "none: only one variant was evaluated"))
     else:
         m = v.margin
@@ -289,6 +297,7 @@ def verdict_dict(v: Verdict) -> dict[str, Any]:
         "extra_payback_periods": v.extra_payback_periods,
         "top_lever": _lever_dict(v),
         "warnings": [diagnostic_dict(d) for d in v.warnings],
+        "kept_top": v.kept_top,
     }
 
 
