@@ -239,6 +239,15 @@ def test_the_text_output_says_which_number_is_the_answer() -> None:
     assert math.isfinite(float(result.stdout.split("APR = ")[1].split()[0]))
 
 
+def test_a_thesis_answer_s_monte_carlo_says_it_simulates_the_concurrent_semantics() -> None:
+    """Beside the thesis APR, the cross-check is of the other semantics: it says so."""
+    spec = str(SPECS / "rrc-internal.yaml")
+    text = run_cli("evaluate", spec, "--monte-carlo", "2000", "-q").stdout
+    assert "cross-check, Monte Carlo of the concurrent semantics (lanes at once" in text
+    markdown = run_cli("evaluate", spec, "--monte-carlo", "2000", "-q", "-f", "markdown").stdout
+    assert "Cross-check, Monte Carlo of the concurrent semantics (lanes at once" in markdown
+
+
 @pytest.mark.parametrize("cv", [0.3, 0.81, 1.0, 2.0])
 def test_the_phase_type_sampler_draws_the_fit_the_exact_methods_solve(cv: float) -> None:
     from scipy.linalg import expm

@@ -147,11 +147,18 @@ def _chain_lines(v: VariantResult) -> list[str]:
     if v.monte_carlo is not None:
         m = v.monte_carlo
         lines.append(
-            f"  cross-check, Monte Carlo beside the answer ({m.distribution} times, "
+            f"  cross-check, {_beside(v)} ({m.distribution} times, "
             f"{m.episodes:,} attempts, seed {m.seed}): APR {m.apr:.6g} 1/s, 95 % CI "
             f"[{m.ci_low:.6g}, {m.ci_high:.6g}]"
         )
     return lines
+
+
+def _beside(v: VariantResult) -> str:
+    """What a ``--monte-carlo`` cross-check simulates: the concurrent semantics, always."""
+    if v.semantics == "concurrent":
+        return "Monte Carlo beside the answer"
+    return "Monte Carlo of the concurrent semantics (lanes at once, a failed check aborting)"
 
 
 #: Markdown lists the states of a concurrent chain up to this many.
@@ -188,7 +195,7 @@ def _markdown_chain(v: VariantResult) -> list[str]:
         m = v.monte_carlo
         lines += [
             "",
-            f"Cross-check, Monte Carlo beside the answer ({m.distribution} times, "
+            f"Cross-check, {_beside(v)} ({m.distribution} times, "
             f"{m.episodes:,} attempts, seed {m.seed}): APR {m.apr:.6g} 1/s, 95 % CI "
             f"[{m.ci_low:.6g}, {m.ci_high:.6g}].",
         ]
