@@ -271,3 +271,19 @@ def test_cli_plan_and_run_sheet(spec: Spec, tmp_path: Path) -> None:
     bad = run_cli("trials", "spec.yaml", "--data", "runs.csv", "--level", "2", cwd=tmp_path)
     assert bad.returncode == 2 and "must lie in (0, 1)" in bad.stderr
     assert "Traceback" not in bad.stderr + again.stderr
+
+
+def test_a_plan_that_reaches_nothing_says_so_and_writes_no_run_sheet(
+    spec: Spec, tmp_path: Path
+) -> None:
+    """Two equal experiments with --margin given: the hint widens it (it asked to give it)."""
+    (tmp_path / "spec.yaml").write_text(SPEC)
+    _study(spec, tmp_path, _episodes("e1", [1] * 7 + [0] * 3), _episodes("e2", [1] * 7 + [0] * 3))
+    args = ["trials", "spec.yaml", "--data", "runs.csv", "--simulations", "40", "--seed", "3"]
+    done = run_cli(*args, "--margin", "0.001", "--max-extra", "4", "--run-sheet", "s.csv",
+                   cwd=tmp_path)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert "the leaders may be equal within 0.1 %: widen --margin" in done.stdout
+    assert "give --margin" not in done.stdout
+    assert "no run sheet written to s.csv: no plan reaches the goal" in done.stderr
+    assert not (tmp_path / "s.csv").exists()

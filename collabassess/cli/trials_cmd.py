@@ -16,6 +16,7 @@ from collabassess.cli.options import (
     QuietOption,
     TextOrJson,
     TextOrJsonOption,
+    said,
 )
 from collabassess.cli.output import check_output, emit, emit_result
 
@@ -171,6 +172,9 @@ def _trials(request: TrialsRequest) -> int:
         episodes = {e.experiment: e.episodes for e in study.experiments}
         sheet = run_sheet_csv(plan, metadata, episodes, request.seed)
         emit(sheet, request.run_sheet, force=request.force, quiet=request.quiet)
+    elif request.run_sheet is not None:
+        why = "no more episodes are needed" if plan.extra == 0 else "no plan reaches the goal"
+        said(f"no run sheet written to {request.run_sheet}: {why}", quiet=request.quiet)
     return EXIT_OK
 
 

@@ -55,12 +55,19 @@ def _answer(plan: TrialPlan) -> str:
             "run in the order of the run sheet."
         )
     best = max(p.assurance for p in plan.points)
-    hint = (
-        "the leaders may be practically equal: give --margin (e.g. 0.02) to count experiments "
-        "within 2 % of the best as best, or raise --max-extra"
-        if plan.goal.kind == "p-best"
-        else "loosen --level or raise --max-extra"
-    )
+    margin = plan.goal.margin
+    if plan.goal.kind != "p-best":
+        hint = "loosen --level or raise --max-extra"
+    elif margin > 0:
+        hint = (
+            f"the leaders may be equal within {100 * margin:g} %: widen --margin (counting "
+            "more experiments near the best as best), or raise --max-extra"
+        )
+    else:
+        hint = (
+            "the leaders may be practically equal: give --margin (e.g. 0.02) to count "
+            "experiments within 2 % of the best as best, or raise --max-extra"
+        )
     return (
         f"Plan: even {plan.max_extra} more episodes of each contender reach only "
         f"{100 * best:.1f} % assurance; {hint}."
