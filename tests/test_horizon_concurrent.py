@@ -440,7 +440,11 @@ def test_a_two_lane_chain_of_tens_of_states_is_exact_for_an_hour() -> None:
     assert round(100 * (renewal.sd / exact.sd - 1), 2) == 0.86
     assert renewal.expected == pytest.approx(exact.expected, rel=1e-9)
     shift = chain_parts_in_horizon(counting, pi, 28800.0, "cold", 35)
-    assert shift.method.startswith("renewal limit (CLT)")
+    assert shift.method.startswith(
+        "renewal limit (CLT; P(N >= n) its normal tail, the count's skewness left out)"
+    )
+    untargeted = chain_parts_in_horizon(counting, pi, 28800.0, "cold")
+    assert untargeted.method.startswith("renewal limit (CLT):")
 
 
 def test_a_sparse_chain_whose_dense_powering_is_cheaper_is_powered() -> None:

@@ -640,7 +640,8 @@ def _horizon(
     renewal_mean, renewal_sd = _renewal_mean_sd(moments, seconds, start)
     if exact is None:
         p_renewal = None if target is None else _normal_at_least(target, renewal_mean, renewal_sd)
-        text = "renewal limit (CLT)" + (f": {reason}" if reason else "")
+        tail = "; P(N >= n) its normal tail, the count's skewness left out" if target else ""
+        text = f"renewal limit (CLT{tail})" + (f": {reason}" if reason else "")
         return PartsInHorizon(
             seconds, start, renewal_mean, renewal_sd, target, p_renewal, first, text, 0,
             math.nan, renewal_mean, renewal_sd,
