@@ -519,7 +519,8 @@ def test_json_contract_of_the_concurrent_semantics() -> None:
 @pytest.mark.parametrize(
     ("args", "fragment"),
     [
-        (["--cv", "0"], "--cv 0.0: must lie in [0.001, 100]"),
+        (["--cv", "0"], "--cv 0.0: must lie in [0.001, 100] (a robot repeating a path about"),
+        (["--cv", "0"], "a fixed time is --distribution deterministic)"),
         (["--cv", "nan"], "--cv nan: must lie in [0.001, 100]"),
         (["--monte-carlo", "0"], "--monte-carlo 0: takes 2 to 1,000,000,000 episodes"),
         (["--monte-carlo", "1"], "--monte-carlo 1: takes 2 to 1,000,000,000 episodes"),

@@ -89,7 +89,8 @@ _OPTION_RULES: dict[str, _Rule] = {
     "semantics": _Rule(lambda v: v in SEMANTICS, f"is not one of {', '.join(SEMANTICS)}"),
     "cv": _Rule(
         lambda v: v is None or (_finite(v) and MIN_CV <= v <= MAX_CV),
-        f"must lie in [{MIN_CV:g}, {MAX_CV:g}] (measured task times lie well inside: 0.05 to 3)",
+        f"must lie in [{MIN_CV:g}, {MAX_CV:g}] (a robot repeating a path about 0.01 to 0.05, a "
+        "person 0.2 to 0.5; a fixed time is distribution='deterministic')",
     ),
     "seed": _Rule(lambda v: v >= 0, "must be >= 0"),
     "max_states": _Rule(lambda v: v >= 3, "must be at least 3"),

@@ -83,7 +83,8 @@ Positive = Annotated[float, Field(gt=0)]
 #: range below about 1e-154 and above 1.4e154).  Above MAX_CV the fit is a time that
 #: is almost always short but, with probability below 5e-5 (about 1 / (2 cv^2)), lasts
 #: about cv^2 mean times: the APR then rests on events rarer than a simulation sees.
-#: Times measured in practice lie well inside (cv 0.05 to 3).
+#: Times measured in practice lie well inside (a repeated robot path about 0.01-0.05, people
+#: 0.2-0.5).
 MIN_CV = 1e-3
 MAX_CV = 100.0
 Cv = Annotated[float, Field(ge=MIN_CV, le=MAX_CV)]
