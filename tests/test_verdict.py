@@ -517,3 +517,16 @@ def test_top_1_says_it_left_the_runner_up_out_and_counts_every_variant() -> None
     both = json.loads(run_cli("evaluate", spec, "--top", "2", "-q", "-f", "json").stdout)
     assert both["verdict"]["kept_top"] is None and both["verdict"]["runner_up"] is not None
     assert both["verdict"]["best"] == kept["verdict"]["best"]
+
+
+def test_a_payback_that_never_comes_reads_as_words(tmp_path: Path) -> None:
+    """It read "payback never periods" and "pays back its investment in never"."""
+    import re
+
+    text = (SPECS / "kitting.yaml").read_text()
+    spec = tmp_path / "loss.yaml"
+    spec.write_text(re.sub(r"profit_per_product: [0-9.]+", "profit_per_product: 0.0001", text))
+    shown = " ".join(run_cli("evaluate", str(spec), "-q").stdout.split())  # lines wrap
+    assert "payback never (within the horizon);" in shown and "never periods" not in shown
+    assert "the best never pays back its investment, within the horizon" in shown
+    assert "in never" not in shown

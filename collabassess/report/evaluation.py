@@ -93,6 +93,12 @@ def _payback(value: float | None) -> str:
     return "never" if value is None or math.isnan(value) else f"{value:.4g}"
 
 
+def _payback_periods(value: float | None) -> str:
+    """``2.313 periods``, or ``never (within the horizon)``."""
+    shown = _payback(value)
+    return "never (within the horizon)" if shown == "never" else f"{shown} periods"
+
+
 def _ranking_rows(evaluation: Evaluation, sep: str) -> tuple[list[str], list[list[str]]]:
     """The ranking's columns and rows: APR always; NPV, payback and cost per part with money."""
     econ = evaluation.spec.model.economics
@@ -319,7 +325,7 @@ def _apr_line(v: VariantResult, currency: str) -> str:
             f"; cash flow {e['cash_flow_per_second']:.6g} {currency}/s; "
             f"PV {e['present_value']:.6g} {currency}; "
             f"NPV {e['net_present_value']:.6g} {currency}; "
-            f"payback {_payback(e['discounted_payback_periods'])} periods; "
+            f"payback {_payback_periods(e['discounted_payback_periods'])}; "
             f"cost per part {_fmt(e['cost_per_part'], 5)} {currency}"
         )
     return line

@@ -127,13 +127,21 @@ def _payback(v: Verdict) -> str | None:
     parts = []
     if v.best.npv is not None:
         payback = v.best.payback_periods
-        parts.append(f"the best pays back its investment in {_periods(payback)}{_at_once(payback)}")
+        parts.append(
+            "the best never pays back its investment, within the horizon"
+            if _periods(payback) == "never"
+            else f"the best pays back its investment in {_periods(payback)}{_at_once(payback)}"
+        )
     if v.extra_investment is not None:
         if v.extra_investment > 0:
             extra = v.extra_payback_periods
             parts.append(
                 f"its extra investment of {_money(v.extra_investment, v.currency)} over the "
-                f"runner-up pays back in {_periods(extra)}{_at_once(extra)}"
+                + (
+                    "runner-up never pays back, within the horizon"
+                    if _periods(extra) == "never"
+                    else f"runner-up pays back in {_periods(extra)}{_at_once(extra)}"
+                )
             )
         else:
             parts.append("it needs no more investment than the runner-up")
