@@ -530,3 +530,21 @@ def test_a_payback_that_never_comes_reads_as_words(tmp_path: Path) -> None:
     assert "payback never (within the horizon);" in shown and "never periods" not in shown
     assert "the best never pays back its investment, within the horizon" in shown
     assert "in never" not in shown
+
+
+def test_a_margin_over_a_runner_up_that_makes_nothing_says_so(tmp_path: Path) -> None:
+    """Without the jig the check never passes (APR 0): the margin's percent is undefined."""
+    spec = tmp_path / "zero.yaml"
+    spec.write_text(
+        "version: 1\ntask: {name: zero}\n"
+        "agents: {R1: {type: robot, manipulators: [arm]}}\n"
+        "actions:\n  S: {kind: setup, time: 1.0}\n  T: {kind: troubleshooting, time: 5.0}\n"
+        "  A: {time: 1.0}\n  C: {time: 0.5, success: 0.0, detection: true}\n  B: {time: 2.0}\n"
+        "strategies:\n  JIG: {effects: [{change: C, success: 0.9}]}\n"
+        "task_plans:\n  P: {agent: R1, pattern: non-collaboration, sequence: [A, C, B],"
+        " factors: [JIG]}\n"
+    )
+    done = run_cli("evaluate", str(spec), "-q")
+    assert done.returncode == 0, done.stderr
+    shown = " ".join(done.stdout.split())
+    assert "(the runner-up makes no good product)" in shown and "inf %" not in shown

@@ -178,7 +178,12 @@ def _items(v: Verdict) -> list[tuple[str, str]]:
     else:
         m = v.margin
         items.append(("runner-up", _figures(v.runner_up, v.currency)))
-        margin = f"APR {m.apr:+.4g} 1/s ({_percent(m.apr_percent)})"
+        against = (
+            _percent(m.apr_percent)
+            if math.isfinite(m.apr_percent)
+            else "the runner-up makes no good product"
+        )
+        margin = f"APR {m.apr:+.4g} 1/s ({against})"
         if m.npv is not None and m.npv_percent is not None:
             margin += f", NPV {_signed_money(m.npv, v.currency)} ({_percent(m.npv_percent)})"
         items.append(("margin", margin + (" (a tie)" if m.apr == 0 and not m.npv else "")))
