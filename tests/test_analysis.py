@@ -699,6 +699,10 @@ def test_compare_takes_a_level_spelled_two_ways_as_one_group(tmp_path: Path) -> 
         100 * ((0.0588 + 0.1321) / 2 - (0.1149 + 0.1214) / 2) / ((0.1149 + 0.1214) / 2)
     )
     assert doc["notes"] == ["SA: 'off', '1', 'on' read as two levels, 'off' and '1'"]
+    numeric = tmp_path / "numeric.csv"
+    numeric.write_text("X,apr\n-1,0.1\n0,0.2\n1,0.3\n")
+    refused = run_cli("compare", str(numeric), "--by", "X", "--reference", "off")
+    assert refused.returncode == 2 and "'off' is not a value of 'X'" in refused.stderr
     draws = tmp_path / "draws.csv"
     draws.write_text("draw,K1,K2,E5,E8\n0,0.05,0.2,0.1,0.1\n1,0.05,0.1,0.1,0.3\n")
     with_draws = run_cli(

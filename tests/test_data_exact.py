@@ -841,6 +841,15 @@ def test_a_row_that_ends_before_a_needed_column_is_refused(tmp_path: Path) -> No
     csv_file.write_text("weight,group,note\n4.17,ctrl,a\n5.58,ctrl\n5.1,trt1\n5.0,trt1,\n")
     read = run_cli("compare", str(csv_file), "--response", "weight", "--by", "group", "-f", "json")
     assert [g["n"] for g in json.loads(read.stdout)["groups"]] == [2, 2]
+    # A short row that --where leaves out does not count (a plan without SP5 lacks SP5_*).
+    csv_file.write_text("plan,weight,extra\nRS,4.17,1\nRD,5.58\nRS,5.1,2\nRS,5.0,3\n")
+    kept = run_cli("compare", str(csv_file), "--response", "extra", "--by", "weight",
+                   "--where", "plan=RS", "-f", "json")  # fmt: skip
+    assert kept.returncode == 0, kept.stderr
+    assert [g["n"] for g in json.loads(kept.stdout)["groups"]] == [1, 1, 1]
+    lost_kept = run_cli("compare", str(csv_file), "--response", "extra", "--by", "weight",
+                        "--where", "plan=RD")  # fmt: skip
+    assert lost_kept.returncode == 2 and "error[short-row]" in lost_kept.stderr
     (tmp_path / "two-checks.yaml").write_text(SERIES_SPEC)
     (tmp_path / "runs.csv").write_text(_csv(THREE_EPISODES) + "e1,4,A\n")
     lost = run_cli("evaluate", "two-checks.yaml", "--data", "runs.csv", cwd=tmp_path)

@@ -521,7 +521,7 @@ def test_a_tiny_cv_under_auto_is_simulated_not_stepped() -> None:
     [
         ("pih.yaml", ["--cv", "1e-3"], r"needs 1,000,000 phases .* more than the 100,000"),
         ("kitting.yaml", ["--cv", "0.01", "--max-states", "3"], r"about .* array operations"),
-        ("rrc-internal.yaml", ["--cv", "0.01"], r"about .* array operations"),
+        ("rrc-internal.yaml", ["--cv", "0.006"], r"about .* array operations"),
     ],
 )
 def test_an_exact_answer_out_of_reach_exits_2_before_the_work(

@@ -517,6 +517,12 @@ def test_top_1_says_it_left_the_runner_up_out_and_counts_every_variant() -> None
     both = json.loads(run_cli("evaluate", spec, "--top", "2", "-q", "-f", "json").stdout)
     assert both["verdict"]["kept_top"] is None and both["verdict"]["runner_up"] is not None
     assert both["verdict"]["best"] == kept["verdict"]["best"]
+    # Two plans of one variant each: the ranking's top 1 cuts the other plan's best.
+    two_plans = " ".join(
+        run_cli("evaluate", str(SPECS / "masking.yaml"), "--top", "1", "-q").stdout.split()
+    )
+    assert "not kept: the sweep keeps each plan's best 1 (top 1)" in two_plans
+    assert "only one variant was evaluated" not in two_plans
 
 
 def test_a_payback_that_never_comes_reads_as_words(tmp_path: Path) -> None:

@@ -33,6 +33,7 @@ from collabassess.data.table import (
     data_error,
     numeric_column,
     read_table,
+    refuse_short_rows,
     source_of,
 )
 from collabassess.exception import AnalysisError
@@ -236,9 +237,11 @@ def ttest_table(
     >>> round(r.t, 4), round(r.df, 3), round(r.p, 5)
     (1.9153, 55.309, 0.06063)
     """
-    table = read_table(path, [value, group, *([paired_by] if paired_by else [])])
+    needed = [value, group, *([paired_by] if paired_by else [])]
+    table = read_table(path, needed, filtered_later=True)
     file = source_of(table)
     frame = apply_where(table, where, file)
+    refuse_short_rows(frame, needed)
     skip = {value, group, *([paired_by] if paired_by else [])}
     sample_a, sample_b = _samples(frame, file, group, a, b, skip, pool)
     if paired_by is None:
@@ -388,9 +391,11 @@ def anova_table(
     _check_anova_columns(response, factors, by, block, average_by)
     _check_round(round_digits)
     extra = [c for c in (by, block, average_by) if c]
-    table = read_table(path, [response, *factors, *extra])
+    needed = [response, *factors, *extra]
+    table = read_table(path, needed, filtered_later=True)
     file = source_of(table)
     frame = apply_where(table, where, file)
+    refuse_short_rows(frame, needed)
     if frame.empty:
         raise data_error(
             file,
@@ -653,9 +658,11 @@ def compare_table(
     >>> round(c.percent_difference["trt2"], 3)
     9.817
     """
-    table = read_table(path, [response, by, *(["experiment"] if draws else [])])
+    needed = [response, by, *(["experiment"] if draws else [])]
+    table = read_table(path, needed, filtered_later=True)
     file = source_of(table)
     frame = apply_where(table, where, file)
+    refuse_short_rows(frame, needed)
     values = numeric_column(frame, response, file)
     rows = [
         {str(k): str(v).strip() for k, v in row.items() if k != LINE}
@@ -678,7 +685,8 @@ def _spelled(reference: str | None, levels: list[str]) -> str | None:
     """The reference as the data spells its level (``on`` for a column that writes ``1``)."""
     if reference is None or reference in levels or parse_level(reference) is None:
         return reference
-    return next((v for v in levels if parse_level(v) is parse_level(reference)), reference)
+    matching = list(dict.fromkeys(v for v in levels if parse_level(v) is parse_level(reference)))
+    return matching[0] if len(matching) == 1 else reference  # -1 and 0 are both "off": no pick
 
 
 def read_draws(path: str | Path) -> dict[str, np.ndarray]:

@@ -26,6 +26,7 @@ __all__ = [
     "data_finding",
     "numeric_column",
     "read_table",
+    "refuse_short_rows",
     "source_of",
 ]
 
@@ -238,14 +239,17 @@ def _read_records(path: str | Path | CsvText, name: str) -> _Records:
         ) from None
 
 
-def read_table(path: str | Path | CsvText, required: Sequence[str] = ()) -> pd.DataFrame:
+def read_table(
+    path: str | Path | CsvText, required: Sequence[str] = (), *, filtered_later: bool = False
+) -> pd.DataFrame:
     """Read a CSV (a file, or text in memory) as text columns, each row's line in ``__line__``.
 
     Lines are those of the file: blank lines and quoted fields that span
     lines are counted.  A header that names a column twice is refused, and
     so is a row that ends before a ``required`` column (an empty field is
     written as nothing between two commas; a row may leave out other
-    trailing fields, which read as empty).
+    trailing fields, which read as empty).  With ``filtered_later`` that
+    check waits for :func:`refuse_short_rows` on the rows a filter keeps.
     """
     import pandas as pd
 
@@ -282,29 +286,38 @@ def read_table(path: str | Path | CsvText, required: Sequence[str] = ()) -> pd.D
             f"the header has no column {', '.join(repr(m) for m in missing)}",
             _semicolon_hint(records.header) or _columns_hint(missing[0], list(frame.columns)),
         )
-    _refuse_short_rows(source, records, required)
     frame[LINE] = records.lines
     frame.attrs["source"] = source
+    frame.attrs[_SHORT_ROWS] = (records.header, records.short)
+    if not filtered_later:
+        refuse_short_rows(frame, required)
     return frame
 
 
-def _refuse_short_rows(source: CsvSource, records: _Records, required: Sequence[str]) -> None:
-    """A row that ends before a column the command needs: a missing field, not an empty one.
+#: A frame's header and its rows shorter than it (line -> field count), for refuse_short_rows.
+_SHORT_ROWS = "short_rows"
+
+
+def refuse_short_rows(frame: pd.DataFrame, required: Sequence[str]) -> None:
+    """A kept row that ends before a column the command needs: a missing field, not an empty one.
 
     Short rows are padded with empty cells (a writer may leave out trailing
     empty fields), but only where the command does not read the cell: an
-    empty value is written as nothing between two commas.
+    empty value is written as nothing between two commas.  Only the rows of
+    ``frame`` count (those a filter kept).
     """
-    needed = sorted(records.header.index(c) for c in required if c in records.header)
-    for line, width in records.short.items():
-        absent = [records.header[i] for i in needed if i >= width]
-        if absent:
+    header, short = frame.attrs.get(_SHORT_ROWS, ([], {}))
+    needed = sorted(header.index(c) for c in required if c in header)
+    kept = set(frame[LINE].tolist()) if short else set()
+    for line, width in short.items():
+        absent = [header[i] for i in needed if i >= width]
+        if absent and line in kept:
             raise data_error(
-                source,
+                source_of(frame),
                 line,
                 absent[0],
                 "short-row",
-                f"the row ends after {width} of the header's {len(records.header)} fields: "
+                f"the row ends after {width} of the header's {len(header)} fields: "
                 f"it has no {', '.join(repr(c) for c in absent)}",
                 "write every field of the row (an empty one as nothing between two commas)",
             )

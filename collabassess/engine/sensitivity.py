@@ -485,14 +485,20 @@ def _concurrent(evaluation: Evaluation, plan: PlanEvaluation, row: int) -> _Deri
     return _finite_differences(evaluation, plan, net, keys)
 
 
+#: The finite differences of an answer by parts may take this many answers' work limit.
+LEVER_SOLVES = 2
+
+
 def _differences_over_budget(net: TimedNetwork, keys: int) -> str | None:
     """Why finite differences of a solve by parts would take too long, or None.
 
     Each of the 2 solves per parameter costs what the answer cost (estimated
     as :func:`~collabassess.markov.segmented.chains_work` does before any
-    step); together they get the one answer's budget, MAX_WORK.
+    step); together they get LEVER_WORK, two answers' budget.
     """
     from collabassess.markov.segmented import CHAINS, MAX_WORK, chains_work, segment_blocks
+
+    budget = LEVER_SOLVES * MAX_WORK
 
     network, _ = phase_network(net)
     per_solve = sum(
@@ -501,12 +507,12 @@ def _differences_over_budget(net: TimedNetwork, keys: int) -> str | None:
         if block.kind == CHAINS
     )
     solves = 2 * keys
-    if per_solve * solves <= MAX_WORK:
+    if per_solve * solves <= budget:
         return None
     return (
         f"none: the exact answer is solved by parts, about {per_solve:.2g} array operations "
         f"each time, and its derivatives need {solves} more solves ({per_solve * solves:.2g} "
-        f"operations, over the limit of {MAX_WORK:.0e}); give the actions larger cvs, or "
+        f"operations, over the limit of {budget:.0e}); give the actions larger cvs, or "
         "compute what one change of an action gives with its what-if"
     )
 

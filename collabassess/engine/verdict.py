@@ -297,7 +297,8 @@ def _decide_evaluation(
         semantics=evaluation.options.semantics,
         rank_by=evaluation.rank_by,
         ranked=max(swept, shown),
-        kept_top=evaluation.top if runner is None and swept > shown else None,
+        # The ranking keeps the `top` best over all plans: with top 1 the runner-up is cut.
+        kept_top=evaluation.top if runner is None and max(swept, shown) > 1 else None,
         best=best,
         runner_up=runner,
         margin=_margin(best, runner),

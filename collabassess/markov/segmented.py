@@ -135,7 +135,7 @@ MAX_STEPS = 50_000_000
 #: Estimated work of a variant's blocks of parallel chains (array elements touched) above which
 #: it is refused before any step is taken (benchmarks/bench_concurrent.py prints the time per
 #: unit).
-MAX_WORK = 1e9
+MAX_WORK = 5e9
 #: The fixed cost of one lane-chain step (a few small numpy calls), in array elements.
 STEP_COST = 2_000
 #: The cost of one chunk of a combination's rows beyond its array work (calls, small arrays),
