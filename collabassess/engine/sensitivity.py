@@ -48,7 +48,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from collabassess.economics.cashflow import EconomicInputs, present_value
-from collabassess.engine.concurrent import concurrent_economics, phase_network, timed_network
+from collabassess.engine.concurrent import (
+    action_network,
+    concurrent_economics,
+    phase_network,
+    timed_network,
+)
 from collabassess.engine.evaluate import Evaluation, PlanEvaluation, StructureGroup
 from collabassess.engine.methods import LISTED_STATES, answer_variant
 from collabassess.engine.rework import check_costs, first_failure_derivative
@@ -494,13 +499,12 @@ def _differences_over_budget(net: TimedNetwork, keys: int) -> str | None:
 
     Each of the 2 solves per parameter costs what the answer cost (estimated
     as :func:`~collabassess.markov.segmented.chains_work` does before any
-    step); together they get LEVER_WORK, two answers' budget.
+    step); together they get LEVER_SOLVES answers' work limit.
     """
     from collabassess.markov.segmented import CHAINS, MAX_WORK, chains_work, segment_blocks
 
     budget = LEVER_SOLVES * MAX_WORK
-
-    network, _ = phase_network(net)
+    network = action_network(net)  # the fits alone: the phase notes are not read here
     per_solve = sum(
         chains_work(network, block.branches)
         for block in segment_blocks(network)

@@ -289,16 +289,17 @@ def _decide_evaluation(
     certainty = "input-draws" if chances else ("monte-carlo" if monte_carlo else "exact")
     econ = evaluation.spec.model.economics
     extra, extra_payback = _extra_payback(evaluation, best, runner)
-    shown = sum(len(p.variants) for p in evaluation.plans)
-    # A sweep that kept each plan's best `top` ranked every variant it swept.
-    swept = sum(s.variants for s in evaluation.summaries.values()) or shown
+    # A sweep that kept each plan's best `top` ranked every variant it swept (its summaries).
+    swept = sum(s.variants for s in evaluation.summaries.values()) or sum(
+        len(p.variants) for p in evaluation.plans
+    )
     return Verdict(
         source="nominal",
         semantics=evaluation.options.semantics,
         rank_by=evaluation.rank_by,
-        ranked=max(swept, shown),
+        ranked=swept,
         # The ranking keeps the `top` best over all plans: with top 1 the runner-up is cut.
-        kept_top=evaluation.top if runner is None and max(swept, shown) > 1 else None,
+        kept_top=evaluation.top if runner is None and swept > 1 else None,
         best=best,
         runner_up=runner,
         margin=_margin(best, runner),
